@@ -1,0 +1,61 @@
+#!/usr/bin/env bash
+# One-command setup for openin-bench on Debian 12/13 (root, CPU only). Idempotent: every
+# step checks first, and a second run with nothing to do takes a few seconds.
+#   - Vulkan loader + Mesa lavapipe >= 24 (SAPIEN rejects Debian 12's Mesa 22), Chromium for
+#     the report test
+#   - .venv with torch==2.13.0 (CPU build) and the package with its extras
+set -euo pipefail
+cd "$(dirname "$0")"
+
+log() { printf '[setup] %s\n' "$*"; }
+
+as_root() { if [ "$(id -u)" = 0 ]; then "$@"; else sudo "$@"; fi; }
+
+mesa_major() {
+  dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | sed -E 's/^([0-9]+:)?([0-9]+).*/\2/'
+}
+
+install_system_packages() {
+  local need=()
+  local major; major=$(mesa_major || true)
+  if [ -z "$major" ] || [ "$major" -lt 24 ] || ! dpkg -s libvulkan1 >/dev/null 2>&1; then
+    need+=(mesa)
+  fi
+  command -v chromium >/dev/null 2>&1 || need+=(chromium)
+  [ ${#need[@]} -eq 0 ] && { log "system packages present (mesa $major)"; return; }
+
+  local debian_major; debian_major=$(cut -d. -f1 /etc/debian_version)
+  local mesa_target=()
+  if [ "$debian_major" = 12 ] || grep -q bookworm /etc/debian_version; then
+    if ! grep -rqs bookworm-backports /etc/apt/sources.list /etc/apt/sources.list.d/; then
+      log "adding bookworm-backports"
+      echo 'deb http://deb.debian.org/debian bookworm-backports main' |
+        as_root tee /etc/apt/sources.list.d/bookworm-backports.list >/dev/null
+    fi
+    mesa_target=(-t bookworm-backports)
+  fi
+  log "apt-get install (${need[*]})"
+  as_root apt-get update -qq
+  export DEBIAN_FRONTEND=noninteractive
+  as_root apt-get install -y -qq "${mesa_target[@]}" mesa-vulkan-drivers libvulkan1 >/dev/null
+  as_root apt-get install -y -qq chromium >/dev/null
+  log "mesa $(mesa_major)"
+}
+
+install_python_env() {
+  local stamp=.venv/.openin-setup-stamp
+  local want; want=$(cat pyproject.toml setup.sh | sha256sum | cut -c1-16)
+  if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
+    log "python environment up to date"; return
+  fi
+  [ -x .venv/bin/python ] || python3 -m venv .venv
+  .venv/bin/python -m pip install -q --upgrade pip
+  # The CPU wheel on this machine's disk; an unpinned torch would pull a CUDA build of GBs.
+  .venv/bin/python -m pip install -q torch==2.13.0
+  .venv/bin/python -m pip install -q -e '.[ray,dev]'
+  echo "$want" > "$stamp"
+  log "python environment installed"
+}
+
+install_system_packages
+install_python_env

@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 SCHEMA_VERSION = 1
 
 Vec2 = tuple[float, float]
@@ -166,6 +168,38 @@ class Scene:
         from dataclasses import replace
 
         return replace(self, objects=tuple(objects))
+
+
+@dataclass(frozen=True)
+class CameraConfig:
+    """The robot's RGB-D camera (Habitat ObjectNav defaults: 0.88 m high, HFOV 79 deg)."""
+
+    width: int = 320
+    height: int = 240
+    hfov_deg: float = 79.0
+    mount_height: float = 0.88
+    near: float = 0.05
+    far: float = 20.0
+
+    @property
+    def focal_px(self) -> float:
+        return (self.width / 2) / math.tan(math.radians(self.hfov_deg) / 2)
+
+
+@dataclass(frozen=True, eq=False)
+class Frame:
+    """One rendered view. Ground truth: only the harness (env, simulated detector) sees ``instance``.
+
+    ``depth`` is z-depth along the optical axis in metres (0 where nothing was hit);
+    ``instance`` holds, per pixel, an index into ``ids`` (scene ids of furniture "f*" and small
+    objects "o*"), -1 for structure (floor, walls) and background.
+    """
+
+    rgb: np.ndarray  # (H, W, 3) uint8
+    depth: np.ndarray  # (H, W) float32
+    instance: np.ndarray  # (H, W) int32
+    ids: tuple[str, ...]
+    pose: Pose2D
 
 
 @dataclass(frozen=True)

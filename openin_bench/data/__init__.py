@@ -1,0 +1,1 @@
+"""Packaged third-party data (see NOTICE): ProcTHOR tables, Housekeep votes, Kenney meshes."""

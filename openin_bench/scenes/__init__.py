@@ -1,0 +1,1 @@
+"""Scenes as data: catalog, procedural generation, relocation, meshes, JSON storage."""

@@ -1,0 +1,220 @@
+"""Perception: real SBERT, the paper's RGB histogram, the simulated detector's noise model."""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+
+import numpy as np
+import pytest
+
+from openin_bench.perception import (
+    Detection,
+    Detections,
+    DetectorNoise,
+    ObjectFacts,
+    TextEncoder,
+    detect,
+    detection_masks,
+    get_encoder,
+    histogram_similarity,
+    rgb_histogram,
+)
+from openin_bench.types import Frame, Pose2D
+
+# ---------------------------------------------------------------- SBERT
+
+
+@pytest.fixture(scope="module")
+def encoder() -> TextEncoder:
+    return get_encoder()
+
+
+def test_sbert_real_model_semantics(encoder):
+    v = encoder.encode(["a black cup", "a dark mug", "a blue sofa"])
+    assert v.shape == (3, 384) and v.dtype == np.float32
+    np.testing.assert_allclose(np.linalg.norm(v, axis=1), 1.0, atol=1e-5)
+    assert encoder.similarity("a black cup", "a dark mug") > encoder.similarity("a black cup", "a blue sofa") + 0.2
+    assert get_encoder() is encoder
+
+
+def test_sbert_cache_does_not_reencode(encoder, monkeypatch):
+    calls: list[list[str]] = []
+    real = encoder.model.encode
+
+    def counting(texts, **kw):
+        calls.append(list(texts))
+        return real(texts, **kw)
+
+    monkeypatch.setattr(encoder.model, "encode", counting)
+    texts = ["a green plant on a shelf", "a red book", "a green plant on a shelf"]
+    first = encoder.encode(texts)
+    assert calls == [["a green plant on a shelf", "a red book"]]  # misses only, deduplicated, one batch
+    second = encoder.encode(["a red book", "a green plant on a shelf"])
+    assert len(calls) == 1
+    np.testing.assert_array_equal(second, first[[1, 0]])
+    encoder.encode(["a red book", "a white vase"])
+    assert calls[1] == ["a white vase"]
+    assert encoder.encode([]).shape == (0, 384)
+
+
+# ---------------------------------------------------------------- histogram
+
+
+def _patch(color, shape=(20, 30)) -> np.ndarray:
+    return np.broadcast_to(np.array(color, np.uint8), (*shape, 3)).copy()
+
+
+def test_histogram_paper_bins_and_normalisation():
+    rgb = np.zeros((2, 2, 3), np.uint8)
+    rgb[0, 0] = (0, 31, 32)  # K=8: bins of width 32 -> R bin 0, G bin 0, B bin 1
+    rgb[0, 1] = (255, 224, 223)  # R bin 7, G bin 7, B bin 6
+    mask = np.array([[True, True], [False, False]])
+    h = rgb_histogram(rgb, mask, bins=8)
+    assert h.shape == (24,) and h.dtype == np.float32
+    assert h.sum() == pytest.approx(1.0)
+    expected = np.zeros(24)
+    expected[[0, 7, 8 + 0, 8 + 7, 16 + 1, 16 + 6]] = 1 / 6
+    np.testing.assert_allclose(h, expected, atol=1e-7)
+    assert rgb_histogram(rgb, np.zeros((2, 2), bool)).sum() == 0.0
+
+
+def test_histogram_similarity():
+    rng = np.random.default_rng(0)
+    img = rng.integers(0, 256, (40, 40, 3), dtype=np.uint8)
+    mask = rng.random((40, 40)) < 0.5
+    assert histogram_similarity(rgb_histogram(img, mask), rgb_histogram(img, mask.copy())) == pytest.approx(1.0)
+    red, blue = rgb_histogram(_patch((200, 20, 20))), rgb_histogram(_patch((20, 40, 210)))
+    dark_red = rgb_histogram(_patch((210, 25, 30)))  # same bins of width 32 as red
+    assert histogram_similarity(red, blue) < 0.5
+    assert histogram_similarity(red, dark_red) > 0.9
+    assert histogram_similarity(red, np.zeros(24)) == 0.0
+
+
+# ---------------------------------------------------------------- detector
+
+FACTS = {
+    "f1": ObjectFacts("coffee table", None, "wooden", True),
+    "o1": ObjectFacts("cup", "black", "ceramic"),
+    "o2": ObjectFacts("bottle", "green", "glass"),
+    "o3": ObjectFacts("book", "red"),
+    "o4": ObjectFacts("remote", "grey"),
+}
+
+
+def _frame(regions, shape=(240, 320), background_depth=3.0) -> Frame:
+    """regions: (scene id, (x0, y0, x1, y1), depth) painted in order."""
+    h, w = shape
+    instance = np.full((h, w), -1, np.int32)
+    depth = np.full((h, w), background_depth, np.float32)
+    rgb = np.full((h, w, 3), 200, np.uint8)
+    ids = tuple(dict.fromkeys(r[0] for r in regions))
+    for sid, (x0, y0, x1, y1), d in regions:
+        instance[y0:y1, x0:x1] = ids.index(sid)
+        depth[y0:y1, x0:x1] = d
+    return Frame(rgb, depth, instance, ids, Pose2D(0.0, 0.0, 0.0))
+
+
+def _single(sid, box, depth, seed, noise=DetectorNoise(fp_rate=0.0)) -> Detections:
+    return detect(_frame([(sid, box, depth)]), FACTS.__getitem__, np.random.default_rng(seed), noise)
+
+
+def _many_instances(n=15) -> Frame:
+    regions = [("f1", (0, 150, 320, 240), 2.0)]
+    for k in range(n - 1):
+        sid = f"o{k + 1}"
+        FACTS.setdefault(sid, ObjectFacts(("cup", "mug", "bowl", "vase", "book")[k % 5], "blue"))
+        x, y = 10 + (k % 7) * 44, 20 + (k // 7) * 60
+        regions.append((sid, (x, y, x + 30, y + 40), 1.0 + 0.4 * k))
+    return _frame(regions)
+
+
+def test_confidence_falls_with_distance_and_small_area():
+    big = (100, 80, 160, 160)
+    near = [d.confidence for s in range(200) for d in _single("o1", big, 1.0, s).items]
+    far = [d.confidence for s in range(200) for d in _single("o1", big, 6.0, s).items]
+    tiny = [d.confidence for s in range(200) for d in _single("o1", (100, 80, 105, 86), 1.0, s).items]
+    assert np.mean(near) > np.mean(far) + 0.2
+    assert np.mean(near) > np.mean(tiny) + 0.2
+    assert 0 < min(near + far + tiny) and max(near + far + tiny) < 1
+    tiny_far = [d for s in range(200) for d in _single("o1", (100, 80, 105, 86), 6.0, s).items]
+    assert len(tiny_far) < 0.8 * len(near)  # low confidence (small and far) is missed
+    assert _single("o1", (100, 80, 104, 84), 1.0, 0).items == ()  # 16 px < min_area_px
+
+
+def test_label_and_colour_confusion_grow_with_distance():
+    def rates(depth):
+        dets = [d for s in range(400) for d in _single("o1", (100, 80, 160, 160), depth, s).items]
+        return (np.mean([d.label != "cup" for d in dets]), np.mean(["black" not in d.caption for d in dets]),
+                dets)
+
+    label_near, color_near, _ = rates(1.0)
+    label_far, color_far, far = rates(6.0)
+    assert label_far > label_near + 0.15 and color_far > color_near + 0.15
+    assert {d.label for d in far} <= {"cup", "mug", "bowl"}
+    confused = [d.confidence for d in far if d.label != "cup"]
+    correct = [d.confidence for d in far if d.label == "cup"]
+    assert np.mean(confused) < np.mean(correct)
+
+
+def test_caption_and_label():
+    det = _single("o1", (100, 80, 160, 160), 1.0, 3, DetectorNoise(
+        fp_rate=0.0, label_confusion_near=0.0, color_confusion_near=0.0, miss_prob=0.0)).items
+    assert [(d.caption, d.label) for d in det] == [("a black ceramic cup", "cup")]
+    table = _single("f1", (0, 150, 320, 240), 1.0, 3, DetectorNoise(fp_rate=0.0, miss_prob=0.0)).items
+    assert table[0].caption in {"a wooden coffee table", "a wooden side table", "a wooden nightstand"}
+
+
+def test_seeded_determinism_and_shuffle():
+    frame = _many_instances()
+    a = detect(frame, FACTS.__getitem__, np.random.default_rng(7))
+    b = detect(frame, FACTS.__getitem__, np.random.default_rng(7))
+    assert a.items == b.items and np.array_equal(a.label_image, b.label_image)
+    c = detect(frame, FACTS.__getitem__, np.random.default_rng(8))
+    assert [d.box for d in a.items] != [d.box for d in c.items]
+
+
+def test_no_ground_truth_leaks():
+    assert {f.name for f in dataclasses.fields(Detection)} == {"caption", "label", "confidence", "box", "area_px"}
+    assert {f.name for f in dataclasses.fields(Detections)} == {"label_image", "items"}
+    frame = _many_instances()
+    for seed in range(20):
+        dets = detect(frame, FACTS.__getitem__, np.random.default_rng(seed))
+        for d in dets.items:
+            for value in dataclasses.astuple(d):
+                text = str(value)
+                assert not any(sid in text.split() for sid in frame.ids), text
+
+
+def test_label_image_indexes_items():
+    frame = _many_instances()
+    noise = DetectorNoise(fp_rate=3.0, miss_prob=0.0, min_confidence=0.0)
+    dets = detect(frame, FACTS.__getitem__, np.random.default_rng(1), noise)
+    assert dets.label_image.dtype == np.int16 and dets.label_image.shape == frame.instance.shape
+    masks = detection_masks(dets)
+    assert len(masks) == len(dets.items) and len(dets.items) > len(frame.ids)  # false positives too
+    matched = 0
+    for mask, det in zip(masks, dets.items):
+        assert int(mask.sum()) == det.area_px
+        ys, xs = np.nonzero(mask)
+        assert det.box == (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
+        inst = np.unique(frame.instance[mask])
+        assert len(inst) == 1  # one instance (or background for a false positive) per item
+        if inst[0] >= 0:
+            np.testing.assert_array_equal(mask, frame.instance == inst[0])
+            matched += 1
+        else:
+            assert det.confidence <= noise.fp_confidence[1]
+    assert matched == len(frame.ids)
+    assert (dets.label_image[frame.instance < 0] >= -1).all()
+    assert detect(_frame([]), FACTS.__getitem__, np.random.default_rng(0)).label_image.max() <= 0
+
+
+def test_detector_is_fast():
+    frame = _many_instances()
+    rng = np.random.default_rng(0)
+    detect(frame, FACTS.__getitem__, rng)
+    t = time.perf_counter()
+    for _ in range(20):
+        detect(frame, FACTS.__getitem__, rng)
+    assert (time.perf_counter() - t) / 20 < 0.05

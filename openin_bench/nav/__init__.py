@@ -1,0 +1,1 @@
+"""Harness-side navigation: the privileged ground-truth navgrid (agents never see it)."""

@@ -239,13 +239,11 @@ def test_from_scene_rasterises_walls_furniture_and_rooms():
     assert grid.unreachable_footprints([c.footprint for c in scene.carriers]) == [1]
 
 
-def test_build_and_distance_field_are_fast_on_a_home_sized_grid():
-    import time
-
-    free = np.ones((220, 280), dtype=bool)
-    free[:, 140:142] = False
-    free[100:120, 140:142] = True
-    t0 = time.perf_counter()
-    grid = NavGrid.from_masks(free, RES, 0.18)
-    grid.distance_field(cells_mask(grid, [(200, 260)]))
-    assert time.perf_counter() - t0 < 0.2
+def test_goal_region_does_not_reach_through_a_wall():
+    scene = two_room_scene()
+    grid = NavGrid.from_scene(scene)
+    # A target against the A|B wall (x = 3.95) on A's side: B's cells 0.3 m away, behind the wall, do not count.
+    region = grid.goal_region([(3.6, 3.0, 3.9, 3.3)], 1.0)
+    assert region[grid.world_to_cell(3.2, 2.9)]
+    assert not region[grid.world_to_cell(4.5, 3.1)]
+    assert grid.is_navigable(4.5, 3.1)

@@ -43,8 +43,10 @@ def _rect_cells(rect: Rect, res: float, shape: tuple[int, int]) -> tuple[slice, 
 class NavGrid:
     """Occupancy raster of one scene plus the navigable mask after robot-radius inflation."""
 
-    def __init__(self, free: np.ndarray, resolution: float, robot_radius: float):
+    def __init__(self, free: np.ndarray, resolution: float, robot_radius: float, walls: np.ndarray | None = None):
         self.free = np.asarray(free, dtype=bool)
+        # cells a goal region cannot see through (walls); furniture does not hide a target on it
+        self.walls = np.zeros_like(self.free) if walls is None else np.asarray(walls, dtype=bool)
         self.resolution = float(resolution)
         self.robot_radius = float(robot_radius)
         # distance (cell centres) from each free cell to the nearest blocked cell; the grid border counts as blocked
@@ -67,9 +69,13 @@ class NavGrid:
         for room in scene.rooms:
             x0, y0, x1, y1 = room.bounds
             free |= ((ys >= y0) & (ys <= y1))[:, None] & ((xs >= x0) & (xs <= x1))[None, :]
-        for rect in [w.bounds for w in scene.walls] + [f.footprint for f in scene.furniture]:
-            free[_rect_cells(rect, resolution, free.shape)] = False
-        return cls(free, resolution, robot_radius)
+        walls = np.zeros_like(free)
+        for wall in scene.walls:
+            walls[_rect_cells(wall.bounds, resolution, free.shape)] = True
+        free &= ~walls
+        for f in scene.furniture:
+            free[_rect_cells(f.footprint, resolution, free.shape)] = False
+        return cls(free, resolution, robot_radius, walls)
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -167,7 +173,12 @@ class NavGrid:
         return path
 
     def goal_region(self, footprints: list[Rect], success_distance: float = 1.0) -> np.ndarray:
-        """Navigable cells whose centre is within ``success_distance`` of any footprint rectangle."""
+        """Navigable cells within ``success_distance`` of a footprint rectangle, seeing it past walls.
+
+        A cell counts when its centre is within the distance of the rectangle and the straight
+        segment to the rectangle's nearest point crosses no wall cell: a target behind a thin
+        wall is not "reached" from the next room.
+        """
         h, w = self.shape
         xs = (np.arange(w) + 0.5) * self.resolution
         ys = (np.arange(h) + 0.5) * self.resolution
@@ -175,8 +186,24 @@ class NavGrid:
         for x0, y0, x1, y1 in footprints:
             dx = np.maximum(np.maximum(x0 - xs, xs - x1), 0.0)
             dy = np.maximum(np.maximum(y0 - ys, ys - y1), 0.0)
-            region |= dy[:, None] ** 2 + dx[None, :] ** 2 <= success_distance**2
-        return region & self.navigable
+            near = (dy[:, None] ** 2 + dx[None, :] ** 2 <= success_distance**2) & self.navigable
+            iy, ix = np.nonzero(near)
+            visible = self._sees(xs[ix], ys[iy], np.clip(xs[ix], x0, x1), np.clip(ys[iy], y0, y1))
+            region[iy[visible], ix[visible]] = True
+        return region
+
+    def _sees(self, ax: np.ndarray, ay: np.ndarray, bx: np.ndarray, by: np.ndarray) -> np.ndarray:
+        """Per segment (a -> b): True if no sample every half cell falls on a wall cell."""
+        if ax.size == 0 or not self.walls.any():
+            return np.ones(ax.shape, dtype=bool)
+        length = np.hypot(bx - ax, by - ay).max()
+        t = np.linspace(0.0, 1.0, max(2, int(math.ceil(2 * length / self.resolution)) + 1))
+        px = ax[:, None] + (bx - ax)[:, None] * t[None, :]
+        py = ay[:, None] + (by - ay)[:, None] * t[None, :]
+        h, w = self.shape
+        cx = np.clip(np.floor(px / self.resolution).astype(int), 0, w - 1)
+        cy = np.clip(np.floor(py / self.resolution).astype(int), 0, h - 1)
+        return ~self.walls[cy, cx].any(axis=1)
 
     # ---- connectivity ------------------------------------------------------------------------
 

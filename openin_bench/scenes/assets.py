@@ -241,3 +241,217 @@ def support_surface(mesh: str, size: Vec3, yaw: float, center: Vec2) -> Surface 
     cx, cy = center
     bounds = (min(ax, bx) + cx, min(ay, by) + cy, max(ax, bx) + cx, max(ay, by) + cy)
     return Surface(z=z, bounds=tuple(round(float(v), 4) for v in bounds))
+
+
+# ---------------------------------------------------------------- small objects
+# Each builder draws its category in nominal units with realistic proportions; the result is
+# then fitted to the object's size. "body" parts take the object's colour, the rest fixed ones.
+
+BODY = "body"
+_DARK = (0.03, 0.03, 0.035, 1.0)
+_SCREEN = (0.02, 0.03, 0.06, 1.0)
+_PAPER = (0.90, 0.88, 0.78, 1.0)
+_METAL = (0.55, 0.56, 0.58, 1.0)
+_TERRACOTTA = (0.55, 0.20, 0.08, 1.0)
+_SOIL = (0.12, 0.07, 0.03, 1.0)
+_POWER = (0.80, 0.05, 0.05, 1.0)
+_ROUND = 20  # sections of revolved shapes
+
+Piece = tuple[trimesh.Trimesh, "str | RGBA"]
+
+
+def _box(lo, hi, role, transform=None) -> Piece:
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    box = trimesh.creation.box(extents=hi - lo, transform=trimesh.transformations.translation_matrix((lo + hi) / 2))
+    if transform is not None:
+        box.apply_transform(transform)
+    return box, role
+
+
+def _revolved(profile, role) -> Piece:
+    """A surface of revolution about z from (radius, z) points running axis -> rim -> axis."""
+    return trimesh.creation.revolve(np.asarray(profile, float), sections=_ROUND), role
+
+
+def _cylinder(radius, z0, z1, role, transform=None) -> Piece:
+    cyl = trimesh.creation.cylinder(radius, z1 - z0, sections=_ROUND,
+                                    transform=trimesh.transformations.translation_matrix((0, 0, (z0 + z1) / 2)))
+    if transform is not None:
+        cyl.apply_transform(transform)
+    return cyl, role
+
+
+def _ellipsoid(center, radii, role) -> Piece:
+    sphere = trimesh.creation.icosphere(subdivisions=1)
+    sphere.vertices = sphere.vertices * radii + center
+    return sphere, role
+
+
+def _accent(rgba: RGBA) -> RGBA:
+    """A detail colour that stands out from a body colour: dark on light bodies, light on dark."""
+    return _DARK if 0.2126 * rgba[0] + 0.7152 * rgba[1] + 0.0722 * rgba[2] > 0.25 else (0.75, 0.75, 0.75, 1.0)
+
+
+_ABOUT_X = trimesh.transformations.rotation_matrix(math.pi / 2, (1, 0, 0))
+_ABOUT_Y = trimesh.transformations.rotation_matrix(math.pi / 2, (0, 1, 0))
+
+
+def _cup() -> list[Piece]:
+    return [_revolved([(0, 0), (0.36, 0), (0.5, 1.1), (0.46, 1.1), (0.33, 0.06), (0, 0.06)], BODY)]
+
+
+def _mug() -> list[Piece]:
+    handle = trimesh.creation.torus(0.24, 0.06, major_sections=16, minor_sections=8)
+    handle.apply_transform(trimesh.transformations.translation_matrix((0.5, 0, 0.5)) @ _ABOUT_X)
+    return [_revolved([(0, 0), (0.5, 0), (0.5, 1), (0.45, 1), (0.45, 0.07), (0, 0.07)], BODY), (handle, "accent")]
+
+
+def _bowl() -> list[Piece]:
+    angles = np.linspace(-math.pi / 2, 0, 9)[2:]
+    outer = [(0.5 * math.cos(a), 0.5 + 0.5 * math.sin(a)) for a in angles]
+    inner = [(0.46 * math.cos(a), 0.5 + 0.44 * math.sin(a)) for a in angles[::-1]]
+    return [_revolved([(0, 0), (0.19, 0)] + outer + inner + [(0, 0.06)], BODY)]
+
+
+def _bottle() -> list[Piece]:
+    body = [(0, 0), (0.5, 0), (0.5, 1.6), (0.42, 1.85), (0.2, 2.05), (0.17, 2.5), (0, 2.5)]
+    return [_revolved(body, BODY), _cylinder(0.2, 2.5, 2.75, _DARK)]
+
+
+def _vase() -> list[Piece]:
+    outer = [(0, 0), (0.32, 0), (0.45, 0.25), (0.5, 0.55), (0.42, 0.9), (0.25, 1.2), (0.22, 1.35), (0.3, 1.5)]
+    return [_revolved(outer + [(0.26, 1.5), (0.18, 1.38), (0, 1.38)], BODY)]
+
+
+def _book() -> list[Piece]:
+    return [_box((-0.5, -0.36, 0), (0.5, 0.36, 0.02), BODY), _box((-0.5, -0.36, 0.13), (0.5, 0.36, 0.15), BODY),
+            _box((-0.5, -0.36, 0), (0.5, -0.34, 0.15), BODY),
+            _box((-0.485, -0.34, 0.02), (0.485, 0.35, 0.13), _PAPER)]
+
+
+def _clock() -> list[Piece]:
+    hour = trimesh.transformations.rotation_matrix(0.5, (1, 0, 0))
+    return [_cylinder(0.45, -0.2, 0.15, BODY, trimesh.transformations.translation_matrix((0, 0, 0.55)) @ _ABOUT_Y),
+            _box((-0.1, -0.3, 0), (0.05, -0.18, 0.15), BODY), _box((-0.1, 0.18, 0), (0.05, 0.3, 0.15), BODY),
+            _cylinder(0.37, 0.15, 0.17, _PAPER, trimesh.transformations.translation_matrix((0, 0, 0.55)) @ _ABOUT_Y),
+            _box((0.17, -0.02, 0.55), (0.19, 0.02, 0.85), _DARK),
+            _box((0.17, -0.02, -0.02), (0.19, 0.02, 0.2), _DARK,
+                 trimesh.transformations.translation_matrix((0, 0, 0.55)) @ hour @ _ABOUT_X)]
+
+
+def _remote() -> list[Piece]:
+    buttons = [_box((x - 0.035, y - 0.04, 0.1), (x + 0.035, y + 0.04, 0.13), "accent")
+               for x in (-0.25, -0.1, 0.05, 0.2) for y in (-0.07, 0.07)]
+    return [_box((-0.5, -0.14, 0), (0.5, 0.14, 0.1), BODY), _box((0.33, -0.05, 0.1), (0.42, 0.05, 0.13), _POWER)] + buttons
+
+
+def _laptop() -> list[Piece]:
+    lid = trimesh.transformations.translation_matrix((-0.5, 0, 0.05)) @ trimesh.transformations.rotation_matrix(
+        -0.26, (0, 1, 0))
+    return [_box((-0.5, -0.5, 0), (0.5, 0.5, 0.05), BODY), _box((-0.3, -0.42, 0.05), (0.35, 0.42, 0.055), _DARK),
+            _box((0, -0.5, 0), (0.04, 0.5, 0.9), BODY, lid), _box((0.04, -0.44, 0.06), (0.045, 0.44, 0.84), _SCREEN, lid)]
+
+
+def _plant() -> list[Piece]:
+    pot = _revolved([(0, 0), (0.3, 0), (0.4, 0.45), (0, 0.45)], _TERRACOTTA)
+    leaves = [_ellipsoid((0, 0, 0.8), (0.32, 0.32, 0.35), BODY)] + [
+        _ellipsoid((0.22 * math.cos(a), 0.22 * math.sin(a), 0.75), (0.22, 0.22, 0.3), BODY)
+        for a in np.arange(5) * 2 * math.pi / 5]
+    return [pot, _cylinder(0.37, 0.43, 0.47, _SOIL)] + leaves + [_ellipsoid((0, 0, 1.1), (0.15, 0.15, 0.25), BODY)]
+
+
+def _phone() -> list[Piece]:
+    return [_box((-0.5, -0.24, 0), (0.5, 0.24, 0.08), BODY), _box((-0.45, -0.21, 0.08), (0.45, 0.21, 0.09), _SCREEN)]
+
+
+def _keys() -> list[Piece]:
+    ring = trimesh.creation.torus(0.14, 0.025, major_sections=16, minor_sections=6)
+    ring.apply_transform(trimesh.transformations.translation_matrix((-0.32, 0, 0.025)))
+    keys = []
+    for angle in (-0.3, 0.25):
+        turn = trimesh.transformations.rotation_matrix(angle, (0, 0, 1), point=(-0.2, 0, 0))
+        keys += [_box((-0.22, -0.09, 0), (0.05, 0.09, 0.04), BODY, turn),
+                 _box((0.05, -0.035, 0), (0.5, 0.035, 0.03), BODY, turn),
+                 _box((0.3, 0.035, 0), (0.45, 0.07, 0.03), BODY, turn)]
+    return [(ring, _METAL)] + keys
+
+
+_OBJECT_BUILDERS = {"cup": _cup, "mug": _mug, "bowl": _bowl, "bottle": _bottle, "vase": _vase, "book": _book,
+                    "clock": _clock, "remote": _remote, "laptop": _laptop, "plant": _plant, "phone": _phone,
+                    "keys": _keys}
+
+
+@lru_cache(maxsize=1024)
+def _object_geometry(mesh: str, size: Vec3) -> tuple[tuple[trimesh.Trimesh, "str | RGBA"], ...]:
+    """A category's pieces fitted to ``size``: bounding box [-l/2, l/2] x [-w/2, w/2] x [0, h]."""
+    if mesh not in _OBJECT_BUILDERS:
+        raise ValueError(f"no small-object mesh {mesh!r}; known: {', '.join(_OBJECT_BUILDERS)}")
+    pieces = _OBJECT_BUILDERS[mesh]()
+    lo = np.min([m.bounds[0] for m, _ in pieces], axis=0)
+    hi = np.max([m.bounds[1] for m, _ in pieces], axis=0)
+    scale = np.asarray(size, float) / (hi - lo)
+    for m, _ in pieces:
+        m.vertices = (m.vertices - lo) * scale - (size[0] / 2, size[1] / 2, 0.0)
+    return tuple(pieces)
+
+
+@lru_cache(maxsize=4096)
+def _object_parts(mesh: str, size: Vec3, color: str) -> tuple[MeshPart, ...]:
+    body = OBJECT_COLORS[color]
+    roles = {BODY: body, "accent": _accent(body)}
+    return _group([(m, roles.get(role, role)) for m, role in _object_geometry(mesh, size)])
+
+
+def small_object_parts(obj: SmallObject) -> list[MeshPart]:
+    """Procedural mesh of a small object in its local frame (origin at the bottom centre, z up,
+    un-rotated), filling ``obj.size``; the body in the object's colour, details in others."""
+    return list(_object_parts(obj.mesh, tuple(obj.size), obj.color))
+
+
+# ---------------------------------------------------------------- structure
+
+DOOR_HEIGHT = 2.1  # m, top of every door opening
+_FRAME = 0.05  # m, width of jambs and lintel
+_FLOOR_DEPTH = 0.05  # m, floor slabs reach this far below z = 0
+
+
+def _slab(rect: Rect, z0: float, z1: float) -> trimesh.Trimesh:
+    x0, y0, x1, y1 = rect
+    return _box((x0, y0, z0), (x1, y1, z1), None)[0]
+
+
+def _door_pieces(scene: Scene, door) -> list[tuple[trimesh.Trimesh, RGBA]]:
+    """Jambs and lintel (frame colour) around one door opening and the wall above it.
+
+    The wall slabs beside the opening give its thickness (walls are cut full height).
+    """
+    along = 0 if door.axis == "x" else 1  # index of the coordinate running along the wall
+    cx, cy = door.center
+    half = door.width / 2
+    beside = [(cx + s * (half + 0.01), cy) if along == 0 else (cx, cy + s * (half + 0.01)) for s in (-1, 1)]
+    across = next(((w.bounds[1 - along], w.bounds[3 - along]) for w in scene.walls for x, y in beside
+                   if w.bounds[0] <= x <= w.bounds[2] and w.bounds[1] <= y <= w.bounds[3]),
+                  ((cy, cx)[along] - 0.05, (cy, cx)[along] + 0.05))
+    mid = door.center[along]
+
+    def rect(a0: float, a1: float, grow: float) -> Rect:
+        b0, b1 = across[0] - grow, across[1] + grow
+        return (a0, b0, a1, b1) if along == 0 else (b0, a0, b1, a1)
+
+    # trims stand 1 cm proud of the wall faces and 5 mm into the opening (no coplanar faces)
+    pieces = [(_slab(rect(mid - half - _FRAME, mid - half + 0.005, 0.01), 0.0, DOOR_HEIGHT), DOOR_FRAME_COLOR),
+              (_slab(rect(mid + half - 0.005, mid + half + _FRAME, 0.01), 0.0, DOOR_HEIGHT), DOOR_FRAME_COLOR),
+              (_slab(rect(mid - half - _FRAME, mid + half + _FRAME, 0.01), DOOR_HEIGHT - 0.005, DOOR_HEIGHT + _FRAME),
+               DOOR_FRAME_COLOR)]
+    if scene.wall_height > DOOR_HEIGHT:
+        pieces.append((_slab(rect(mid - half, mid + half, 0.0), DOOR_HEIGHT, scene.wall_height), WALL_COLOR))
+    return pieces
+
+
+def structure_parts(scene: Scene) -> list[MeshPart]:
+    """Floors (one colour per room type), walls and door frames, merged into one part per colour."""
+    items = [(_slab(room.bounds, -_FLOOR_DEPTH, 0.0), FLOOR_COLORS[room.type]) for room in scene.rooms]
+    items += [(_slab(wall.bounds, 0.0, scene.wall_height), WALL_COLOR) for wall in scene.walls]
+    for door in scene.doors:
+        items += _door_pieces(scene, door)
+    return list(_group(items))

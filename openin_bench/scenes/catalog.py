@@ -52,7 +52,7 @@ FURNITURE: dict[str, FurnitureKind] = {
         FurnitureKind("bed", "Bed", ("bedDouble", "bedSingle"), True, "wall", min_width=1.2),
         FurnitureKind("nightstand", "SideTable", ("cabinetBedDrawerTable",), True, "wall", (0.5, 0.55, 0.45)),
         FurnitureKind("dresser", "Dresser", ("cabinetBedDrawer",), True, "wall"),
-        FurnitureKind("bathroom cabinet", "Dresser", ("bathroomCabinetDrawer",), True, "wall",
+        FurnitureKind("bathroom cabinet", "Dresser", ("kitchenCabinet",), True, "wall",
                       (0.9, 0.85, 0.5)),
         FurnitureKind("fridge", "Fridge", ("kitchenFridge",), False, "wall"),
         FurnitureKind("stove", "Stove", ("kitchenStove",), False, "wall", (0.76, 0.92, 0.66)),

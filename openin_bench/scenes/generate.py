@@ -32,7 +32,7 @@ class GeneratorParams(BaseModel):
 
     extent_x: tuple[float, float] = (9.0, 14.0)
     extent_y: tuple[float, float] = (7.0, 11.0)
-    rooms: tuple[int, int] = (4, 8)
+    rooms: tuple[int, int] = (5, 8)
     min_room_side: float = 2.7
     wall_height: float = 2.5
     wall_thickness: float = 0.1

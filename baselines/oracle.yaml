@@ -1,0 +1,2 @@
+agent: oracle
+params: {}

@@ -1,0 +1,3 @@
+agent: random
+params:
+  stop_prob: 0.01

@@ -1,0 +1,1 @@
+"""Agents: the protocol, reference agents and the registry."""

@@ -1,0 +1,49 @@
+"""The agent protocol and what an agent is told at the start of an episode.
+
+Agents see observations only (DESIGN.md section 8). A privileged reference agent declares
+``privileged = True`` and is then handed a ``PrivilegedView`` of the ground truth.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..types import CameraConfig
+
+ACTIONS = ("stop", "move_forward", "turn_left", "turn_right")
+STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = range(len(ACTIONS))
+FORWARD_STEP_M = 0.25
+TURN_STEP_RAD = np.deg2rad(30.0)
+
+
+@dataclass(frozen=True)
+class EpisodeStart:
+    """Facts an agent may know before its first step (no scene contents)."""
+
+    episode_id: str
+    num_goals: int
+    camera: CameraConfig
+    max_steps_per_goal: int
+    success_distance: float
+    rng: np.random.Generator
+    privileged: Any = None  # a PrivilegedView for privileged agents, else None
+
+
+@runtime_checkable
+class Agent(Protocol):
+    name: str
+    privileged: bool
+    uses_survey: bool
+
+    def reset(self, start: EpisodeStart) -> None: ...
+
+    def act(self, observation: dict) -> int: ...
+
+
+class SurveyUser(Protocol):
+    """Agents with ``uses_survey = True`` also implement ``prepare`` (called after ``reset``)."""
+
+    def prepare(self, survey) -> None: ...

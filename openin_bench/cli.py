@@ -1,0 +1,105 @@
+"""The ``openin-bench`` command line (typer). Errors a user can cause end as one line, exit 2."""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+
+import typer
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help="OpenIN benchmark harness.")
+scenes_app = typer.Typer(no_args_is_help=True, help="Procedural homes: generate, show, render.")
+episodes_app = typer.Typer(no_args_is_help=True, help="Materialise a suite's episodes.")
+run_app = typer.Typer(no_args_is_help=True, help="Run an episode or a whole suite.")
+bench_app = typer.Typer(no_args_is_help=True, help="Speed measurements (ratios against bare SAPIEN).")
+app.add_typer(scenes_app, name="scenes")
+app.add_typer(episodes_app, name="episodes")
+app.add_typer(run_app, name="run")
+app.add_typer(bench_app, name="bench")
+
+
+def user_errors(fn):
+    """Turn the harness's user-facing errors into one line on stderr and exit code 2."""
+
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        from .agents.registry import AgentError
+        from .env.suite import SuiteError
+        from .scenes.io import SceneFileError
+
+        try:
+            return fn(*args, **kwargs)
+        except (SceneFileError, SuiteError, AgentError) as e:
+            typer.echo(f"error: {e}", err=True)
+            raise typer.Exit(2) from None
+
+    return wrapper
+
+
+# ---------------------------------------------------------------- scenes
+
+
+@scenes_app.command("generate")
+@user_errors
+def scenes_generate(seed: int = typer.Option(..., help="generator seed"),
+                    out: Path = typer.Option(..., help="scene JSON to write"),
+                    scene_id: str = typer.Option(None, help="scene id (default: file stem)")):
+    """Generate one home from a seed."""
+    from .scenes.config import load_generator_config
+    from .scenes.generate import generate_from_seed
+    from .scenes.io import save_scene
+
+    scene = generate_from_seed(load_generator_config().params, seed, scene_id or out.stem)
+    save_scene(scene, out)
+    typer.echo(f"{out}: {len(scene.rooms)} rooms, {len(scene.carriers)} carriers, {len(scene.objects)} objects")
+
+
+@scenes_app.command("regenerate")
+@user_errors
+def scenes_regenerate():
+    """Rewrite the committed scenes/scene_*.json from scenes/generator.yaml."""
+    from .scenes.config import GENERATOR_CONFIG, load_generator_config
+    from .scenes.generate import generate_from_seed
+    from .scenes.io import save_scene
+
+    config = load_generator_config()
+    for scene_id, seed in config.scenes.items():
+        scene = generate_from_seed(config.params, seed, scene_id)
+        path = GENERATOR_CONFIG.parent / f"{scene_id}.json"
+        save_scene(scene, path)
+        typer.echo(f"{path}: seed {seed}, {len(scene.rooms)} rooms, {len(scene.carriers)} carriers, "
+                   f"{len(scene.objects)} objects")
+
+
+@scenes_app.command("show")
+@user_errors
+def scenes_show(scene: Path, out: Path = typer.Option(..., help="PNG to write")):
+    """A labelled top-down map of a scene."""
+    from .scenes.io import load_scene
+    from .viz.topdown import save_scene_map
+
+    s = load_scene(scene)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    save_scene_map(s, out, title=f"{s.id} (seed {s.seed})")
+    typer.echo(str(out))
+
+
+@scenes_app.command("render")
+@user_errors
+def scenes_render(scene: Path, out: Path = typer.Option(..., help="directory for the images"),
+                  width: int = 320, height: int = 240, views: int = typer.Option(4, help="views per room")):
+    """RGB, depth and segmentation images from several viewpoints in every room."""
+    from .scenes.io import load_scene
+    from .viz.scene_render import render_scene_views
+
+    written = render_scene_views(load_scene(scene), out, width, height, views)
+    typer.echo(f"{out}: {written} views")
+
+
+def main() -> None:  # pragma: no cover - console entry
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

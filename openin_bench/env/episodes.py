@@ -1,0 +1,128 @@
+"""Materialised episodes: a suite -> relocated scenes, start poses and goal sequences.
+
+Deterministic in the suite (seed, scenes, mixes); written as ``tasks/<suite>.json.gz`` and
+committed so everyone runs the same episodes. Seeds: suite seed -> one SeedSequence child per
+(scene, sequence) -> generators for relocation, start pose and goals (DESIGN.md convention 1).
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+import math
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from ..codec import DecodeError, decode, encode
+from ..nav.navgrid import NavGrid
+from ..scenes.io import load_scene
+from ..scenes.relocate import relocate
+from ..types import Episode, Goal, Pose2D, Scene, SmallObject
+from .instructions import available_demands, demand_goal, instance_goal, semantic_goal
+from .suite import SCENES_DIR, TASKS_DIR, SuiteConfig, SuiteError
+
+EPISODES_FORMAT = 1
+
+
+@lru_cache(maxsize=16)
+def scene_by_id(scene_id: str) -> Scene:
+    """A committed scene (``scenes/<id>.json``)."""
+    return load_scene(SCENES_DIR / f"{scene_id}.json")
+
+
+def generate_episodes(suite: SuiteConfig) -> tuple[Episode, ...]:
+    episodes = []
+    root = np.random.SeedSequence(suite.seed)
+    scene_seqs = root.spawn(len(suite.scenes))
+    for spec, scene_seq in zip(suite.scenes, scene_seqs):
+        scene = scene_by_id(spec.scene)
+        grid = NavGrid.from_scene(scene)
+        for k, seq in enumerate(scene_seq.spawn(spec.sequences)):
+            reloc_rng, start_rng, goal_rng = (np.random.default_rng(s) for s in seq.spawn(3))
+            moved = relocate(scene, suite.relocation, reloc_rng)
+            goals = _goals(suite, moved.objects, moved, goal_rng)
+            episodes.append(Episode(id=f"{spec.scene}/{k:02d}", suite=suite.name, scene_id=scene.id,
+                                    sequence_index=k, start=_start_pose(grid, start_rng),
+                                    objects=moved.objects, goals=goals))
+    return tuple(episodes)
+
+
+def _start_pose(grid: NavGrid, rng: np.random.Generator) -> Pose2D:
+    cells = np.argwhere(grid.largest_component())
+    iy, ix = cells[int(rng.integers(len(cells)))]
+    x, y = grid.cell_to_world(int(iy), int(ix))
+    yaw = float(rng.integers(12)) * math.pi / 6
+    return Pose2D(round(x, 3), round(y, 3), round(yaw, 6))
+
+
+def _weighted(rng, mix: dict[str, float]) -> str:
+    keys = sorted(mix)
+    p = np.array([mix[k] for k in keys], dtype=float)
+    return keys[int(rng.choice(len(keys), p=p / p.sum()))]
+
+
+def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, rng) -> tuple[Goal, ...]:
+    """4-5 goals whose target sets never repeat the previous goal's."""
+    lo, hi = suite.goals_per_sequence
+    n = int(rng.integers(lo, hi + 1))
+    carriers = {f.id: f for f in scene.furniture}
+    # Instance targets with a same-category distractor first: the benchmark's point.
+    contested = [o for o in objects if any(p.category == o.category and p.color != o.color for p in objects)]
+    goals: list[Goal] = []
+    used: set[str] = set()
+    while len(goals) < n:
+        kind = _weighted(rng, suite.instruction_mix)
+        index = len(goals)
+        if kind == "instance":
+            pool = [o for o in (contested or objects) if o.id not in used]
+            if not pool:
+                continue
+            goal = instance_goal(index, pool[int(rng.integers(len(pool)))], objects,
+                                 _weighted(rng, suite.modality_mix), carriers, rng)
+        elif kind == "semantic":
+            categories = sorted({o.category for o in objects})
+            goal = semantic_goal(index, categories[int(rng.integers(len(categories)))], objects, rng)
+        else:
+            demands = available_demands(objects)
+            goal = demand_goal(index, demands[int(rng.integers(len(demands)))], objects)
+        if goals and set(goal.target_ids) & set(goals[-1].target_ids):
+            continue
+        goals.append(goal)
+        used.update(goal.target_ids)
+    return tuple(goals)
+
+
+def episodes_path(suite: SuiteConfig) -> Path:
+    return TASKS_DIR / f"{suite.name}.json.gz"
+
+
+def save_episodes(suite: SuiteConfig, episodes: tuple[Episode, ...], path: Path | None = None) -> Path:
+    """Deterministic gzip (mtime 0) so regenerating an unchanged suite gives identical bytes."""
+    path = path or episodes_path(suite)
+    payload = {"format": EPISODES_FORMAT, "suite": suite.name, "version": suite.version,
+               "episodes": [encode(e) for e in episodes]}
+    data = json.dumps(payload, separators=(",", ":")).encode()
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, "wb") as raw, gzip.GzipFile(fileobj=raw, mode="wb", mtime=0, filename="") as gz:
+        gz.write(data)
+    tmp.replace(path)
+    return path
+
+
+def load_episodes(suite: SuiteConfig, path: Path | None = None) -> tuple[Episode, ...]:
+    path = path or episodes_path(suite)
+    if not path.exists():
+        raise SuiteError(f"{path}: missing; run `openin-bench episodes generate {suite.name}`")
+    try:
+        payload = json.loads(gzip.decompress(path.read_bytes()))
+    except (OSError, ValueError) as e:
+        raise SuiteError(f"{path}: unreadable ({e})") from None
+    if payload.get("version") != suite.version:
+        raise SuiteError(f"{path}: field version: {payload.get('version')!r} != suite version {suite.version}; "
+                         f"regenerate with `openin-bench episodes generate {suite.name}`")
+    try:
+        return tuple(decode(Episode, e, f"episodes[{i}]") for i, e in enumerate(payload["episodes"]))
+    except DecodeError as e:
+        raise SuiteError(f"{path}: field {e}") from None

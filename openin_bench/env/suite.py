@@ -1,0 +1,105 @@
+"""Suite definitions (``tasks/<name>.yaml``): validated, unknown keys rejected, errors name the field."""
+
+from __future__ import annotations
+
+import difflib
+from pathlib import Path
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from ..scenes.relocate import RelocationParams
+from ..types import CameraConfig
+
+TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
+SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
+
+
+class SuiteError(ValueError):
+    """A suite that cannot be loaded; the message is one line."""
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class CameraSpec(_Strict):
+    width: int = Field(320, ge=16, le=2048)
+    height: int = Field(240, ge=16, le=2048)
+    hfov_deg: float = Field(79.0, gt=10, lt=170)
+
+    def config(self) -> CameraConfig:
+        return CameraConfig(width=self.width, height=self.height, hfov_deg=self.hfov_deg)
+
+
+class DetectorSpec(_Strict):
+    """Overrides of the simulated detector's noise parameters (``perception.detector.DetectorNoise``)."""
+
+    params: dict[str, float] = Field(default_factory=dict)
+
+
+class SceneSequences(_Strict):
+    scene: str
+    sequences: int = Field(ge=1)
+
+
+class SuiteConfig(_Strict):
+    """Everything that defines a suite's episodes; bump ``version`` on any change that moves a number."""
+
+    name: str
+    version: int = Field(ge=0)
+    seed: int = 0
+    scenes: tuple[SceneSequences, ...]
+    goals_per_sequence: tuple[int, int] = (4, 5)
+    instruction_mix: dict[str, float] = Field(default_factory=lambda: {"semantic": 0.2, "instance": 0.5, "demand": 0.3})
+    modality_mix: dict[str, float] = Field(default_factory=lambda: {"text": 0.6, "image": 0.2, "both": 0.2})
+    relocation: RelocationParams = RelocationParams()
+    camera: CameraSpec = CameraSpec()
+    detector: DetectorSpec = DetectorSpec()
+    max_steps_per_goal: int = Field(500, ge=1)
+    success_distance: float = Field(1.0, gt=0)
+
+    @model_validator(mode="after")
+    def _check_mixes(self):
+        for field, allowed in (("instruction_mix", {"semantic", "instance", "demand"}),
+                               ("modality_mix", {"text", "image", "both"})):
+            mix = getattr(self, field)
+            bad = sorted(set(mix) - allowed)
+            if bad:
+                raise ValueError(f"{field}: unknown key {bad[0]!r} (allowed: {', '.join(sorted(allowed))})")
+            if not mix or any(v < 0 for v in mix.values()) or sum(mix.values()) <= 0:
+                raise ValueError(f"{field}: weights must be >= 0 with a positive sum")
+        lo, hi = self.goals_per_sequence
+        if not 1 <= lo <= hi <= 5:
+            raise ValueError("goals_per_sequence: need 1 <= min <= max <= 5")
+        return self
+
+
+def suite_path(name_or_path: str) -> Path:
+    """The YAML file of a suite given its name (``smoke-v0``) or a path; unknown names suggest matches."""
+    path = Path(name_or_path)
+    if path.suffix in (".yaml", ".yml"):
+        return path
+    candidate = TASKS_DIR / f"{name_or_path}.yaml"
+    if candidate.exists():
+        return candidate
+    known = sorted(p.stem for p in TASKS_DIR.glob("*.yaml"))
+    close = difflib.get_close_matches(name_or_path, known, n=3)
+    hint = f"; did you mean {', '.join(close)}?" if close else f"; known suites: {', '.join(known)}"
+    raise SuiteError(f"unknown suite {name_or_path!r}{hint}")
+
+
+def load_suite(name_or_path: str) -> SuiteConfig:
+    path = suite_path(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise SuiteError(f"{path}: cannot read ({e.strerror})") from None
+    except yaml.YAMLError as e:
+        raise SuiteError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
+    try:
+        return SuiteConfig.model_validate(data)
+    except ValidationError as e:
+        err = e.errors()[0]
+        where = ".".join(str(p) for p in err["loc"]) or "(top level)"
+        raise SuiteError(f"{path}: field {where}: {err['msg']}") from None

@@ -1,0 +1,1 @@
+"""Figures: top-down maps, plots, videos."""

@@ -8,7 +8,8 @@ from pathlib import Path
 
 import typer
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help="OpenIN benchmark harness.")
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+                  help="OpenIN benchmark harness.")
 scenes_app = typer.Typer(no_args_is_help=True, help="Procedural homes: generate, show, render.")
 episodes_app = typer.Typer(no_args_is_help=True, help="Materialise a suite's episodes.")
 run_app = typer.Typer(no_args_is_help=True, help="Run an episode or a whole suite.")
@@ -95,6 +96,84 @@ def scenes_render(scene: Path, out: Path = typer.Option(..., help="directory for
 
     written = render_scene_views(load_scene(scene), out, width, height, views)
     typer.echo(f"{out}: {written} views")
+
+
+# ---------------------------------------------------------------- episodes
+
+
+@episodes_app.command("generate")
+@user_errors
+def episodes_generate(suite: str):
+    """Materialise tasks/<suite>.json.gz deterministically."""
+    from .env.episodes import generate_episodes, save_episodes
+    from .env.suite import load_suite
+
+    config = load_suite(suite)
+    episodes = generate_episodes(config)
+    path = save_episodes(config, episodes)
+    goals = sum(len(e.goals) for e in episodes)
+    typer.echo(f"{path}: {len(episodes)} episodes, {goals} goals")
+
+
+# ---------------------------------------------------------------- run
+
+
+@run_app.command("episode")
+@user_errors
+def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("oracle", help="agent or baseline"),
+                    seed: int = 0, video: Path = typer.Option(None, help="write an MP4 of the episode")):
+    """Run one episode with one agent and print per-goal results."""
+    from .agents.registry import resolve_agents
+    from .env.rollout import make_env, run_episode
+    from .env.suite import SuiteError, load_suite
+    from .metrics import spl
+
+    config = load_suite(suite)
+    (agent_config,) = resolve_agents(agent)
+    env = make_env(config)
+    if episode_id not in env.episodes:
+        raise SuiteError(f"unknown episode {episode_id!r} in {suite}; first ones: {', '.join(list(env.episodes)[:5])}")
+    episode = env.episodes[episode_id]
+    recorder = None
+    if video is not None:
+        from .viz.video import EpisodeVideo
+
+        recorder = EpisodeVideo(video)
+    record = run_episode(env, agent_config.build(), episode, seed, on_step=recorder)
+    if recorder is not None:
+        recorder.close()
+        typer.echo(f"video: {video}")
+    for goal, rec in zip(episode.goals, record.goals):
+        status = "success" if rec.success else f"fail ({rec.failure})"
+        text = goal.instruction or "<image>"
+        typer.echo(f"goal {rec.index + 1} [{rec.kind}/{rec.modality}] {text!r}: {status}, steps {rec.steps}, "
+                   f"path {rec.path_length:.2f} m, shortest {rec.shortest_length:.2f} m, SPL {spl(rec):.3f}")
+
+
+# ---------------------------------------------------------------- bench
+
+
+@bench_app.command("render")
+@user_errors
+def bench_render_cmd(scene: Path = typer.Option(Path("scenes/scene_1.json")), width: int = 320, height: int = 240,
+                     frames: int = 200):
+    """Frames per second through openin_bench.sim against a bare SAPIEN loop, as a ratio."""
+    from .scenes.io import load_scene
+    from .sim.bench import bench_render
+    from .types import CameraConfig
+
+    result = bench_render(load_scene(scene), CameraConfig(width=width, height=height), n_frames=frames)
+    typer.echo(" ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in result.items()))
+
+
+@bench_app.command("env")
+@user_errors
+def bench_env_cmd(suite: str = "smoke-v0", width: int = 320, height: int = 240, steps: int = 200):
+    """Env steps per second against bare rendering frames per second, as a ratio."""
+    from .env.bench import bench_env
+
+    result = bench_env(suite, width, height, steps)
+    typer.echo(" ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in result.items()))
 
 
 def main() -> None:  # pragma: no cover - console entry

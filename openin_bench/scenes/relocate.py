@@ -58,11 +58,12 @@ def _move(obj: SmallObject, current: Furniture, carriers, others: list[SmallObje
     same_room = [c for c in carriers if c.room_id == current.room_id and c.id != current.id]
     other_rooms = [c for c in carriers if c.room_id != current.room_id]
     pool = same_room if (same_room and (rng.random() < params.same_room_prob or not other_rooms)) else other_rooms
+    by_id = {c.id: c for c in pool}
     weights = {c.id: category_weights(c, floor=1.0)[obj.category] for c in pool}
     for _ in range(CARRIER_TRIES):
         if not weights:
             break
-        target = next(c for c in pool if c.id == choose(rng, weights))
+        target = by_id[choose(rng, weights)]
         found = find_position(obj.size, target, others, rng)
         if found is not None:
             position, yaw = found

@@ -1,0 +1,1 @@
+"""The benchmark environment: suites, episodes, goals, survey, OpenINNav-v0."""

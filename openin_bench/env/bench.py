@@ -1,0 +1,47 @@
+"""``bench env``: env steps per second against bare rendering frames per second, one run.
+
+Both loops drive the same renderer over the same poses, alternating in blocks so machine
+noise hits both alike. The ratio (env / bare) says how much the env adds to rendering.
+"""
+
+from __future__ import annotations
+
+import time
+from ..agents.base import MOVE_FORWARD, TURN_LEFT
+from .nav_env import OpenINNavEnv
+from .suite import load_suite
+
+BLOCK = 20
+
+
+def bench_env(suite: str, width: int, height: int, steps: int) -> dict:
+    config = load_suite(suite)
+    camera = config.camera.model_copy(update={"width": width, "height": height})
+    env = OpenINNavEnv(config.model_copy(update={"camera": camera, "max_steps_per_goal": 10**6}))
+    episode = next(iter(env.episodes.values()))
+    env.reset(seed=0, options={"episode": episode})
+    renderer = env.w.renderer
+    for _ in range(5):  # warm up (shader compile happens on the first frame)
+        env.step(TURN_LEFT)
+    env_time = bare_time = 0.0
+    done = 0
+    action = 0
+    while done < steps:
+        poses = []
+        t0 = time.perf_counter()
+        for _ in range(BLOCK):
+            action = MOVE_FORWARD if action == TURN_LEFT else TURN_LEFT
+            env.step(action)
+            poses.append(env.pose)
+        t1 = time.perf_counter()
+        for pose in poses:
+            renderer.render(pose)
+        t2 = time.perf_counter()
+        env_time += t1 - t0
+        bare_time += t2 - t1
+        done += BLOCK
+    env.close()
+    return {"suite": suite, "resolution": f"{width}x{height}", "steps": done,
+            "env_steps_per_s": done / env_time, "render_fps": done / bare_time,
+            "ratio": (done / env_time) / (done / bare_time)}
+

@@ -1,0 +1,88 @@
+"""The harness's bookkeeping of the goal in progress: region, geodesic field, facts so far."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..nav.navgrid import NavGrid
+from ..types import Goal, GoalRecord, Pose2D, Rect, SmallObject, Vec2
+
+MIN_SEEN_PIXELS = 20  # a target counts as seen once this many of its pixels were in view
+
+
+def footprint(obj: SmallObject) -> Rect:
+    """The square around an object's bounding circle."""
+    x, y, _ = obj.position
+    r = obj.radius
+    return (x - r, y - r, x + r, y + r)
+
+
+@dataclass
+class GoalState:
+    spec: Goal
+    grid: NavGrid
+    region: np.ndarray  # the goal region (DESIGN.md section 4)
+    field: np.ndarray  # geodesic metres to the region
+    distractor_region: np.ndarray  # the same around same-category non-targets
+    start: Pose2D
+    shortest_length: float
+    steps: int = 0
+    path_length: float = 0.0
+    collisions: int = 0
+    seen: bool = False
+    trajectory: list[Vec2] = field(default_factory=list)
+
+    def _cell(self, pose: Pose2D) -> tuple[int, int]:
+        return self.grid.world_to_cell(pose.x, pose.y)
+
+    def inside(self, pose: Pose2D) -> bool:
+        iy, ix = self._cell(pose)
+        h, w = self.region.shape
+        return 0 <= iy < h and 0 <= ix < w and bool(self.region[iy, ix])
+
+    def distance(self, pose: Pose2D) -> float:
+        return self.grid.geodesic_distance(pose.x, pose.y, self.field)
+
+    def observe(self, frame) -> None:
+        """Note whether a target is in view (for the never-seen failure cause)."""
+        if self.seen:
+            return
+        indices = [i for i, sid in enumerate(frame.ids) if sid in self.spec.target_ids]
+        if indices:
+            counts = np.bincount(frame.instance.ravel() + 1, minlength=len(frame.ids) + 1)
+            self.seen = bool(counts[np.array(indices) + 1].max() >= MIN_SEEN_PIXELS)
+
+    def finish(self, pose: Pose2D, stop_called: bool) -> GoalRecord:
+        success = stop_called and self.inside(pose)
+        if success:
+            failure = None
+        elif stop_called:
+            iy, ix = self._cell(pose)
+            near_distractor = bool(self.distractor_region[iy, ix]) if self.grid.is_navigable(pose.x, pose.y) else False
+            failure = "wrong_instance" if near_distractor else "stopped_elsewhere"
+        else:
+            failure = "out_of_steps" if self.seen else "never_seen"
+        return GoalRecord(index=self.spec.index, kind=self.spec.kind, modality=self.spec.modality,
+                          success=success, stop_called=stop_called, steps=self.steps,
+                          path_length=round(self.path_length, 4), shortest_length=round(self.shortest_length, 4),
+                          failure=failure, start=self.start, end=pose, trajectory=tuple(self.trajectory))
+
+
+def start_goal(spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, pose: Pose2D,
+               success_distance: float) -> GoalState:
+    """Regions and the geodesic field of a goal that starts at ``pose``."""
+    targets = [o for o in objects if o.id in spec.target_ids]
+    categories = {o.category for o in targets}
+    distractors = [o for o in objects if o.category in categories and o.id not in spec.target_ids]
+    region = grid.goal_region([footprint(o) for o in targets], success_distance)
+    field_ = grid.distance_field(region)
+    shortest = grid.geodesic_distance(pose.x, pose.y, field_)
+    if not math.isfinite(shortest):
+        raise RuntimeError(f"goal {spec.index} ({spec.instruction!r}) is unreachable from the start pose")
+    return GoalState(spec=spec, grid=grid, region=region, field=field_,
+                     distractor_region=grid.goal_region([footprint(o) for o in distractors], success_distance)
+                     if distractors else np.zeros_like(region),
+                     start=pose, shortest_length=shortest, trajectory=[(round(pose.x, 3), round(pose.y, 3))])

@@ -1,0 +1,203 @@
+"""``OpenINNav-v0``: long-sequence instance navigation among relocated everyday objects.
+
+One episode holds 4-5 goals. ``stop`` ends the current goal (success only inside its goal
+region, DESIGN.md section 4); ``max_steps_per_goal`` steps also end it (failed); the next goal
+starts where the robot stands; the episode terminates after the last goal. Observations are
+what a robot has (RGB-D, localised pose, instruction, goal image, simulated detections);
+``info`` carries raw facts with the same keys every step; metrics come later from records.
+"""
+
+from __future__ import annotations
+
+import math
+import string
+import zlib
+from dataclasses import replace
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from ..agents.base import ACTIONS, FORWARD_STEP_M, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from ..perception.detector import DetectorNoise, detect
+from ..types import Episode, EpisodeRecord, Frame, Pose2D
+from .episodes import load_episodes, scene_by_id
+from .goal_state import GoalState, start_goal
+from .goal_view import render_goal_image
+from .suite import SuiteConfig, load_suite
+from .world import World, object_facts
+
+MAX_GOALS = 5
+MAX_DETECTIONS = 256
+CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
+INFO_KEYS = ("episode_id", "goal_index", "distance_to_goal", "path_length", "steps", "stop_called",
+             "collided", "goal_ended", "goal_success")
+
+
+class OpenINNavEnv(gym.Env):
+    """The benchmark environment. ``reset(options={"episode": Episode | id})`` picks the episode."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, suite: str | SuiteConfig = "smoke-v0", render_mode: str | None = None):
+        self.suite = load_suite(suite) if isinstance(suite, str) else suite
+        self.camera = self.suite.camera.config()
+        self.noise = replace(DetectorNoise(), **self.suite.detector.params)
+        self.render_mode = render_mode
+        self._episodes: dict[str, Episode] | None = None
+        self._world: World | None = None
+        h, w = self.camera.height, self.camera.width
+        self.action_space = spaces.Discrete(len(ACTIONS))
+        self.observation_space = spaces.Dict({
+            "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
+            "depth": spaces.Box(0.0, self.camera.far, (h, w), np.float32),
+            "pose": spaces.Box(-1e4, 1e4, (3,), np.float32),
+            "instruction": spaces.Text(max_length=256, min_length=0, charset=CHARSET),
+            "goal_image": spaces.Box(0, 255, (h, w, 3), np.uint8),
+            "has_goal_image": spaces.Discrete(2),
+            "goal_index": spaces.Discrete(MAX_GOALS),
+            "detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
+            "detections": spaces.Sequence(spaces.Dict({
+                "caption": spaces.Text(max_length=128, min_length=0, charset=CHARSET),
+                "label": spaces.Text(max_length=64, min_length=0, charset=CHARSET),
+                "confidence": spaces.Box(0.0, 1.0, (), np.float32),
+                "box": spaces.Box(0, max(h, w), (4,), np.int32),
+            })),
+        })
+
+    # ---------------------------------------------------------------- episodes and scenes
+
+    @property
+    def episodes(self) -> dict[str, Episode]:
+        if self._episodes is None:
+            self._episodes = {e.id: e for e in load_episodes(self.suite)}
+        return self._episodes
+
+    def world(self, scene_id: str) -> World:
+        """The current scene's world, rebuilt only when the scene changes."""
+        if self._world is None or self._world.scene.id != scene_id:
+            self._world = None  # release the old SAPIEN scene before building the next
+            self._world = World.build(scene_by_id(scene_id), self.camera)
+        return self._world
+
+    # ---------------------------------------------------------------- gym API
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        episode = (options or {}).get("episode") or next(iter(self.episodes.values()))
+        if isinstance(episode, str):
+            episode = self.episodes[episode]
+        self.episode = episode
+        self.w = self.world(episode.scene_id)
+        self.w.renderer.set_objects(episode.objects)
+        self._facts = object_facts(self.w.scene, episode.objects)
+        noise_seed = int(self.np_random.integers(2**62))
+        self._noise_rng = np.random.default_rng(np.random.SeedSequence([noise_seed, zlib.crc32(episode.id.encode())]))
+        self.pose = episode.start
+        self.records = []
+        self._frame = self.w.renderer.render(self.pose)
+        self._begin_goal(0)
+        return self._observe(), self._info(collided=False, ended=False, success=False)
+
+    def step(self, action):
+        action = int(action)
+        goal = self.goal
+        collided = False
+        if action == MOVE_FORWARD:
+            new, collided = self.w.grid.move(self.pose, FORWARD_STEP_M)
+            goal.path_length += math.hypot(new.x - self.pose.x, new.y - self.pose.y)
+            self.pose = new
+            goal.trajectory.append((round(new.x, 3), round(new.y, 3)))
+        elif action in (TURN_LEFT, TURN_RIGHT):
+            turn = TURN_STEP_RAD if action == TURN_LEFT else -TURN_STEP_RAD
+            self.pose = Pose2D(self.pose.x, self.pose.y, (self.pose.yaw + turn) % (2 * math.pi))
+        goal.steps += 1
+        goal.collisions += collided
+        stop = action == STOP
+        self._frame = self.w.renderer.render(self.pose)
+        ended = stop or goal.steps >= self.suite.max_steps_per_goal
+        info = self._info(collided=collided, ended=ended, success=False, stop=stop)
+        reward = 0.0
+        if ended:
+            record = goal.finish(self.pose, stop)
+            self.records.append(record)
+            info["goal_success"] = record.success
+            reward = float(record.success)
+            if len(self.records) < len(self.episode.goals):
+                self._begin_goal(len(self.records))
+        else:
+            goal.observe(self._frame)
+        terminated = len(self.records) == len(self.episode.goals)
+        return self._observe(), reward, terminated, False, info
+
+    def render(self):
+        return self._frame.rgb if self.render_mode == "rgb_array" else None
+
+    def close(self):
+        self._world = None
+
+    # ---------------------------------------------------------------- harness-side state
+
+    def _begin_goal(self, index: int) -> None:
+        spec = self.episode.goals[index]
+        self.goal: GoalState = start_goal(spec, self.episode.objects, self.w.grid, self.pose,
+                                          self.suite.success_distance)
+        self.goal.observe(self._frame)
+        self._goal_image = (render_goal_image(self.w, self.episode.objects, spec.image_target_id)
+                            if spec.image_target_id else None)
+
+    def _info(self, collided: bool, ended: bool, success: bool, stop: bool = False) -> dict:
+        return {"episode_id": self.episode.id, "goal_index": self.goal.spec.index,
+                "distance_to_goal": self.goal.distance(self.pose), "path_length": self.goal.path_length,
+                "steps": self.goal.steps, "stop_called": stop, "collided": collided, "goal_ended": ended,
+                "goal_success": success}
+
+    def _observe(self) -> dict:
+        frame: Frame = self._frame
+        detections = detect(frame, self._facts.__getitem__, self._noise_rng, self.noise)
+        spec = self.goal.spec
+        blank = np.zeros((self.camera.height, self.camera.width, 3), np.uint8)
+        return {
+            "rgb": frame.rgb,
+            "depth": frame.depth,
+            "pose": np.array([self.pose.x, self.pose.y, self.pose.yaw], np.float32),
+            "instruction": spec.instruction,
+            "goal_image": blank if self._goal_image is None else self._goal_image,
+            "has_goal_image": int(self._goal_image is not None),
+            "goal_index": spec.index,
+            "detection_labels": detections.label_image,
+            "detections": tuple({"caption": d.caption, "label": d.label,
+                                 "confidence": np.float32(d.confidence), "box": np.array(d.box, np.int32)}
+                                for d in detections.items[:MAX_DETECTIONS]),
+        }
+
+    def episode_record(self) -> EpisodeRecord:
+        return EpisodeRecord(episode_id=self.episode.id, scene_id=self.episode.scene_id, goals=tuple(self.records))
+
+    def privileged_view(self) -> "PrivilegedView":
+        return PrivilegedView(self)
+
+
+class PrivilegedView:
+    """Ground truth for privileged reference agents (the oracle): never given to others."""
+
+    def __init__(self, env: OpenINNavEnv):
+        self._env = env
+
+    def pose(self) -> Pose2D:
+        return self._env.pose
+
+    def inside_goal_region(self) -> bool:
+        return self._env.goal.inside(self._env.pose)
+
+    def best_heading(self) -> float:
+        """The 30 deg heading whose forward step lowers the geodesic distance most."""
+        env = self._env
+        pose, grid, goal = env.pose, env.w.grid, env.goal
+        best = (goal.distance(pose), math.inf, pose.yaw)
+        for k in range(12):
+            yaw = k * TURN_STEP_RAD
+            new, _ = grid.move(Pose2D(pose.x, pose.y, yaw), FORWARD_STEP_M)
+            turn = abs((yaw - pose.yaw + math.pi) % (2 * math.pi) - math.pi)
+            best = min(best, (goal.distance(new), turn, yaw))
+        return best[2]

@@ -1,0 +1,131 @@
+"""The survey: a pre-collected RGB-D tour of a scene before relocation (the paper's offline data).
+
+At the navigable cell nearest each room's centre (and each door) the robot turns 360 deg in
+30 deg steps; every frame keeps its pose, RGB, depth and simulated detections. The floor plan
+(room names and rectangles, no objects) comes with it: the paper's prior-based room partition.
+Cached on disk per (scene, camera, detector noise) under ``$OPENIN_CACHE`` (default
+``~/.cache/openin-bench``), so a worker collects each scene's survey once.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..codec import decode, encode
+from ..perception.detector import Detection, DetectorNoise, Detections, detect
+from ..scenes.io import scene_to_json
+from ..types import CameraConfig, Pose2D, Rect
+from .world import World, object_facts
+
+TURNS = 12
+SURVEY_FORMAT = 1
+
+
+@dataclass(frozen=True, eq=False)
+class SurveyFrame:
+    pose: Pose2D
+    rgb: np.ndarray
+    depth: np.ndarray
+    detections: Detections
+
+
+@dataclass(frozen=True)
+class FloorPlanRoom:
+    name: str
+    type: str
+    bounds: Rect
+
+
+@dataclass(frozen=True, eq=False)
+class Survey:
+    scene_id: str
+    camera: CameraConfig
+    frames: tuple[SurveyFrame, ...]
+    floor_plan: tuple[FloorPlanRoom, ...]
+
+
+def survey_poses(world: World) -> list[Pose2D]:
+    """Viewpoints: the reachable cell nearest each room centre and each door, 12 headings each."""
+    grid, scene = world.grid, world.scene
+    main = grid.largest_component()
+    iy, ix = np.nonzero(main)
+    xs, ys = (ix + 0.5) * grid.resolution, (iy + 0.5) * grid.resolution
+    spots = [r.center for r in scene.rooms] + [d.center for d in scene.doors]
+    poses = []
+    for sx, sy in spots:
+        k = int(np.argmin(np.hypot(xs - sx, ys - sy)))
+        poses += [Pose2D(round(float(xs[k]), 3), round(float(ys[k]), 3), round(t * 2 * math.pi / TURNS, 6))
+                  for t in range(TURNS)]
+    return poses
+
+
+def collect_survey(world: World, noise: DetectorNoise, seed: int = 0) -> Survey:
+    """Render the tour with the scene's own (pre-relocation) object placement."""
+    scene = world.scene
+    world.renderer.set_objects(scene.objects)
+    facts = object_facts(scene, scene.objects)
+    rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5EED]))
+    frames = []
+    for pose in survey_poses(world):
+        frame = world.renderer.render(pose)
+        frames.append(SurveyFrame(pose, frame.rgb.copy(), frame.depth.copy(), detect(frame, facts.__getitem__, rng, noise)))
+    plan = tuple(FloorPlanRoom(r.name, r.type, r.bounds) for r in scene.rooms)
+    return Survey(scene.id, world.renderer.camera, tuple(frames), plan)
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("OPENIN_CACHE", Path.home() / ".cache" / "openin-bench"))
+
+
+def survey_key(world: World, noise: DetectorNoise) -> str:
+    blob = json.dumps([SURVEY_FORMAT, scene_to_json(world.scene), encode(world.renderer.camera), encode(noise)])
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def save_survey(survey: Survey, path: Path) -> None:
+    meta = {"scene_id": survey.scene_id, "camera": encode(survey.camera),
+            "poses": [encode(f.pose) for f in survey.frames],
+            "detections": [[encode(d) for d in f.detections.items] for f in survey.frames],
+            "floor_plan": [encode(r) for r in survey.floor_plan]}
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.npz")
+    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)),
+                        rgb=np.stack([f.rgb for f in survey.frames]),
+                        depth=np.stack([f.depth for f in survey.frames]),
+                        labels=np.stack([f.detections.label_image for f in survey.frames]))
+    os.replace(tmp, path)
+
+
+def load_survey(path: Path) -> Survey:
+    with np.load(path) as data:
+        meta = json.loads(str(data["meta"]))
+        rgb, depth, labels = data["rgb"], data["depth"], data["labels"]
+    frames = tuple(
+        SurveyFrame(decode(Pose2D, p), rgb[i], depth[i],
+                    Detections(labels[i], tuple(decode(Detection, d) for d in dets)))
+        for i, (p, dets) in enumerate(zip(meta["poses"], meta["detections"])))
+    plan = tuple(decode(FloorPlanRoom, r) for r in meta["floor_plan"])
+    return Survey(meta["scene_id"], decode(CameraConfig, meta["camera"]), frames, plan)
+
+
+def survey_for(env) -> Survey:
+    """The survey of the env's current scene: from the disk cache, or collected and cached.
+
+    Collecting moves the renderer's objects back to the survey placement; the env's episode
+    placement is restored afterwards.
+    """
+    world = env.w
+    path = cache_dir() / "survey" / f"{world.scene.id}-{survey_key(world, env.noise)}.npz"
+    if path.exists():
+        return load_survey(path)
+    survey = collect_survey(world, env.noise)
+    world.renderer.set_objects(env.episode.objects)
+    save_survey(survey, path)
+    return survey

@@ -1,0 +1,10 @@
+# Small enough for CI: 2 scenes, 2 sequences each, 3 goals, 160x120.
+name: smoke-v0
+version: 0
+seed: 7
+scenes:
+  - {scene: scene_1, sequences: 2}
+  - {scene: scene_2, sequences: 2}
+goals_per_sequence: [3, 3]
+camera: {width: 160, height: 120}
+max_steps_per_goal: 500

@@ -1,0 +1,5 @@
+"""The renderer: the only package that imports sapien."""
+
+from .renderer import SceneRenderer, build
+
+__all__ = ["SceneRenderer", "build"]

@@ -167,7 +167,7 @@ class OpenINNavEnv(gym.Env):
             "goal_index": spec.index,
             "detection_labels": detections.label_image,
             "detections": tuple({"caption": d.caption, "label": d.label,
-                                 "confidence": np.float32(d.confidence), "box": np.array(d.box, np.int32)}
+                                 "confidence": np.array(d.confidence, np.float32), "box": np.array(d.box, np.int32)}
                                 for d in detections.items[:MAX_DETECTIONS]),
         }
 

@@ -1,0 +1,141 @@
+"""OpenINNav-v0 on the smoke suite: gym API, determinism, scoring, privacy, survey."""
+
+from __future__ import annotations
+
+import re
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import openin_bench  # noqa: F401  (registers OpenINNav-v0)
+from openin_bench.agents.base import MOVE_FORWARD, STOP, TURN_LEFT
+from openin_bench.agents.reference import OracleAgent, RandomAgent
+from openin_bench.env.goal_state import footprint
+from openin_bench.env.rollout import make_env, run_episode
+from openin_bench.env.survey import load_survey, survey_for
+from openin_bench.metrics import mean_spl, success_rate
+from openin_bench.types import Pose2D
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env("smoke-v0")
+    yield e
+    e.close()
+
+
+def test_registered_and_check_env_passes():
+    env = gym.make("OpenINNav-v0", suite="smoke-v0")
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_same_seed_same_observations(env):
+    episode = env.episodes["scene_1/00"]
+    runs = []
+    for _ in range(2):
+        obs, _ = env.reset(seed=3, options={"episode": episode})
+        trace = [obs]
+        for action in (MOVE_FORWARD, TURN_LEFT, MOVE_FORWARD):
+            trace.append(env.step(action)[0])
+        runs.append(trace)
+    for a, b in zip(*runs):
+        assert np.array_equal(a["rgb"], b["rgb"]) and np.array_equal(a["depth"], b["depth"])
+        assert np.array_equal(a["detection_labels"], b["detection_labels"])
+        assert detection_key(a) == detection_key(b)
+    obs_other, _ = env.reset(seed=4, options={"episode": episode})
+    assert detection_key(obs_other) != detection_key(runs[0][0])  # another seed, another noise draw
+
+
+def detection_key(obs) -> list:
+    return [(d["caption"], d["label"], float(d["confidence"]), tuple(d["box"])) for d in obs["detections"]]
+
+
+def test_oracle_scores_sr_1_and_spl_098_on_smoke(env):
+    records = [run_episode(env, OracleAgent(), ep, seed=0) for ep in env.episodes.values()]
+    assert success_rate(records) == 1.0
+    assert mean_spl(records) >= 0.98
+
+
+def test_random_agent_is_near_zero(env):
+    records = [run_episode(env, RandomAgent(stop_prob=0.05), ep, seed=1) for ep in list(env.episodes.values())[:2]]
+    assert success_rate(records) <= 0.34
+
+
+def test_stopping_next_to_a_distractor_fails_as_wrong_instance(env):
+    for episode in env.episodes.values():
+        env.reset(seed=0, options={"episode": episode})
+        goal = env.goal
+        spot = np.argwhere(goal.distractor_region & ~goal.region)
+        if len(spot):
+            break
+    else:
+        pytest.fail("no smoke goal has a same-category distractor")
+    iy, ix = spot[len(spot) // 2]
+    x, y = env.w.grid.cell_to_world(int(iy), int(ix))
+    env.pose = Pose2D(x, y, 0.0)  # the agent walked up to the distractor
+    _, reward, _, _, info = env.step(STOP)
+    assert info["goal_ended"] and not info["goal_success"] and reward == 0.0
+    assert env.records[-1].failure == "wrong_instance"
+
+
+def test_no_agent_visible_field_carries_a_ground_truth_id(env):
+    episode = env.episodes["scene_2/00"]
+    obs, info = env.reset(seed=0, options={"episode": episode})
+    ids = {o.id for o in episode.objects} | {f.id for f in env.w.scene.furniture}
+    id_like = re.compile(r"\b[of]\d+\b")
+    for _ in range(6):
+        assert set(obs) == set(env.observation_space.spaces)
+        texts = [obs["instruction"]] + [d["caption"] for d in obs["detections"]] + [d["label"] for d in obs["detections"]]
+        assert not any(id_like.search(t) for t in texts)
+        assert not any(t in ids for t in texts)
+        assert all(set(d) == {"caption", "label", "confidence", "box"} for d in obs["detections"])
+        # the label image indexes this frame's list, not scene ids
+        assert obs["detection_labels"].max() < max(1, len(obs["detections"]))
+        obs = env.step(TURN_LEFT)[0]
+    assert set(info) == {"episode_id", "goal_index", "distance_to_goal", "path_length", "steps", "stop_called",
+                         "collided", "goal_ended", "goal_success"}
+
+
+def test_info_keys_are_the_same_every_step(env):
+    _, info = env.reset(seed=0, options={"episode": env.episodes["scene_1/01"]})
+    keys = set(info)
+    for action in (MOVE_FORWARD, MOVE_FORWARD, TURN_LEFT, STOP):
+        _, _, _, _, info = env.step(action)
+        assert set(info) == keys
+
+
+def test_image_goal_shows_the_target(env):
+    for episode in env.episodes.values():
+        goal = next((g for g in episode.goals if g.image_target_id), None)
+        if goal is not None:
+            break
+    else:
+        pytest.fail("smoke has no image goal")
+    obs, _ = env.reset(seed=0, options={"episode": episode})
+    for _ in range(goal.index):  # advance to that goal by stopping
+        obs = env.step(STOP)[0]
+    assert obs["has_goal_image"] == 1 and obs["goal_image"].std() > 5
+    target = next(o for o in episode.objects if o.id == goal.image_target_id)
+    assert env.w.grid.goal_region([footprint(target)], 1.0).any()
+
+
+def test_survey_visits_every_room_and_is_cached(env, tmp_path, monkeypatch):
+    monkeypatch.setenv("OPENIN_CACHE", str(tmp_path))
+    env.reset(seed=0, options={"episode": env.episodes["scene_1/00"]})
+    survey = survey_for(env)
+    rooms = {env.w.scene.room_at(f.pose.x, f.pose.y).id for f in survey.frames}
+    assert rooms == {r.id for r in env.w.scene.rooms}
+    assert len(survey.frames) % 12 == 0 and survey.frames[0].rgb.std() > 5
+    assert sum(len(f.detections.items) for f in survey.frames) > len(survey.frames)
+    (cached,) = list((tmp_path / "survey").glob("*.npz"))
+    again = load_survey(cached)
+    assert len(again.frames) == len(survey.frames)
+    assert np.array_equal(again.frames[5].rgb, survey.frames[5].rgb)
+    assert again.frames[5].detections.items == survey.frames[5].detections.items
+    assert again.floor_plan == survey.floor_plan
+    mtime = cached.stat().st_mtime_ns
+    survey_for(env)
+    assert cached.stat().st_mtime_ns == mtime  # second request loads, does not re-collect

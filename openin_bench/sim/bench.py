@@ -3,13 +3,17 @@
 Both loops drive the same SAPIEN scene and camera through the same poses and read the same
 pictures; the bare loop skips everything the harness adds (pose conversion, depth and
 instance decoding, the Frame). They alternate in short blocks (ABBA order) so a noisy machine
-slows both alike. The ratio sim/bare says how much of a frame is harness overhead.
+slows both alike, and each loop's frame time is the median over its blocks, so a burst of
+load elsewhere does not decide the result. The ratio sim/bare says how much of a frame is
+harness overhead.
 """
 
 from __future__ import annotations
 
 import math
 import time
+
+import numpy as np
 
 from ..types import CameraConfig, Pose2D, Scene
 from .renderer import PICTURES, SceneRenderer, sapien_pose
@@ -31,7 +35,7 @@ def bench_poses(scene: Scene, n: int) -> list[Pose2D]:
 
 def bench_render(scene: Scene, camera: CameraConfig = CameraConfig(), n_frames: int = 200,
                  warmup: int = 10) -> dict:
-    """Frames per second of ``SceneRenderer.render`` and of the bare loop, and their ratio."""
+    """Frames per second of ``SceneRenderer.render`` and of the bare loop (median block), and their ratio."""
     renderer = SceneRenderer(scene, camera)
     poses = bench_poses(scene, n_frames)
     sapien_poses = [sapien_pose((p.x, p.y, camera.mount_height), p.yaw) for p in poses]
@@ -50,15 +54,15 @@ def bench_render(scene: Scene, camera: CameraConfig = CameraConfig(), n_frames: 
     for i in range(warmup):
         sim(i % n_frames)
         bare(i % n_frames)
-    elapsed = {sim: 0.0, bare: 0.0}
+    per_frame: dict = {sim: [], bare: []}
     for block, start in enumerate(range(0, n_frames, BLOCK)):
-        order = (sim, bare) if block % 4 in (0, 3) else (bare, sim)
-        for loop in order:
+        frames = range(start, min(start + BLOCK, n_frames))
+        for loop in (sim, bare) if block % 4 in (0, 3) else (bare, sim):
             t0 = time.perf_counter()
-            for i in range(start, min(start + BLOCK, n_frames)):
+            for i in frames:
                 loop(i)
-            elapsed[loop] += time.perf_counter() - t0
-    fps_sim, fps_bare = n_frames / elapsed[sim], n_frames / elapsed[bare]
+            per_frame[loop].append((time.perf_counter() - t0) / len(frames))
+    fps_sim, fps_bare = 1 / float(np.median(per_frame[sim])), 1 / float(np.median(per_frame[bare]))
     return {"width": camera.width, "height": camera.height, "frames": n_frames,
             "fps_sim": fps_sim, "fps_bare": fps_bare, "ratio": fps_sim / fps_bare,
             "ms_sim": 1000 / fps_sim, "ms_bare": 1000 / fps_bare}

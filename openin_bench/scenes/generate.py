@@ -63,6 +63,8 @@ def generate_from_seed(params: GeneratorParams, seed: int, scene_id: str = "home
 def _try_home(params: GeneratorParams, rng: np.random.Generator, scene_id: str, seed: int) -> Scene | None:
     extent = (round(float(rng.uniform(*params.extent_x)), 2), round(float(rng.uniform(*params.extent_y)), 2))
     rects, splits = _split_rooms(extent, params, rng)
+    if len(rects) < params.rooms[0]:
+        return None
     rooms = _name_rooms(rects, rng)
     doors = _place_doors(rooms, params, rng)
     walls = _build_walls(extent, splits, doors, params.wall_thickness)

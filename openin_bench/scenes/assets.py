@@ -245,9 +245,9 @@ def support_surface(mesh: str, size: Vec3, yaw: float, center: Vec2) -> Surface 
 
 # ---------------------------------------------------------------- small objects
 # Each builder draws its category in nominal units with realistic proportions; the result is
-# then fitted to the object's size. "body" parts take the object's colour, the rest fixed ones.
+# then fitted to the object's size.
 
-BODY = "body"
+BODY, ACCENT = "body", "accent"  # roles: the object colour, a detail colour contrasting with it
 _DARK = (0.03, 0.03, 0.035, 1.0)
 _SCREEN = (0.02, 0.03, 0.06, 1.0)
 _PAPER = (0.90, 0.88, 0.78, 1.0)
@@ -303,7 +303,7 @@ def _cup() -> list[Piece]:
 def _mug() -> list[Piece]:
     handle = trimesh.creation.torus(0.24, 0.06, major_sections=16, minor_sections=8)
     handle.apply_transform(trimesh.transformations.translation_matrix((0.5, 0, 0.5)) @ _ABOUT_X)
-    return [_revolved([(0, 0), (0.5, 0), (0.5, 1), (0.45, 1), (0.45, 0.07), (0, 0.07)], BODY), (handle, "accent")]
+    return [_revolved([(0, 0), (0.5, 0), (0.5, 1), (0.45, 1), (0.45, 0.07), (0, 0.07)], BODY), (handle, ACCENT)]
 
 
 def _bowl() -> list[Piece]:
@@ -340,7 +340,7 @@ def _clock() -> list[Piece]:
 
 
 def _remote() -> list[Piece]:
-    buttons = [_box((x - 0.035, y - 0.04, 0.1), (x + 0.035, y + 0.04, 0.13), "accent")
+    buttons = [_box((x - 0.035, y - 0.04, 0.1), (x + 0.035, y + 0.04, 0.13), ACCENT)
                for x in (-0.25, -0.1, 0.05, 0.2) for y in (-0.07, 0.07)]
     return [_box((-0.5, -0.14, 0), (0.5, 0.14, 0.1), BODY), _box((0.33, -0.05, 0.1), (0.42, 0.05, 0.13), _POWER)] + buttons
 
@@ -382,7 +382,7 @@ _OBJECT_BUILDERS = {"cup": _cup, "mug": _mug, "bowl": _bowl, "bottle": _bottle, 
 
 
 @lru_cache(maxsize=1024)
-def _object_geometry(mesh: str, size: Vec3) -> tuple[tuple[trimesh.Trimesh, "str | RGBA"], ...]:
+def _object_geometry(mesh: str, size: Vec3) -> tuple[Piece, ...]:
     """A category's pieces fitted to ``size``: bounding box [-l/2, l/2] x [-w/2, w/2] x [0, h]."""
     if mesh not in _OBJECT_BUILDERS:
         raise ValueError(f"no small-object mesh {mesh!r}; known: {', '.join(_OBJECT_BUILDERS)}")
@@ -398,7 +398,7 @@ def _object_geometry(mesh: str, size: Vec3) -> tuple[tuple[trimesh.Trimesh, "str
 @lru_cache(maxsize=4096)
 def _object_parts(mesh: str, size: Vec3, color: str) -> tuple[MeshPart, ...]:
     body = OBJECT_COLORS[color]
-    roles = {BODY: body, "accent": _accent(body)}
+    roles = {BODY: body, ACCENT: _accent(body)}
     return _group([(m, roles.get(role, role)) for m, role in _object_geometry(mesh, size)])
 
 

@@ -47,6 +47,8 @@ class OpenINNavEnv(gym.Env):
         self._episodes: dict[str, Episode] | None = None
         self._world: World | None = None
         h, w = self.camera.height, self.camera.width
+        self._no_goal_image = np.zeros((h, w, 3), np.uint8)
+        self._no_goal_image.flags.writeable = False
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.observation_space = spaces.Dict({
             "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
@@ -156,13 +158,12 @@ class OpenINNavEnv(gym.Env):
         frame: Frame = self._frame
         detections = detect(frame, self._facts.__getitem__, self._noise_rng, self.noise)
         spec = self.goal.spec
-        blank = np.zeros((self.camera.height, self.camera.width, 3), np.uint8)
         return {
             "rgb": frame.rgb,
             "depth": frame.depth,
             "pose": np.array([self.pose.x, self.pose.y, self.pose.yaw], np.float32),
             "instruction": spec.instruction,
-            "goal_image": blank if self._goal_image is None else self._goal_image,
+            "goal_image": self._no_goal_image if self._goal_image is None else self._goal_image,
             "has_goal_image": int(self._goal_image is not None),
             "goal_index": spec.index,
             "detection_labels": detections.label_image,

@@ -47,8 +47,6 @@ class OpenINNavEnv(gym.Env):
         self._episodes: dict[str, Episode] | None = None
         self._world: World | None = None
         h, w = self.camera.height, self.camera.width
-        self._no_goal_image = np.zeros((h, w, 3), np.uint8)
-        self._no_goal_image.flags.writeable = False
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.observation_space = spaces.Dict({
             "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
@@ -163,7 +161,8 @@ class OpenINNavEnv(gym.Env):
             "depth": frame.depth,
             "pose": np.array([self.pose.x, self.pose.y, self.pose.yaw], np.float32),
             "instruction": spec.instruction,
-            "goal_image": self._no_goal_image if self._goal_image is None else self._goal_image,
+            # fresh arrays every step: gymnasium forbids observations that share data
+            "goal_image": np.zeros_like(frame.rgb) if self._goal_image is None else self._goal_image.copy(),
             "has_goal_image": int(self._goal_image is not None),
             "goal_index": spec.index,
             "detection_labels": detections.label_image,

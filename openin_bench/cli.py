@@ -176,6 +176,11 @@ def bench_env_cmd(suite: str = "smoke-v0", width: int = 320, height: int = 240, 
     typer.echo(" ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in result.items()))
 
 
+from .runner.commands import register as _register_runner  # noqa: E402
+
+_register_runner(app, run_app, user_errors)
+
+
 def main() -> None:  # pragma: no cover - console entry
     app()
 

@@ -1,0 +1,150 @@
+"""Typer commands of the runner: ``run suite``, ``leaderboard``, ``compare``, ``plot``, ``report``, ``agents``."""
+
+from __future__ import annotations
+
+import functools
+import math
+from pathlib import Path
+
+import typer
+
+RESULTS = Path("results")
+
+
+def _cli_errors(user_errors):
+    """``user_errors`` plus this package's ``ResultsError``: one line on stderr, exit 2."""
+
+    def decorate(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            from .store import ResultsError
+
+            try:
+                return fn(*args, **kwargs)
+            except ResultsError as e:
+                typer.echo(f"error: {e}", err=True)
+                raise typer.Exit(2) from None
+
+        return user_errors(wrapper)
+
+    return decorate
+
+
+def _ci(row: dict, metric: str) -> str:
+    value, lo, hi = row[metric], row[f"{metric}_lo"], row[f"{metric}_hi"]
+    if math.isnan(value):
+        return "-"
+    return f"{value:.3f}" if math.isnan(lo) else f"{value:.3f} [{lo:.2f}, {hi:.2f}]"
+
+
+def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
+    errors = _cli_errors(user_errors)
+
+    @run_app.command("suite")
+    @errors
+    def run_suite_cmd(suite: str = typer.Argument(..., help="suite name (smoke-v0, paper-v0) or YAML path"),
+                      agents: str = typer.Option("all", help="comma list of baselines / agent names, or all"),
+                      workers: int = typer.Option(None, min=1, help="parallel workers (local: 1; ray: cluster CPUs)"),
+                      executor: str = typer.Option("local", help="local | ray"),
+                      address: str = typer.Option(None, help="Ray cluster address (auto: join a running one)"),
+                      out: Path = typer.Option(None, help="run directory (default results/runs/<suite>)"),
+                      seed: int = typer.Option(0, min=0, help="run seed (episode seeds derive from it)")):
+        """Run every agent on every episode of a suite; a rerun into the same --out resumes."""
+        from ..agents.registry import resolve_agents
+        from ..env.suite import load_suite
+        from .run import run_suite
+
+        configs = resolve_agents(agents)
+        out = out or RESULTS / "runs" / load_suite(suite).name
+        s = run_suite(suite, configs, out, seed=seed, workers=workers, executor=executor, address=address)
+        typer.echo(f"{out}: {s.total} jobs, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
+        if s.failed:
+            raise typer.Exit(1)
+
+    @app.command("leaderboard")
+    @errors
+    def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+                        out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
+                        by: str = typer.Option(None, help="scene: one row per agent and scene")):
+        """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals)."""
+        from rich.console import Console
+        from rich.table import Table
+
+        from .leaderboard import leaderboard_rows, write_csv
+        from .results import load_run
+        from .store import ResultsError
+
+        if by not in (None, "scene"):
+            raise ResultsError(f"--by {by}: only 'scene' is supported")
+        rows = leaderboard_rows(load_run(run_dir), by_scene=by == "scene")
+        write_csv(rows, out)
+        table = Table(*(["scene"] if by else []), "agent", "privileged", "episodes", "SR", "SPL", "Tasks_SR(4)",
+                      "errors")
+        for r in rows:
+            table.add_row(*([r["scene"]] if by else []), r["agent"], "yes" if r["privileged"] else "",
+                          str(r["episodes"]), _ci(r, "SR"), _ci(r, "SPL"), _ci(r, "Tasks_SR(4)"), str(r["errors"]))
+        Console().print(table)
+        typer.echo(str(out))
+
+    @app.command("compare")
+    @errors
+    def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
+                    against: Path = typer.Option(..., help="old run directory or leaderboard CSV"),
+                    tol: float = typer.Option(0.0, min=0.0, help="allowed drop of a rate before it counts"),
+                    metrics: str = typer.Option(None, help="comma list of rates to check (default: all)")):
+        """Per agent and metric: old, new, delta, separated intervals; exit 1 on a regression."""
+        from rich.console import Console
+        from rich.table import Table
+
+        from .compare import compare, load_rows
+        from .leaderboard import RATES
+
+        chosen = tuple(m.strip() for m in metrics.split(",")) if metrics else RATES
+        result = compare(load_rows(new), load_rows(against), tol, chosen)
+        table = Table("agent", "metric", "old", "new", "delta", "intervals separate", "")
+        for d in result.deltas:
+            table.add_row(d.agent, d.metric, f"{d.old:.3f}", f"{d.new:.3f}", f"{d.delta:+.3f}",
+                          "yes" if d.separated else "", "[red]REGRESSED[/red]" if d.regressed else "")
+        console = Console()
+        console.print(table)
+        for note in result.notes:
+            console.print(f"note: {note}")
+        if result.only_old:
+            console.print(f"only in old: {', '.join(result.only_old)}")
+        if result.only_new:
+            console.print(f"only in new: {', '.join(result.only_new)}")
+        if result.regressed_agents:
+            console.print(f"regressed beyond tol {tol}: {', '.join(result.regressed_agents)}")
+            raise typer.Exit(1)
+        console.print(f"no regression beyond tol {tol}")
+
+    @app.command("plot")
+    @errors
+    def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+                 out: Path = typer.Option(RESULTS, help="directory for the PNGs")):
+        """SR and SPL per goal index (ranges over scenes) and Tasks_SR bars."""
+        from ..viz.plots import save_plots
+        from .results import load_run
+
+        for path in save_plots(load_run(run_dir), out).values():
+            typer.echo(str(path))
+
+    @app.command("report")
+    @errors
+    def report_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+                   out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
+                   max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)")):
+        """One static HTML page: leaderboard, plots, per-episode maps with trajectories."""
+        from ..viz.report import write_report
+
+        typer.echo(str(write_report(run_dir, out, max_episodes)))
+
+    @app.command("agents")
+    @errors
+    def agents_cmd():
+        """Registered agents, one line each, and the baseline configs that `--agents all` runs."""
+        from ..agents.registry import baseline_configs, registered
+
+        for name, summary in registered().items():
+            typer.echo(f"{name:<24} {summary}")
+        typer.echo(f"baselines (--agents all): {', '.join(baseline_configs())}")

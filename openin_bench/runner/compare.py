@@ -1,0 +1,77 @@
+"""``compare``: a new run against an old run or leaderboard CSV, per agent and metric.
+
+An agent regresses when a rate drops by more than ``tol`` or it has more failed jobs than before.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+from .leaderboard import ALL_SCENES, DECIMALS, RATES, leaderboard_rows, read_csv
+from .results import load_run
+from .store import ResultsError
+
+
+@dataclass(frozen=True)
+class Delta:
+    agent: str
+    metric: str
+    old: float
+    new: float
+    separated: bool  # the two 95 % intervals do not overlap
+    regressed: bool
+
+    @property
+    def delta(self) -> float:
+        return self.new - self.old
+
+
+@dataclass(frozen=True)
+class Comparison:
+    deltas: tuple[Delta, ...]
+    only_old: tuple[str, ...]
+    only_new: tuple[str, ...]
+    notes: tuple[str, ...]
+
+    @property
+    def regressed_agents(self) -> tuple[str, ...]:
+        return tuple(sorted({d.agent for d in self.deltas if d.regressed}))
+
+
+def load_rows(path: Path) -> list[dict]:
+    """Pooled leaderboard rows of a run directory or a leaderboard CSV."""
+    path = Path(path)
+    if path.is_dir():
+        return leaderboard_rows(load_run(path))
+    if not path.is_file():
+        raise ResultsError(f"{path}: neither a run directory nor a leaderboard CSV")
+    rows = [r for r in read_csv(path) if r["scene"] == ALL_SCENES]
+    if not rows:
+        raise ResultsError(f"{path}: per-scene rows only; compare against a leaderboard written without --by scene")
+    return rows
+
+
+def compare(new_rows: list[dict], old_rows: list[dict], tol: float, metrics: tuple[str, ...] = RATES) -> Comparison:
+    unknown = [m for m in metrics if m not in RATES]
+    if unknown:
+        raise ResultsError(f"unknown metric {unknown[0]!r} (choose from {', '.join(RATES)})")
+    old = {(r["suite"], r["agent"]): r for r in old_rows}
+    new = {(r["suite"], r["agent"]): r for r in new_rows}
+    deltas, notes = [], []
+    for key in sorted(set(old) & set(new)):
+        o, n = old[key], new[key]
+        agent = key[1]
+        if (o["suite_version"], o["agent_hash"]) != (n["suite_version"], n["agent_hash"]):
+            notes.append(f"{agent}: suite version {o['suite_version']} -> {n['suite_version']}, "
+                         f"config {o['agent_hash']} -> {n['agent_hash']}")
+        for m in metrics:
+            if math.isnan(o[m]) or math.isnan(n[m]):
+                continue
+            old_m, new_m = round(o[m], DECIMALS), round(n[m], DECIMALS)  # a CSV holds DECIMALS places
+            separated = n[f"{m}_hi"] < o[f"{m}_lo"] or n[f"{m}_lo"] > o[f"{m}_hi"]
+            deltas.append(Delta(agent, m, old_m, new_m, separated, new_m < old_m - tol))
+        deltas.append(Delta(agent, "errors", o["errors"], n["errors"], False, n["errors"] > o["errors"]))
+    return Comparison(tuple(deltas), tuple(sorted(k[1] for k in set(old) - set(new))),
+                      tuple(sorted(k[1] for k in set(new) - set(old))), tuple(notes))

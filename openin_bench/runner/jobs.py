@@ -1,0 +1,48 @@
+"""Jobs: one (agent config, episode, run seed) each, with a stable id and its own derived seed."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..agents.registry import AgentConfig
+from ..types import Episode
+
+
+@dataclass(frozen=True)
+class Job:
+    """What a worker needs to run one agent on one episode."""
+
+    id: str
+    suite: str
+    suite_version: int
+    agent: AgentConfig
+    episode: Episode
+    run_seed: int
+
+    @property
+    def seed(self) -> int:
+        """The episode seed: a function of (run seed, job id) only, so no worker count or order moves it."""
+        return episode_seed(self.run_seed, self.id)
+
+
+def job_id(suite: str, suite_version: int, agent_hash: str, episode_id: str, run_seed: int) -> str:
+    blob = json.dumps([suite, suite_version, agent_hash, episode_id, run_seed])
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def episode_seed(run_seed: int, jid: str) -> int:
+    state = np.random.SeedSequence([run_seed, int(jid, 16)]).generate_state(2, np.uint32)
+    return int(state[0]) << 32 | int(state[1])
+
+
+def make_jobs(suite: str, suite_version: int, episodes: Sequence[Episode], agents: Sequence[AgentConfig],
+              run_seed: int) -> list[Job]:
+    """Every (agent, episode) pair, ordered by scene so neighbours share a built scene."""
+    ordered = sorted(episodes, key=lambda e: (e.scene_id, e.id))
+    return [Job(job_id(suite, suite_version, a.hash, e.id, run_seed), suite, suite_version, a, e, run_seed)
+            for e in ordered for a in agents]

@@ -1,0 +1,81 @@
+"""Local executor: ``size`` worker processes (spawn), each with one ``Worker`` and one job at a time.
+
+A worker whose process dies (a crash in native code) has its job recorded as an error and is
+replaced. Workers exit on their own when the parent disappears (e.g. SIGKILL).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import queue
+
+from .jobs import Job
+from .worker import error_result
+
+POLL_S = 1.0
+_ctx = mp.get_context("spawn")
+
+
+def _worker_main(suite_ref: str, inbox, outbox) -> None:
+    from .worker import Worker, limit_threads
+
+    limit_threads()
+    worker = Worker(suite_ref)
+    parent = mp.parent_process()
+    try:
+        while parent is None or parent.is_alive():
+            try:
+                job = inbox.get(timeout=POLL_S)
+            except queue.Empty:
+                continue
+            if job is None:
+                return
+            outbox.put(worker.run(job))
+        outbox.cancel_join_thread()
+    finally:
+        worker.close()
+
+
+class LocalPool:
+    def __init__(self, size: int, suite_ref: str):
+        self.size = size
+        self.suite_ref = suite_ref
+        self.results = _ctx.Queue()
+        self.procs = [self._start() for _ in range(size)]
+        self.running: dict[int, Job] = {}
+
+    def _start(self):
+        inbox = _ctx.Queue()
+        proc = _ctx.Process(target=_worker_main, args=(self.suite_ref, inbox, self.results), daemon=True)
+        proc.start()
+        return proc, inbox
+
+    def submit(self, slot: int, job: Job) -> None:
+        self.running[slot] = job
+        self.procs[slot][1].put(job)
+
+    def wait(self) -> tuple[int, dict]:
+        while True:
+            try:
+                result = self.results.get(timeout=POLL_S)
+            except queue.Empty:
+                dead = next((s for s in self.running if not self.procs[s][0].is_alive()), None)
+                if dead is None:
+                    continue
+                code = self.procs[dead][0].exitcode
+                self.procs[dead] = self._start()
+                return dead, error_result(self.running.pop(dead), f"worker process died (exit code {code})")
+            slot = next((s for s, j in self.running.items() if j.id == result["job_id"]), None)
+            if slot is not None:
+                del self.running[slot]
+                return slot, result
+
+    def close(self) -> None:
+        for proc, inbox in self.procs:
+            if proc.is_alive():
+                inbox.put(None)
+        for proc, _ in self.procs:
+            proc.join(timeout=30)
+            if proc.is_alive():
+                proc.terminate()
+                proc.join()

@@ -1,0 +1,104 @@
+"""``run suite``: resolve jobs, skip the finished ones, execute the rest, append each result."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from rich.console import Console
+
+from ..agents.registry import AgentConfig
+from .jobs import Job, make_jobs
+from .progress import RunProgress
+from .provenance import provenance
+from .schedule import execute
+from .store import ResultsError, ResultStore
+
+EXECUTORS = ("local", "ray")
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    total: int
+    skipped: int
+    ran: int
+    failed: int
+
+
+def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: int = 0, workers: int | None = None,
+              executor: str = "local", address: str | None = None, console: Console | None = None) -> RunSummary:
+    """Run every (agent, episode) job of a suite not already finished in ``out``."""
+    from ..env.episodes import load_episodes
+    from ..env.suite import load_suite
+
+    if executor not in EXECUTORS:
+        raise ResultsError(f"unknown executor {executor!r} (choose from {', '.join(EXECUTORS)})")
+    suite = load_suite(suite_ref)
+    agents = list({a.hash: a for a in agents}.values())
+    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed)
+    store = ResultStore(out)
+    console = console or Console(stderr=True)
+    with store.writer() as writer:
+        config = _config(store, suite, agents, seed, executor, workers, address)
+        store.write_config(config)
+        finished = store.finished()
+        todo = [j for j in jobs if j.id not in finished]
+        failed = 0
+        if todo:
+            pool = _pool(executor, workers, suite_ref, address, len(todo))
+            meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
+            try:
+                with RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar:
+                    for job, result in execute(todo, pool):
+                        writer.append(_line(job, result, meta))
+                        bad = result["status"] != "ok"
+                        failed += bad
+                        bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
+            finally:
+                pool.close()
+    return RunSummary(len(jobs), len(jobs) - len(todo), len(todo), failed)
+
+
+def _last_line(text: str) -> str:
+    lines = text.strip().splitlines()
+    return lines[-1] if lines else ""
+
+
+def _pool(executor: str, workers: int | None, suite_ref: str, address: str | None, n_jobs: int):
+    if executor == "ray":
+        from .ray_pool import RayPool
+
+        return RayPool(workers, suite_ref, address)
+    from .local import LocalPool
+
+    return LocalPool(max(1, min(workers or 1, n_jobs)), suite_ref)
+
+
+def _line(job: Job, result: dict, meta: dict) -> dict:
+    return {"job_id": job.id, "status": result["status"], "episode_id": job.episode.id,
+            "scene_id": job.episode.scene_id, "agent_label": job.agent.label, "agent_name": job.agent.agent,
+            "agent_params": job.agent.params, "agent_hash": job.agent.hash, "episode_seed": job.seed,
+            **meta, **{k: v for k, v in result.items() if k != "job_id"}}
+
+
+def _config(store: ResultStore, suite, agents: list[AgentConfig], seed: int, executor: str, workers: int | None,
+            address: str | None) -> dict:
+    """The resolved config; a directory holds one suite version and one seed, agents accumulate."""
+    old = store.read_config()
+    if old is not None:
+        mine = (suite.name, suite.version, seed)
+        theirs = (old["suite"]["name"], old["suite"]["version"], old["seed"])
+        if mine != theirs:
+            raise ResultsError(f"{store.dir}: holds suite {theirs[0]} v{theirs[1]} seed {theirs[2]}, not "
+                               f"{mine[0]} v{mine[1]} seed {mine[2]}; use another --out")
+    known = {a["hash"]: a for a in (old or {}).get("agents", [])}
+    for a in agents:
+        clash = next((k for k in known.values() if k["label"] == a.label and k["hash"] != a.hash), None)
+        if clash:
+            raise ResultsError(f"{store.dir}: agent {a.label} ran here with config {clash['hash']}, now {a.hash}; "
+                               f"use another --out")
+    known.update({a.hash: {**asdict(a), "hash": a.hash} for a in agents})
+    return {"suite": suite.model_dump(mode="json"), "seed": seed, "agents": list(known.values()),
+            "executor": executor, "workers": workers, "address": address, "updated": time.time(), **provenance()}

@@ -1,0 +1,68 @@
+"""One worker: a lazily built env for one suite, reused across jobs; runs a job to a result dict.
+
+The result never raises: an exception becomes ``status: "error"`` with its traceback.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import time
+import traceback
+
+from ..codec import encode
+from .jobs import Job
+
+THREAD_LIMITS = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+                 "OPENBLAS_NUM_THREADS": "1"}
+
+
+def limit_threads() -> None:
+    """One llvmpipe / OpenMP / BLAS thread per worker; call before the env (and torch) is imported."""
+    os.environ.update(THREAD_LIMITS)
+
+
+def error_result(job: Job, message: str) -> dict:
+    return {"job_id": job.id, "status": "error", "error": message, "privileged": None,
+            "timing": {"started": time.time(), "wall_s": 0.0}, "worker": _worker_name()}
+
+
+class Worker:
+    def __init__(self, suite_ref: str):
+        self.suite_ref = suite_ref
+        self._env = None
+
+    @property
+    def env(self):
+        if self._env is None:
+            from ..env.rollout import make_env
+            from ..env.suite import load_suite
+
+            self._env = make_env(load_suite(self.suite_ref))
+        return self._env
+
+    def run(self, job: Job) -> dict:
+        started, t0 = time.time(), time.perf_counter()
+        out: dict = {"job_id": job.id, "privileged": None}
+        try:
+            from ..env.rollout import run_episode
+
+            agent = job.agent.build()
+            out["privileged"] = bool(getattr(agent, "privileged", False))
+            out["record"] = encode(run_episode(self.env, agent, job.episode, job.seed))
+            out["status"] = "ok"
+        except Exception:
+            out["status"] = "error"
+            out["error"] = traceback.format_exc()
+        out["timing"] = {"started": started, "wall_s": round(time.perf_counter() - t0, 4)}
+        out["worker"] = _worker_name()
+        return out
+
+    def close(self) -> None:
+        if self._env is not None:
+            self._env.close()
+            self._env = None
+
+
+def _worker_name() -> str:
+    return f"{socket.gethostname()}:{os.getpid()}"

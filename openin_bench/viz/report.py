@@ -1,0 +1,160 @@
+"""The HTML report of a run: one static page (leaderboard, breakdowns, plots, per-episode maps with
+each goal's trajectory) plus its images in ``<name>_files/`` beside it."""
+
+from __future__ import annotations
+
+import html
+import math
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+from matplotlib.patches import Circle
+
+from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
+from ..runner.results import AgentRun, load_run
+from .plots import save_plots
+from .topdown import draw_path, draw_robot, draw_scene, scene_figure
+
+GOAL_COLORS = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4")
+MAIN = ("SR", "SPL") + tuple(f"Tasks_SR({i})" for i in INDICES) + ("mean_steps",)
+BREAKDOWN = tuple(f"SR[{g}]" for g in GROUPS) + tuple(f"SPL({i})" for i in INDICES)
+CSS = """
+body{font:14px/1.45 system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0 auto;max-width:1280px;
+     padding:24px;color:#1d1d1f;background:#fafafa}
+h1{font-size:24px;margin:0 0 4px} h2{margin-top:36px;border-bottom:2px solid #ddd;padding-bottom:4px}
+.meta{color:#666} table{border-collapse:collapse;background:#fff;box-shadow:0 1px 3px #0001;margin:8px 0}
+th,td{padding:6px 10px;border-bottom:1px solid #eee;text-align:right;white-space:nowrap}
+th{background:#f0f0f3;font-weight:600} td:first-child,th:first-child{text-align:left}
+.ci{display:block;color:#888;font-size:11px} .priv{color:#a05a00;font-size:11px}
+.plots{display:flex;flex-wrap:wrap;gap:12px} .plots img{width:600px;max-width:100%;background:#fff}
+.wide{overflow-x:auto}
+.episode{background:#fff;padding:12px 16px;margin:16px 0;box-shadow:0 1px 3px #0001}
+.maps{display:flex;flex-wrap:wrap;gap:10px} .maps figure{margin:0} .maps img{width:400px;max-width:100%}
+figcaption{font-size:12px;color:#444;text-align:center} .ok{color:#1a7f37} .no{color:#c62828}
+.swatch{display:inline-block;width:12px;height:12px;border-radius:2px;vertical-align:middle;margin-right:4px}
+"""
+CHECK_IMAGES = """window.addEventListener('load',function(){var imgs=[].slice.call(document.images);
+document.body.dataset.images=imgs.length;
+document.body.dataset.brokenImages=imgs.filter(function(i){return !i.complete||i.naturalWidth===0}).length;});"""
+
+
+def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Path:
+    """Write ``out`` (HTML) and its ``<stem>_files/`` images; returns ``out``."""
+    runs = load_run(run_dir)
+    assets = out.parent / f"{out.stem}_files"
+    (assets / "maps").mkdir(parents=True, exist_ok=True)
+    plots = save_plots(runs, assets)
+    rows = leaderboard_rows(runs)
+    suite = f"{runs[0].suite} v{runs[0].suite_version}" if runs else "(empty run)"
+    shas = sorted({s for r in runs for s in r.git_shas})
+    parts = [f"<h1>openin-bench report: {html.escape(suite)}</h1>",
+             f"<p class=meta>{len(runs)} agent configs, {sum(len(r.records) for r in runs)} episodes run; "
+             f"git {html.escape(', '.join(shas))}; run directory {html.escape(str(run_dir))}; "
+             f"generated {time.strftime('%Y-%m-%d %H:%M')}</p>",
+             "<h2>Leaderboard</h2>", _table("leaderboard", rows, MAIN),
+             "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
+             "sequence all succeeded.</p>",
+             "<h2>By instruction type, modality and goal index</h2>", _table("breakdown", rows, BREAKDOWN),
+             "<h2>Plots</h2><div class=plots>",
+             *(f"<img alt='{m}' src='{_rel(p, out)}'>" for m, p in plots.items()), "</div>",
+             _episodes(runs, out, assets / "maps", max_episodes)]
+    page = (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench: {html.escape(suite)}"
+            f"</title><style>{CSS}</style></head><body>{''.join(parts)}<script>{CHECK_IMAGES}</script></body></html>")
+    out.write_text(page)
+    return out
+
+
+def _rel(path: Path, out: Path) -> str:
+    return html.escape(str(path.relative_to(out.parent)))
+
+
+def _cell(row: dict, metric: str) -> str:
+    value, lo, hi = row[metric], row[f"{metric}_lo"], row[f"{metric}_hi"]
+    if math.isnan(value):
+        return "<td>–</td>"
+    digits = 1 if metric == "mean_steps" else 3
+    ci = "" if math.isnan(lo) else f"<span class=ci>{lo:.{digits}f} – {hi:.{digits}f}</span>"
+    return f"<td>{value:.{digits}f}{ci}</td>"
+
+
+def _table(table_id: str, rows: list[dict], metrics: tuple[str, ...]) -> str:
+    head = "".join(f"<th>{html.escape(m)}</th>" for m in ("agent", "episodes", "goals", *metrics, "errors"))
+    body = []
+    for row in rows:
+        priv = " <span class=priv>privileged</span>" if row["privileged"] else ""
+        cells = "".join(_cell(row, m) for m in metrics)
+        body.append(f"<tr><td>{html.escape(row['agent'])}{priv}</td><td>{row['episodes']}</td><td>{row['goals']}</td>"
+                    f"{cells}<td>{row['errors']}</td></tr>")
+    return (f"<div class=wide><table id={table_id}><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody>"
+            f"</table></div>")
+
+
+def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int | None) -> str:
+    from ..env.episodes import load_episodes, scene_by_id
+    from ..env.suite import load_suite
+
+    if not runs:
+        return ""
+    episodes = {e.id: e for e in load_episodes(load_suite(runs[0].suite))}
+    by_episode: dict[str, dict[str, object]] = {}
+    for run in runs:
+        for record in run.records:
+            by_episode.setdefault(record.episode_id, {})[run.label] = record
+    ids = sorted(i for i in by_episode if i in episodes)
+    shown = ids if max_episodes is None else ids[:max_episodes]
+    parts = [f"<h2>Episodes</h2><p class=meta>Maps for {len(shown)} of {len(ids)} episodes. Each goal's trajectory "
+             f"in its colour (circle: start, cross: stop); ringed objects are that goal's targets.</p>"]
+    for eid in shown:
+        episode, records = episodes[eid], by_episode[eid]
+        scene = scene_by_id(episode.scene_id)
+        figures = []
+        for label, record in records.items():
+            path = maps_dir / f"{eid.replace('/', '_')}__{label}.png"
+            _save_map(scene, episode, record, path)
+            ok = sum(g.success for g in record.goals)
+            figures.append(f"<figure><img alt='{html.escape(label)}' src='{_rel(path, out)}'><figcaption>"
+                           f"{html.escape(label)}: {ok}/{len(record.goals)} goals</figcaption></figure>")
+        parts.append(f"<div class=episode id='{html.escape(eid)}'><h3>{html.escape(eid)}</h3>"
+                     f"{_goal_table(episode, records)}<div class=maps>{''.join(figures)}</div></div>")
+    return "".join(parts)
+
+
+def _goal_table(episode, records: dict) -> str:
+    head = "".join(f"<th>{html.escape(label)}</th>" for label in records)
+    rows = []
+    for goal in episode.goals:
+        color = GOAL_COLORS[goal.index % len(GOAL_COLORS)]
+        cells = []
+        for record in records.values():
+            g = next((g for g in record.goals if g.index == goal.index), None)
+            if g is None:
+                cells.append("<td>–</td>")
+            elif g.success:
+                cells.append(f"<td class=ok>✓ {g.steps} steps</td>")
+            else:
+                cells.append(f"<td class=no>✗ {html.escape(g.failure or '')}</td>")
+        text = goal.instruction or "(image only)"
+        rows.append(f"<tr><td><span class=swatch style='background:{color}'></span>{goal.index + 1}</td>"
+                    f"<td>{goal.kind}</td><td>{goal.modality}</td><td style='text-align:left'>{html.escape(text)}</td>"
+                    f"{''.join(cells)}</tr>")
+    return (f"<table><thead><tr><th>goal</th><th>type</th><th>modality</th><th>instruction</th>{head}</tr></thead>"
+            f"<tbody>{''.join(rows)}</tbody></table>")
+
+
+def _save_map(scene, episode, record, path: Path) -> None:
+    fig, ax = scene_figure(scene, width_in=4.5)
+    draw_scene(ax, scene, objects=episode.objects, labels=False)
+    where = {o.id: o.position for o in episode.objects}
+    for goal in episode.goals:
+        color = GOAL_COLORS[goal.index % len(GOAL_COLORS)]
+        for target in goal.target_ids:
+            if target in where:
+                x, y, _ = where[target]
+                ax.add_patch(Circle((x, y), 0.22, fill=False, edgecolor=color, lw=2, zorder=6))
+    for g in record.goals:
+        points = list(g.trajectory) or [(g.start.x, g.start.y), (g.end.x, g.end.y)]
+        draw_path(ax, points, color=GOAL_COLORS[g.index % len(GOAL_COLORS)])
+    draw_robot(ax, episode.start.x, episode.start.y, episode.start.yaw)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

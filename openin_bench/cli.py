@@ -181,6 +181,30 @@ from .runner.commands import register as _register_runner  # noqa: E402
 _register_runner(app, run_app, user_errors)
 
 
+@app.command("main")
+@user_errors
+def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
+             results: Path = typer.Option(Path("results"), help="where the leaderboard, plots and report go")):
+    """The main job: a suite with every baseline, then leaderboard, plots and report."""
+    from .agents.registry import resolve_agents
+    from .runner.leaderboard import leaderboard_rows, write_csv
+    from .runner.results import load_run
+    from .runner.run import run_suite
+    from .viz.plots import save_plots
+    from .viz.report import write_report
+
+    run_dir = results / "runs" / suite
+    summary = run_suite(suite, resolve_agents("all"), run_dir, workers=workers)
+    runs = load_run(run_dir)
+    write_csv(leaderboard_rows(runs), results / "leaderboard.csv")
+    save_plots(runs, results)
+    report = write_report(run_dir, results / "report.html")
+    typer.echo(f"{run_dir}: {summary.total} jobs ({summary.failed} failed); "
+               f"{results / 'leaderboard.csv'}, plots, {report}")
+    if summary.failed:
+        raise typer.Exit(1)
+
+
 def main() -> None:  # pragma: no cover - console entry
     app()
 

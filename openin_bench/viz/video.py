@@ -50,10 +50,13 @@ class EpisodeVideo:
 
 
 def _side_by_side(observation: dict, map_rgb: np.ndarray) -> np.ndarray:
-    """Robot view (goal image below it when there is one) left, map right, padded to 16 px."""
+    """Robot view above the goal image (black when none) left, map right, padded to 16 px.
+
+    The layout is the same every frame: a movie's frames must all have one size.
+    """
     h = map_rgb.shape[0]
-    panels = [observation["rgb"]] + ([observation["goal_image"]] if observation["has_goal_image"] else [])
-    scale = max(1, (h // len(panels)) // observation["rgb"].shape[0])
+    panels = [observation["rgb"], observation["goal_image"]]
+    scale = max(1, (h // 2) // observation["rgb"].shape[0])
     left = np.concatenate([np.kron(p, np.ones((scale, scale, 1), np.uint8)) for p in panels], axis=0)
     left = np.pad(left, ((0, max(0, h - left.shape[0])), (0, 0), (0, 0)))[:h]
     frame = np.concatenate([left, map_rgb], axis=1)

@@ -23,7 +23,7 @@ def _worker_main(suite_ref: str, inbox, outbox) -> None:
     worker = Worker(suite_ref)
     parent = mp.parent_process()
     try:
-        while parent is None or parent.is_alive():
+        while parent.is_alive():
             try:
                 job = inbox.get(timeout=POLL_S)
             except queue.Empty:

@@ -1,8 +1,8 @@
 """Ray executor: long-lived actors, each holding a ``Worker`` (env and model caches) for the run.
 
 Ray is an optional extra (``pip install openin-bench[ray]``), imported only here. A lost actor
-has its job recorded as an error and is replaced; results are keyed by job id upstream, so a
-task Ray retried cannot be counted twice.
+has its job recorded as an error and is replaced (no silent re-execution); each job is one task
+and the store keeps one final line per job id, so nothing is counted twice.
 """
 
 from __future__ import annotations

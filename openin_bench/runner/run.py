@@ -35,6 +35,8 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
 
     if executor not in EXECUTORS:
         raise ResultsError(f"unknown executor {executor!r} (choose from {', '.join(EXECUTORS)})")
+    if address and executor != "ray":
+        raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
     agents = list({a.hash: a for a in agents}.values())
     jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed)
@@ -77,6 +79,10 @@ def _pool(executor: str, workers: int | None, suite_ref: str, address: str | Non
 
 
 def _line(job: Job, result: dict, meta: dict) -> dict:
+    """One ``episodes.jsonl`` line: job_id, status ("ok" | "error"), episode_id, scene_id, agent_label,
+    agent_name, agent_params, agent_hash, episode_seed, suite, suite_version, seed (the run's),
+    package_version, git_sha, privileged, timing {started (unix s), wall_s}, worker (host:pid), and
+    record (``encode(EpisodeRecord)``) when ok or error (the traceback) when not."""
     return {"job_id": job.id, "status": result["status"], "episode_id": job.episode.id,
             "scene_id": job.episode.scene_id, "agent_label": job.agent.label, "agent_name": job.agent.agent,
             "agent_params": job.agent.params, "agent_hash": job.agent.hash, "episode_seed": job.seed,

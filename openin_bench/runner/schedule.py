@@ -1,8 +1,9 @@
 """Which job goes to which worker, and the loop that keeps every worker busy.
 
 A worker keeps to one scene while it has jobs (its env has that scene built); an idle worker
-moves to the scene with the most jobs left per worker already on it. Results come back keyed
-by job id and each id is yielded once, whatever an executor retried.
+moves to the scene with the most jobs left per worker already on it. Each job is submitted
+once and answered once per slot (a retry inside Ray is still one answer), and the store keeps
+one final line per job id, so nothing is counted twice.
 """
 
 from __future__ import annotations
@@ -51,10 +52,9 @@ class SceneScheduler:
 
 
 def execute(jobs: Sequence[Job], pool: Pool) -> Iterator[tuple[Job, dict]]:
-    """Run every job on ``pool``; yield (job, result) once per job id as results arrive."""
+    """Run every job on ``pool``; yield (job, result) as results arrive."""
     scheduler = SceneScheduler(jobs)
     running: dict[int, Job] = {}
-    seen: set[str] = set()
 
     def feed(slot: int) -> None:
         job = scheduler.next_for(slot)
@@ -68,6 +68,4 @@ def execute(jobs: Sequence[Job], pool: Pool) -> Iterator[tuple[Job, dict]]:
         slot, result = pool.wait()
         job = running.pop(slot)
         feed(slot)
-        if job.id not in seen:
-            seen.add(job.id)
-            yield job, result
+        yield job, result

@@ -4,18 +4,15 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
-
 from .base import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD, EpisodeStart
-
-HEADINGS = 12  # multiples of the 30 deg turn
 
 
 class OracleAgent:
-    """Privileged: descends the ground-truth geodesic field of the current goal, then stops.
+    """Privileged: follows the fewest-move path of the robot's own action lattice, then stops.
 
-    Each step it picks, among the 12 reachable headings, the one whose 0.25 m move lowers the
-    distance field most, turns toward it (turns cost steps, not path length) and moves.
+    At each goal it plans on the ground-truth grid (``nav.lattice``: 0.25 m moves along 12
+    headings, path-length optimal since turns add no length), turns to each move's heading
+    and moves; it stops once inside the goal region.
     """
 
     name = "oracle"
@@ -26,14 +23,22 @@ class OracleAgent:
         if start.privileged is None:
             raise ValueError("the oracle agent needs the env's privileged view")
         self.view = start.privileged
+        self.goal_index = -1
+        self.plan: list[int] = []
 
     def act(self, observation: dict) -> int:
-        pose = self.view.pose()
         if self.view.inside_goal_region():
             return STOP
-        best = self.view.best_heading()
-        diff = _wrap(best - pose.yaw)
+        if observation["goal_index"] != self.goal_index or not self.plan:
+            # a new goal, or the plan ran out a hair outside the region (float rounding at a
+            # cell edge): plan again from where the robot stands
+            self.goal_index = int(observation["goal_index"])
+            self.plan = self.view.plan_moves() or []
+            if not self.plan:
+                return STOP
+        diff = _wrap(self.plan[0] * TURN_STEP_RAD - self.view.pose().yaw)
         if abs(diff) < TURN_STEP_RAD / 2:
+            self.plan.pop(0)
             return MOVE_FORWARD
         return TURN_LEFT if diff > 0 else TURN_RIGHT
 
@@ -60,6 +65,3 @@ class RandomAgent:
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
 
-
-def heading_angles() -> np.ndarray:
-    return np.arange(HEADINGS) * TURN_STEP_RAD

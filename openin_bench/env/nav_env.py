@@ -19,6 +19,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ..agents.base import ACTIONS, FORWARD_STEP_M, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from ..nav.lattice import plan_moves
 from ..perception.detector import DetectorNoise, detect
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
 from .episodes import load_episodes, scene_by_id
@@ -190,38 +191,9 @@ class PrivilegedView:
     def inside_goal_region(self) -> bool:
         return self._env.goal.inside(self._env.pose)
 
-    def best_heading(self, lookahead_m: float = 3.0) -> float:
-        """The 30 deg heading to move along next.
-
-        A step that lands inside the goal region wins (smallest turn first); otherwise aim at
-        the farthest shortest-path point in straight view, which keeps the travelled path near
-        the true shortest one past the grid path's 8-connected corners; if that step would
-        not lower the geodesic distance, take the heading that lowers it most.
-        """
+    def plan_moves(self) -> list[int] | None:
+        """Fewest 0.25 m moves (heading indices, k * 30 deg) from here into the goal region."""
         env = self._env
-        pose, grid, goal = env.pose, env.w.grid, env.goal
-        steps = {}
-        for k in range(12):
-            yaw = k * TURN_STEP_RAD
-            new, collided = grid.move(Pose2D(pose.x, pose.y, yaw), FORWARD_STEP_M)
-            steps[yaw] = (new, collided)
-
-        def turn(yaw: float, towards: float) -> float:
-            return abs((yaw - towards + math.pi) % (2 * math.pi) - math.pi)
-
-        landing = [yaw for yaw, (new, _) in steps.items() if goal.inside(new)]
-        if landing:
-            return min(landing, key=lambda yaw: turn(yaw, pose.yaw))
-        path = grid.shortest_path(pose.x, pose.y, goal.field)
-        here = (pose.x, pose.y)
-        ahead = [p for p in path if math.hypot(p[0] - here[0], p[1] - here[1]) <= lookahead_m]
-        aim = next((p for p in reversed(ahead) if grid.segment_navigable(here, p)), path[min(1, len(path) - 1)])
-        direction = math.atan2(aim[1] - pose.y, aim[0] - pose.x)
-        now = goal.distance(pose)
-        for yaw in sorted(steps, key=lambda yaw: turn(yaw, direction)):
-            new, collided = steps[yaw]
-            if not collided:
-                if goal.distance(new) < now:
-                    return yaw
-                break
-        return min(steps, key=lambda yaw: (goal.distance(steps[yaw][0]), turn(yaw, pose.yaw)))
+        grid = env.w.grid
+        return plan_moves(grid.navigable, grid.resolution, (env.pose.x, env.pose.y), env.goal.region,
+                          FORWARD_STEP_M, env.suite.max_steps_per_goal)

@@ -235,16 +235,6 @@ class NavGrid:
         within = self.largest_component() if within is None else within
         return [i for i, fp in enumerate(footprints) if not (self.goal_region([fp], success_distance) & within).any()]
 
-    def segment_navigable(self, a: tuple[float, float], b: tuple[float, float]) -> bool:
-        """True if every sample (each half cell) of the straight segment a -> b is navigable."""
-        n = max(2, int(math.ceil(2 * math.hypot(b[0] - a[0], b[1] - a[1]) / self.resolution)) + 1)
-        t = np.linspace(0.0, 1.0, n)
-        ix = np.floor((a[0] + (b[0] - a[0]) * t) / self.resolution).astype(int)
-        iy = np.floor((a[1] + (b[1] - a[1]) * t) / self.resolution).astype(int)
-        h, w = self.shape
-        inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
-        return bool(inside.all() and self.navigable[iy, ix].all())
-
     # ---- motion ------------------------------------------------------------------------------
 
     def move(self, pose: Pose2D, distance: float) -> tuple[Pose2D, bool]:

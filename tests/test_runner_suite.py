@@ -2,6 +2,7 @@
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -11,6 +12,8 @@ from pathlib import Path
 
 from test_runner_fixtures import BROKEN, finished_records, reference_run
 
+from openin_bench.agents.registry import resolve_agents
+from openin_bench.runner.run import run_suite
 from openin_bench.runner.store import ResultStore
 
 CLI = str(Path(sys.executable).with_name("openin-bench"))
@@ -32,6 +35,16 @@ def test_a_job_that_raises_is_recorded_and_the_others_go_on():
     config = json.loads((out / "config.json").read_text())
     assert config["suite"]["name"] == "smoke-v0" and {a["label"] for a in config["agents"]} == {
         "oracle", "random", "broken"}
+
+
+def test_a_rerun_retries_failed_jobs_only(tmp_path):
+    out = tmp_path / "run"
+    shutil.copytree(reference_run()[0], out)
+    summary = run_suite("smoke-v0", resolve_agents("oracle,random") + [BROKEN], out, workers=1)
+    assert (summary.total, summary.skipped, summary.ran, summary.failed) == (12, 8, 4, 4)
+    lines = ResultStore(out).lines()
+    assert Counter(x["status"] for x in lines) == {"ok": SMOKE_JOBS, "error": 8}
+    assert len(ResultStore(out).view()) == 12
 
 
 def _complete_lines(path: Path) -> int:

@@ -70,7 +70,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
         from rich.console import Console
         from rich.table import Table
 
-        from .leaderboard import leaderboard_rows, write_csv
+        from .leaderboard import INDICES, leaderboard_rows, write_csv
         from .results import load_run
         from .store import ResultsError
 
@@ -78,11 +78,12 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
             raise ResultsError(f"--by {by}: only 'scene' is supported")
         rows = leaderboard_rows(load_run(run_dir), by_scene=by == "scene")
         write_csv(rows, out)
-        table = Table(*(["scene"] if by else []), "agent", "privileged", "episodes", "SR", "SPL", "Tasks_SR(4)",
-                      "errors")
+        last = max((i for i in INDICES if any(not math.isnan(r[f"Tasks_SR({i})"]) for r in rows)), default=1)
+        tasks = f"Tasks_SR({last})"
+        table = Table(*(["scene"] if by else []), "agent", "privileged", "episodes", "SR", "SPL", tasks, "errors")
         for r in rows:
             table.add_row(*([r["scene"]] if by else []), r["agent"], "yes" if r["privileged"] else "",
-                          str(r["episodes"]), _ci(r, "SR"), _ci(r, "SPL"), _ci(r, "Tasks_SR(4)"), str(r["errors"]))
+                          str(r["episodes"]), _ci(r, "SR"), _ci(r, "SPL"), _ci(r, tasks), str(r["errors"]))
         Console().print(table)
         typer.echo(str(out))
 

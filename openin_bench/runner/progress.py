@@ -1,4 +1,5 @@
-"""Live progress of a run (rich): jobs done / total, episodes per minute, ETA, failures."""
+"""Live progress of a run (rich): jobs done / total, episodes per minute, ETA, failures; one line per
+job where the output is not a terminal."""
 
 from __future__ import annotations
 
@@ -29,8 +30,10 @@ class RunProgress:
     def advance(self, label: str, failed: bool, note: str = "") -> None:
         self.done, self.new, self.failed = self.done + 1, self.new + 1, self.failed + failed
         per_min = self.new / max(time.perf_counter() - self.t0, 1e-9) * 60
-        eta = (self.total - self.done) / per_min * 60 if per_min > 0 else 0.0
-        self.progress.update(self.task, completed=self.done, rate=f"{per_min:.1f}", failed=self.failed,
-                             eta=time.strftime("%H:%M:%S", time.gmtime(eta)))
+        eta = time.strftime("%H:%M:%S", time.gmtime((self.total - self.done) / per_min * 60 if per_min > 0 else 0))
+        self.progress.update(self.task, completed=self.done, rate=f"{per_min:.1f}", failed=self.failed, eta=eta)
         if failed:
-            self.progress.console.print(f"[red]failed[/red] {label}: {note}")
+            self.console.print(f"[red]failed[/red] {label}: {note}")
+        elif not self.console.is_terminal:  # a log (CI): the bar only renders at the end there
+            self.console.print(f"{self.done}/{self.total} {label} ({per_min:.1f} ep/min, ETA {eta}, "
+                               f"{self.failed} failed)")

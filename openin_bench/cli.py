@@ -27,11 +27,12 @@ def user_errors(fn):
     def wrapper(*args, **kwargs):
         from .agents.registry import AgentError
         from .env.suite import SuiteError
+        from .runner.store import ResultsError
         from .scenes.io import SceneFileError
 
         try:
             return fn(*args, **kwargs)
-        except (SceneFileError, SuiteError, AgentError) as e:
+        except (SceneFileError, SuiteError, AgentError, ResultsError) as e:
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(2) from None
 

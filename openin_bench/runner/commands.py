@@ -2,32 +2,12 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from pathlib import Path
 
 import typer
 
 RESULTS = Path("results")
-
-
-def _cli_errors(user_errors):
-    """``user_errors`` plus this package's ``ResultsError``: one line on stderr, exit 2."""
-
-    def decorate(fn):
-        @functools.wraps(fn)
-        def wrapper(*args, **kwargs):
-            from .store import ResultsError
-
-            try:
-                return fn(*args, **kwargs)
-            except ResultsError as e:
-                typer.echo(f"error: {e}", err=True)
-                raise typer.Exit(2) from None
-
-        return user_errors(wrapper)
-
-    return decorate
 
 
 def _ci(row: dict, metric: str) -> str:
@@ -38,10 +18,8 @@ def _ci(row: dict, metric: str) -> str:
 
 
 def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
-    errors = _cli_errors(user_errors)
-
     @run_app.command("suite")
-    @errors
+    @user_errors
     def run_suite_cmd(suite: str = typer.Argument(..., help="suite name (smoke-v0, paper-v0) or YAML path"),
                       agents: str = typer.Option("all", help="comma list of baselines / agent names, or all"),
                       workers: int = typer.Option(None, min=1, help="parallel workers (local: 1; ray: cluster CPUs)"),
@@ -62,7 +40,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
             raise typer.Exit(1)
 
     @app.command("leaderboard")
-    @errors
+    @user_errors
     def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                         out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
                         by: str = typer.Option(None, help="scene: one row per agent and scene")):
@@ -88,7 +66,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
         typer.echo(str(out))
 
     @app.command("compare")
-    @errors
+    @user_errors
     def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
                     against: Path = typer.Option(..., help="old run directory or leaderboard CSV"),
                     tol: float = typer.Option(0.0, min=0.0, help="allowed drop of a rate before it counts"),
@@ -120,7 +98,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
         console.print(f"no regression beyond tol {tol}")
 
     @app.command("plot")
-    @errors
+    @user_errors
     def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                  out: Path = typer.Option(RESULTS, help="directory for the PNGs")):
         """SR and SPL per goal index (ranges over scenes) and Tasks_SR bars."""
@@ -131,7 +109,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
             typer.echo(str(path))
 
     @app.command("report")
-    @errors
+    @user_errors
     def report_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                    out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
                    max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)")):
@@ -141,7 +119,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
         typer.echo(str(write_report(run_dir, out, max_episodes)))
 
     @app.command("agents")
-    @errors
+    @user_errors
     def agents_cmd():
         """Registered agents, one line each, and the baseline configs that `--agents all` runs."""
         from ..agents.registry import baseline_configs, registered

@@ -43,9 +43,13 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
     store = ResultStore(out)
     console = console or Console(stderr=True)
     with store.writer() as writer:
+        previous = store.read_config()
         config = _config(store, suite, agents, seed, executor, workers, address)
         store.write_config(config)
         finished = store.finished()
+        if finished and previous and previous.get("git_sha") != config["git_sha"]:
+            console.print(f"warning: {out} holds results of git {str(previous.get('git_sha'))[:12]}, this is "
+                          f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)")
         todo = [j for j in jobs if j.id not in finished]
         failed = 0
         if todo:

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import html
 import math
-import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -50,8 +49,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
     shas = sorted({s for r in runs for s in r.git_shas})
     parts = [f"<h1>openin-bench report: {html.escape(suite)}</h1>",
              f"<p class=meta>{len(runs)} agent configs, {sum(len(r.records) for r in runs)} episodes run; "
-             f"git {html.escape(', '.join(shas))}; run directory {html.escape(str(run_dir))}; "
-             f"generated {time.strftime('%Y-%m-%d %H:%M')}</p>",
+             f"git {html.escape(', '.join(shas))}; run directory {html.escape(str(run_dir))}</p>",
              "<h2>Leaderboard</h2>", _table("leaderboard", rows, MAIN),
              "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
              "sequence all succeeded.</p>",

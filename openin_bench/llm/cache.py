@@ -1,0 +1,57 @@
+"""SQLite store of language-model replies, keyed by sha256 of (model, messages, params).
+
+One table; WAL journal and a busy timeout so several worker processes can read and write
+the same file. Only the reply text is stored next to the key (plus model and method for
+inspection): no request headers, so no API key, ever reaches the file.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sqlite3
+import time
+from contextlib import closing
+from pathlib import Path
+
+BUSY_TIMEOUT_S = 30.0
+
+
+def cache_key(model: str, messages: list[dict], params: dict) -> str:
+    """Hex sha256 of the canonical JSON of the request's content."""
+    blob = json.dumps({"model": model, "messages": messages, "params": params},
+                      sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
+class ReplyCache:
+    """Replies by key in one SQLite file; ``create=False`` refuses a missing file (replay)."""
+
+    def __init__(self, path: str | Path, create: bool = True) -> None:
+        self.path = Path(path).expanduser()
+        if not create:
+            if not self.path.is_file():
+                raise FileNotFoundError(f"LLM reply cache not found: {self.path}")
+            return
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        with self._connect() as con:
+            con.execute("PRAGMA journal_mode=WAL")
+            con.execute("CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
+                        "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)")
+
+    def _connect(self):
+        return closing(sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None))
+
+    def get(self, key: str) -> str | None:
+        with self._connect() as con:
+            row = con.execute("SELECT reply FROM replies WHERE key = ?", (key,)).fetchone()
+        return None if row is None else row[0]
+
+    def put(self, key: str, model: str, method: str, reply: str) -> None:
+        with self._connect() as con:
+            con.execute("INSERT OR REPLACE INTO replies VALUES (?, ?, ?, ?, ?)",
+                        (key, model, method, reply, time.time()))
+
+    def __len__(self) -> int:
+        with self._connect() as con:
+            return con.execute("SELECT COUNT(*) FROM replies").fetchone()[0]

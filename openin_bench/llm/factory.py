@@ -1,0 +1,97 @@
+"""``make_language_model(config)``: a validated backend config (offline, openai, replay) -> a model.
+
+Unknown keys and bad values are rejected with one line naming the field. The cache file
+defaults to $XDG_CACHE_HOME/openin-bench/llm-replies.sqlite (~/.cache when unset).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Annotated, Literal, Union
+
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
+
+from openin_bench.llm.cache import ReplyCache
+from openin_bench.llm.protocol import LanguageModel
+
+
+def default_cache_path() -> str:
+    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
+    return str(Path(base) / "openin-bench" / "llm-replies.sqlite")
+
+
+class _Config(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class OfflineConfig(_Config):
+    backend: Literal["offline"] = "offline"
+
+
+class _ChatConfig(_Config):
+    """What goes into a cache key besides the messages: replay must match the recording here."""
+
+    model: str = Field(min_length=1)
+    cache: str = Field(default_factory=default_cache_path)
+    json_mode: bool = True
+    max_tokens: int | None = Field(default=512, gt=0)
+
+
+class OpenAIConfig(_ChatConfig):
+    backend: Literal["openai"]
+    base_url: str = "https://api.openai.com/v1"
+    api_key_env: str = "OPENAI_API_KEY"  # the variable's name; the key itself never enters a config
+    timeout_s: float = Field(default=60.0, gt=0)
+    max_attempts: int = Field(default=5, ge=1)
+    backoff_s: float = Field(default=1.0, ge=0)
+    max_backoff_s: float = Field(default=30.0, ge=0)
+
+
+class ReplayConfig(_ChatConfig):
+    backend: Literal["replay"]
+
+
+LLMConfig = Annotated[Union[OfflineConfig, OpenAIConfig, ReplayConfig], Field(discriminator="backend")]
+_ADAPTER = TypeAdapter(LLMConfig)
+
+
+class LLMConfigError(ValueError):
+    """An invalid language-model config; the message is one line."""
+
+
+def parse_config(config: dict | None) -> OfflineConfig | OpenAIConfig | ReplayConfig:
+    """The validated config; ``None`` or no ``backend`` means offline."""
+    if config is not None and not isinstance(config, Mapping):
+        raise LLMConfigError(f"llm config: expected a mapping, got {type(config).__name__}")
+    data = {"backend": "offline", **(config or {})}
+    try:
+        return _ADAPTER.validate_python(data)
+    except ValidationError as error:
+        first = error.errors()[0]
+        field = ".".join(str(p) for p in first["loc"][1:]) or "backend"
+        raise LLMConfigError(f"llm config: {field}: {first['msg']} (backend {data['backend']!r})") from None
+
+
+def make_language_model(config: dict | None = None) -> LanguageModel:
+    """The language model a config describes (default: the offline Housekeep + SBERT model)."""
+    cfg = parse_config(config)
+    if isinstance(cfg, OfflineConfig):
+        from openin_bench.llm.offline import OfflineModel  # loads SBERT: only when asked for
+
+        return OfflineModel()
+    chat = dict(model=cfg.model, json_mode=cfg.json_mode, max_tokens=cfg.max_tokens)
+    if isinstance(cfg, ReplayConfig):
+        from openin_bench.llm.replay import ReplayModel
+
+        try:
+            cache = ReplyCache(cfg.cache, create=False)
+        except FileNotFoundError as error:
+            raise LLMConfigError(f"llm config: cache: {error}") from None
+        return ReplayModel(cache=cache, **chat)
+    from openin_bench.llm.openai_backend import OpenAIModel
+
+    return OpenAIModel(cache=ReplyCache(cfg.cache), base_url=cfg.base_url, api_key_env=cfg.api_key_env,
+                       timeout_s=cfg.timeout_s, max_attempts=cfg.max_attempts, backoff_s=cfg.backoff_s,
+                       max_backoff_s=cfg.max_backoff_s, **chat)

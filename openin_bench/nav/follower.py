@@ -1,0 +1,134 @@
+"""Turn a target point into the next discrete action on the agent's own ``OccupancyMap``.
+
+Plans with ``lattice.plan_moves`` (fewest 0.25 m moves along 30 deg headings). Unknown cells
+are **optimistically traversable** by default: a target at or beyond a frontier is reachable,
+and the plan is checked against the map every step and redone when newly seen obstacles cut
+it, when the robot is not where the plan put it (a turn offset or a bump), or when the target
+changes. Planning is limited to the box around everything seen, the robot and the target plus
+a margin, so an unreachable target does not flood the whole map. A forward move that stops
+short marks an obstacle just ahead (a bump), so the next plan avoids the spot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..agents.base import FORWARD_STEP_M, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from ..types import Pose2D
+from .lattice import HEADINGS, plan_moves
+from .mapping import OccupancyMap
+from .pointcloud import as_pose
+
+MOVING, REACHED, UNREACHABLE = "moving", "reached", "unreachable"
+DEVIATION_M = 0.02  # farther than this from where the plan put the robot: replan
+
+
+@dataclass(frozen=True)
+class FollowStep:
+    """The next action (None once reached or unreachable) and the status."""
+
+    action: int | None
+    status: str
+
+
+class PathFollower:
+    """Drives the robot to a world point; call ``step`` once per env step, after the map update."""
+
+    def __init__(self, occupancy: OccupancyMap, optimistic: bool = True, margin: float = 1.0, max_moves: int = 400):
+        self.map = occupancy
+        self.optimistic = optimistic
+        self.margin = margin
+        self.max_moves = max_moves
+        self.plan: list[int] | None = None  # remaining heading indices
+        self._at: tuple[float, float] | None = None  # where the remaining plan starts
+        self._goal: tuple[float, float, float] | None = None  # (x, y, radius) the plan is for
+        self._forward_from: tuple[float, float, float] | None = None  # pose before the last forward move
+
+    def step(self, pose: Pose2D | np.ndarray, target: tuple[float, float], radius: float = 0.25) -> FollowStep:
+        """Next action towards ``target``; REACHED once within ``radius`` of it."""
+        pose = as_pose(pose)
+        self._record_bump(pose)
+        if math.hypot(pose.x - target[0], pose.y - target[1]) <= radius:
+            return FollowStep(None, REACHED)
+        goal = (float(target[0]), float(target[1]), float(radius))
+        if (self.plan is None or goal != self._goal or math.hypot(pose.x - self._at[0], pose.y - self._at[1]) > DEVIATION_M
+                or not self._still_clear()):
+            self._replan(pose, goal)
+        if not self.plan:  # None: no path; []: the plan ends here but the target is not within radius
+            return FollowStep(None, UNREACHABLE)
+        heading = self.plan[0] * 2 * math.pi / HEADINGS
+        error = math.remainder(heading - pose.yaw, 2 * math.pi)
+        if abs(error) > TURN_STEP_RAD / 2:
+            return FollowStep(TURN_LEFT if error > 0 else TURN_RIGHT, MOVING)
+        self.plan.pop(0)
+        self._at = (self._at[0] + FORWARD_STEP_M * math.cos(heading), self._at[1] + FORWARD_STEP_M * math.sin(heading))
+        self._forward_from = (pose.x, pose.y, pose.yaw)
+        return FollowStep(MOVE_FORWARD, MOVING)
+
+    def _record_bump(self, pose: Pose2D) -> None:
+        """A forward move that covered less than its step hit something just ahead of the robot."""
+        if self._forward_from is None:
+            return
+        x, y, yaw = self._forward_from
+        self._forward_from = None
+        if math.hypot(pose.x - x, pose.y - y) < FORWARD_STEP_M - 1e-3:
+            ahead = self.map.robot_radius + self.map.resolution
+            self.map.mark_obstacle(pose.x + ahead * math.cos(yaw), pose.y + ahead * math.sin(yaw))
+
+    def _mask(self, robot: tuple[float, float]) -> np.ndarray:
+        """Where plans may go: navigable cells, plus a 2-cell disk of non-obstacle cells around the
+        robot (it stands there, so it may leave a spot the inflated map calls too close)."""
+        occ = self.map
+        mask = occ.navigable(self.optimistic).copy()
+        iy, ix = occ.world_to_cell(*robot)
+        y0, y1, x0, x1 = max(iy - 2, 0), iy + 3, max(ix - 2, 0), ix + 3
+        near = np.hypot(*np.mgrid[y0 - iy:y1 - iy, x0 - ix:x1 - ix]) <= 2
+        block = mask[y0:y1, x0:x1]
+        block |= near[:block.shape[0], :block.shape[1]] & ~occ.obstacle[y0:y1, x0:x1]
+        return mask
+
+    def _window(self, robot: tuple[float, float], target: tuple[float, float]) -> tuple[slice, slice]:
+        """The box around seen cells, robot and target, grown by ``margin``."""
+        occ = self.map
+        rows = np.flatnonzero((occ.explored | occ.obstacle).any(axis=1))
+        cols = np.flatnonzero((occ.explored | occ.obstacle).any(axis=0))
+        ry, rx = occ.world_to_cell(*robot)
+        ty, tx = occ.world_to_cell(*target)
+        pad = math.ceil(self.margin / occ.resolution)
+        h, w = occ.shape
+        y0, y1 = max(min(rows[0], ry, ty) - pad, 0), min(max(rows[-1], ry, ty) + pad + 1, h)
+        x0, x1 = max(min(cols[0], rx, tx) - pad, 0), min(max(cols[-1], rx, tx) + pad + 1, w)
+        return slice(y0, y1), slice(x0, x1)
+
+    def _replan(self, pose: Pose2D, goal: tuple[float, float, float]) -> None:
+        occ = self.map
+        tx, ty, radius = goal
+        rows, cols = self._window((pose.x, pose.y), (tx, ty))
+        # goal cells lie wholly within the radius, so ending anywhere in one is "reached"
+        gx, gy = occ.cell_to_world(np.arange(rows.start, rows.stop)[:, None], np.arange(cols.start, cols.stop)[None, :])
+        inside = np.hypot(gx - tx, gy - ty) <= radius - occ.resolution / math.sqrt(2)
+        lx, ly = occ.to_local(pose.x, pose.y)
+        start = (lx - cols.start * occ.resolution, ly - rows.start * occ.resolution)
+        mask = self._mask((pose.x, pose.y))[rows, cols]
+        self.plan = plan_moves(mask, occ.resolution, start, inside, FORWARD_STEP_M, self.max_moves)
+        self._at = (pose.x, pose.y)
+        self._goal = goal
+
+    def _still_clear(self) -> bool:
+        """Whether every remaining move still avoids non-navigable cells of the current map."""
+        occ = self.map
+        if not self.plan:
+            return False
+        angles = np.array(self.plan) * (2 * math.pi / HEADINGS)
+        ends = np.array(self._at) + np.cumsum(FORWARD_STEP_M * np.stack([np.cos(angles), np.sin(angles)], 1), axis=0)
+        starts = np.vstack([self._at, ends[:-1]])
+        n = math.ceil(FORWARD_STEP_M / (occ.resolution / 2))
+        t = np.arange(1, n + 1)[None, :, None] / n
+        pts = starts[:, None, :] + (ends - starts)[:, None, :] * t
+        iy, ix = occ.world_to_cell(pts[..., 0], pts[..., 1])
+        ok = occ.inside(iy, ix)
+        nav = self._mask(self._at)
+        return bool(ok.all() and nav[iy, ix].all())

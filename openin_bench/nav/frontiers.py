@@ -1,0 +1,84 @@
+"""Frontiers of an agent's ``OccupancyMap``: where explored free space meets unknown space.
+
+Unknown means neither explored nor obstacle, so free cells along a seen wall are no frontier.
+Frontier cells are clustered 8-connected; tiny clusters (sensor speckle) are dropped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from .mapping import OccupancyMap
+
+_EIGHT = np.ones((3, 3), dtype=bool)
+_FOUR = ndimage.generate_binary_structure(2, 1)
+
+
+@dataclass(frozen=True, eq=False)
+class Frontier:
+    """One cluster: its cells (``(k, 2)`` array of ``(iy, ix)``), centroid in world metres, size in cells."""
+
+    cells: np.ndarray
+    centroid: tuple[float, float]
+
+    @property
+    def size(self) -> int:
+        return len(self.cells)
+
+
+def frontier_mask(occupancy: OccupancyMap) -> np.ndarray:
+    """Explored free cells with a 4-neighbour that is unknown."""
+    unknown = ~occupancy.explored & ~occupancy.obstacle
+    return occupancy.free & ndimage.binary_dilation(unknown, structure=_FOUR)
+
+
+def find_frontiers(occupancy: OccupancyMap, min_size: int = 5) -> list[Frontier]:
+    """Frontier clusters of at least ``min_size`` cells, largest first."""
+    labels, n = ndimage.label(frontier_mask(occupancy), structure=_EIGHT)
+    if n == 0:
+        return []
+    iy, ix = np.nonzero(labels)
+    order = np.argsort(labels[iy, ix], kind="stable")
+    iy, ix = iy[order], ix[order]
+    splits = np.cumsum(np.bincount(labels[iy, ix], minlength=n + 1)[1:])[:-1]
+    frontiers = []
+    for cy, cx in zip(np.split(iy, splits), np.split(ix, splits)):
+        if cy.size >= min_size:
+            x, y = occupancy.cell_to_world(cy.mean(), cx.mean())
+            frontiers.append(Frontier(np.stack([cy, cx], axis=1), (float(x), float(y))))
+    return sorted(frontiers, key=lambda f: -f.size)
+
+
+def reachable_area(occupancy: OccupancyMap, robot_xy: tuple[float, float]) -> np.ndarray:
+    """Explored navigable cells 8-connected to the robot's cell, or to the navigable cell nearest
+    it (the robot may stand within ``robot_radius`` of a wall it has just seen)."""
+    nav = occupancy.navigable()
+    ry, rx = occupancy.world_to_cell(*robot_xy)
+    if not (occupancy.inside(ry, rx) and nav.any()):
+        return np.zeros(occupancy.shape, dtype=bool)
+    if not nav[ry, rx]:
+        ry, rx = ndimage.distance_transform_edt(~nav, return_distances=False, return_indices=True)[:, ry, rx]
+    labels, _ = ndimage.label(nav, structure=_EIGHT)
+    return labels == labels[ry, rx]
+
+
+def approach_point(occupancy: OccupancyMap, frontier: Frontier, reachable: np.ndarray,
+                   max_distance: float = 1.0) -> tuple[float, float] | None:
+    """The ``reachable`` cell nearest the frontier's centroid among those within ``max_distance``
+    of one of its cells (world centre), or None."""
+    pad = int(np.ceil(max_distance / occupancy.resolution)) + 1
+    h, w = occupancy.shape
+    y0, x0 = np.maximum(frontier.cells.min(axis=0) - pad, 0)
+    y1, x1 = np.minimum(frontier.cells.max(axis=0) + pad + 1, (h, w))
+    target = np.ones((y1 - y0, x1 - x0), dtype=bool)
+    target[frontier.cells[:, 0] - y0, frontier.cells[:, 1] - x0] = False
+    near = ndimage.distance_transform_edt(target) * occupancy.resolution <= max_distance
+    cy, cx = np.nonzero(reachable[y0:y1, x0:x1] & near)
+    if cy.size == 0:
+        return None
+    x, y = occupancy.cell_to_world(cy + y0, cx + x0)
+    best = np.argmin(np.hypot(x - frontier.centroid[0], y - frontier.centroid[1]))
+    return float(x[best]), float(y[best])

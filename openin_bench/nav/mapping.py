@@ -1,0 +1,159 @@
+"""Agent-side 2D occupancy map built from depth frames and poses only (never the GT NavGrid).
+
+A fixed square window (default 30 m x 30 m of 5 cm cells) centred at the first pose, its origin
+snapped to the cell size so agent cells coincide with world-aligned 5 cm cells. Per frame:
+
+- points with height in the obstacle band mark **obstacle** cells (sticky: the scene is static);
+- a 2D ray from the camera to every observed point marks the cells it crosses **explored**
+  until the first obstacle cell, so space hidden behind furniture (seen over it by rays to the
+  wall) stays unexplored. Obstacle cells need not be explored: "unknown" is neither.
+
+Layout as in ``NavGrid``: arrays ``[iy, ix]``, cell ``(iy, ix)`` centred at
+``origin + ((ix + 0.5) * res, (iy + 0.5) * res)``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+
+from ..types import CameraConfig, Pose2D
+from .pointcloud import as_pose, backproject, pixel_offsets
+
+
+class OccupancyMap:
+    """Explored / obstacle rasters of one episode, updated frame by frame.
+
+    ``stride`` subsamples the pixels back-projected for obstacles (free space uses every column);
+    points beyond ``max_range`` (z-depth) are ignored and rays end there.
+    """
+
+    def __init__(self, camera: CameraConfig, start: Pose2D | np.ndarray, *, size: float = 30.0,
+                 resolution: float = 0.05, robot_radius: float = 0.18, obstacle_band: tuple[float, float] = (0.15, 1.7),
+                 max_range: float = 6.0, stride: int = 2):
+        start = as_pose(start)
+        self.camera = camera
+        self.resolution = float(resolution)
+        self.robot_radius = float(robot_radius)
+        self.obstacle_band = obstacle_band
+        self.max_range = max_range
+        self.stride = stride
+        n = math.ceil(size / resolution)
+        self.origin = (math.floor(start.x / resolution - n / 2) * resolution,
+                       math.floor(start.y / resolution - n / 2) * resolution)
+        self.explored = np.zeros((n, n), dtype=bool)
+        self.obstacle = np.zeros((n, n), dtype=bool)
+        self._cache: dict[bool, np.ndarray] = {}
+        self.mark_footprint(start)
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return self.explored.shape
+
+    # ---- coordinates -------------------------------------------------------------------------
+
+    def world_to_cell(self, x, y):
+        """(iy, ix) of the cell containing world (x, y); works on arrays; may lie outside the map."""
+        ix = np.floor((np.asarray(x) - self.origin[0]) / self.resolution).astype(np.int64)
+        iy = np.floor((np.asarray(y) - self.origin[1]) / self.resolution).astype(np.int64)
+        return iy, ix
+
+    def cell_to_world(self, iy, ix):
+        """World (x, y) of cell centres; works on arrays."""
+        return (self.origin[0] + (np.asarray(ix) + 0.5) * self.resolution,
+                self.origin[1] + (np.asarray(iy) + 0.5) * self.resolution)
+
+    def to_local(self, x: float, y: float) -> tuple[float, float]:
+        """Map-frame metres (origin at the map corner), the frame ``lattice.plan_moves`` works in."""
+        return x - self.origin[0], y - self.origin[1]
+
+    def inside(self, iy, ix):
+        h, w = self.shape
+        return (iy >= 0) & (iy < h) & (ix >= 0) & (ix < w)
+
+    # ---- updates -----------------------------------------------------------------------------
+
+    def mark_footprint(self, pose: Pose2D | np.ndarray) -> None:
+        """The robot stands here: its footprint disk is explored."""
+        pose = as_pose(pose)
+        r = math.ceil(self.robot_radius / self.resolution)
+        cy, cx = self.world_to_cell(pose.x, pose.y)
+        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+        disk = np.hypot(dy, dx) * self.resolution <= self.robot_radius
+        iy, ix = cy + dy[disk], cx + dx[disk]
+        ok = self.inside(iy, ix)
+        self.explored[iy[ok], ix[ok]] = True
+        self._cache.clear()
+
+    def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> None:
+        """Fuse one level (pitch 0) depth frame taken at ``pose``."""
+        pose = as_pose(pose)
+        pts = backproject(depth, pose, self.camera, stride=self.stride, max_range=self.max_range)
+        lo, hi = self.obstacle_band
+        pts = pts[(pts[:, 2] >= lo) & (pts[:, 2] <= hi)]
+        iy, ix = self.world_to_cell(pts[:, 0], pts[:, 1])
+        ok = self.inside(iy, ix)
+        self.obstacle[iy[ok], ix[ok]] = True
+        self._cast_columns(depth, pose)
+        self.mark_footprint(pose)
+
+    def _cast_columns(self, depth: np.ndarray, pose: Pose2D) -> None:
+        """One 2D ray per image column to its farthest point, explored until the first obstacle cell.
+
+        At pitch 0 a column's pixels lie in one vertical plane through the camera, so this single
+        ray covers the rays of all its pixels. Ending on the floor or beyond ``max_range`` the ray
+        explores its end; ending on anything else it stops one cell short.
+        """
+        right, up = pixel_offsets(self.camera)
+        valid = depth > 0
+        far = (depth > self.max_range).any(axis=0)
+        row = np.argmax(np.where(valid, depth, -1.0), axis=0)
+        cols = np.arange(depth.shape[1])
+        d = np.minimum(depth[row, cols], self.max_range)
+        floor = far | (up[row] * d + self.camera.mount_height < self.obstacle_band[0])
+        keep = valid.any(axis=0)
+        length = (d * np.hypot(1.0, right) - np.where(floor, 0.0, self.resolution))[keep]
+        bearing = pose.yaw - np.arctan(right[keep])
+        s = np.arange(0.0, length.max() + self.resolution / 2, self.resolution / 2)
+        xs = pose.x + np.cos(bearing)[:, None] * s[None, :]
+        ys = pose.y + np.sin(bearing)[:, None] * s[None, :]
+        cy, cx = self.world_to_cell(xs, ys)
+        on_ray = (s[None, :] <= length[:, None]) & self.inside(cy, cx)
+        cy, cx = np.where(on_ray, cy, 0), np.where(on_ray, cx, 0)
+        on_ray &= np.cumsum(self.obstacle[cy, cx] & on_ray, axis=1) == 0
+        self.explored[cy[on_ray], cx[on_ray]] = True
+        self._cache.clear()
+
+    def mark_obstacle(self, x: float, y: float) -> None:
+        """An obstacle known other than by sight (a bump where a forward move stopped short)."""
+        iy, ix = self.world_to_cell(x, y)
+        if self.inside(iy, ix):
+            self.obstacle[iy, ix] = True
+            self._cache.clear()
+
+    # ---- queries -----------------------------------------------------------------------------
+
+    @property
+    def free(self) -> np.ndarray:
+        """Explored cells that are not obstacles."""
+        return self.explored & ~self.obstacle
+
+    def navigable(self, optimistic: bool = False) -> np.ndarray:
+        """Cells farther than ``robot_radius`` from every obstacle: explored free ones, or (optimistic)
+        every such cell, unexplored included. Cached until the next update."""
+        if optimistic not in self._cache:
+            clear = np.ones(self.shape, dtype=bool)
+            rows, cols = np.flatnonzero(self.obstacle.any(axis=1)), np.flatnonzero(self.obstacle.any(axis=0))
+            if rows.size:  # the distance transform only where an obstacle can be within reach
+                pad = math.ceil(self.robot_radius / self.resolution) + 1
+                box = (slice(max(rows[0] - pad, 0), rows[-1] + pad + 1), slice(max(cols[0] - pad, 0), cols[-1] + pad + 1))
+                clear[box] = ndimage.distance_transform_edt(~self.obstacle[box]) * self.resolution > self.robot_radius
+            self._cache[True] = clear
+            self._cache[False] = clear & self.explored
+        return self._cache[optimistic]
+
+    def is_navigable(self, x: float, y: float, optimistic: bool = False) -> bool:
+        iy, ix = self.world_to_cell(x, y)
+        return bool(self.inside(iy, ix)) and bool(self.navigable(optimistic)[iy, ix])

@@ -1,0 +1,255 @@
+"""Agent-side navigation tools: back-projection, occupancy mapping, frontiers, path following.
+
+Exact geometry on hand-made depth images; agreement with the ground truth on frames rendered
+by the real SAPIEN renderer (the GT is used here only to check, never by the tools).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from openin_bench.agents.base import TURN_LEFT, TURN_RIGHT
+from openin_bench.env.rollout import make_env
+from openin_bench.nav.follower import REACHED, UNREACHABLE, PathFollower
+from openin_bench.nav.frontiers import approach_point, find_frontiers, frontier_mask, reachable_area
+from openin_bench.nav.mapping import OccupancyMap
+from openin_bench.nav.pointcloud import backproject, pixel_offsets
+from openin_bench.types import CameraConfig, Pose2D
+
+CAM = CameraConfig(width=16, height=12)
+
+
+def floor_depth(camera: CameraConfig, pitch: float = 0.0, wall: float | None = None) -> np.ndarray:
+    """Z-depth of a flat floor (and optionally a wall ``wall`` m ahead, facing the camera, at pitch 0)."""
+    right, up = pixel_offsets(camera)
+    u = np.broadcast_to(up[:, None], (camera.height, camera.width))
+    down = -(math.sin(pitch) + math.cos(pitch) * u)  # height lost per metre of z-depth
+    depth = np.where(down > 1e-6, camera.mount_height / np.maximum(down, 1e-6), 0.0)
+    if wall is not None:
+        depth = np.where((depth == 0) | (depth > wall), wall, depth)
+    return depth.astype(np.float32)
+
+
+# ---- point clouds ----------------------------------------------------------------------------
+
+
+def test_backproject_wall_facing_north_is_a_plane_at_its_distance():
+    depth = np.full((CAM.height, CAM.width), 2.0, np.float32)
+    pts = backproject(depth, Pose2D(1.0, 2.0, math.pi / 2), CAM)
+    assert pts.shape == (CAM.height * CAM.width, 3)
+    np.testing.assert_allclose(pts[:, 1], 4.0, atol=1e-5)
+    right, up = pixel_offsets(CAM)
+    # facing +y, the image's right is +x; row 0 is the top of the image
+    np.testing.assert_allclose(pts.reshape(CAM.height, CAM.width, 3)[0, :, 0], 1.0 + 2.0 * right, atol=1e-5)
+    np.testing.assert_allclose(pts.reshape(CAM.height, CAM.width, 3)[:, 0, 2], CAM.mount_height + 2.0 * up, atol=1e-5)
+    assert right[-1] == pytest.approx(math.tan(math.radians(CAM.hfov_deg) / 2) * (1 - 1 / CAM.width))
+
+
+@pytest.mark.parametrize("pitch", [0.0, -0.3, 0.2])
+def test_backproject_floor_lies_at_zero_at_any_pitch(pitch):
+    depth = floor_depth(CAM, pitch)
+    pts = backproject(depth, np.array([3.0, -1.0, 0.7]), CAM, pitch=pitch)
+    assert len(pts) == int((depth > 0).sum()) > 0
+    np.testing.assert_allclose(pts[:, 2], 0.0, atol=1e-4)
+
+
+def test_backproject_mask_stride_and_range():
+    depth = np.full((CAM.height, CAM.width), 3.0, np.float32)
+    depth[0, 0] = 0.0
+    depth[2, 2] = 30.0
+    pose = Pose2D(0.0, 0.0, 0.0)
+    assert len(backproject(depth, pose, CAM)) == CAM.height * CAM.width - 2  # no hit, beyond far
+    assert len(backproject(depth, pose, CAM, max_range=2.5)) == 0
+    assert len(backproject(depth, pose, CAM, stride=2)) == (CAM.height // 2) * (CAM.width // 2) - 2
+    mask = np.zeros(depth.shape, bool)
+    mask[5, 3] = True
+    (x, y, z), = backproject(depth, pose, CAM, mask=mask)
+    right, up = pixel_offsets(CAM)
+    assert (x, y, z) == pytest.approx((3.0, -3.0 * right[3], CAM.mount_height + 3.0 * up[5]), abs=1e-5)
+
+
+# ---- occupancy map on hand-made depth -----------------------------------------------------------
+
+
+def test_map_of_a_wall_ahead_marks_the_wall_and_the_floor_before_it():
+    cam = CameraConfig(width=64, height=48)
+    occ = OccupancyMap(cam, Pose2D(0.0, 0.0, 0.0), size=10.0, stride=1)
+    occ.update(floor_depth(cam, wall=2.0), Pose2D(0.0, 0.0, 0.0))
+    iy, ix = np.nonzero(occ.obstacle)
+    x, y = occ.cell_to_world(iy, ix)
+    half = 2.0 * math.tan(math.radians(cam.hfov_deg) / 2)
+    assert np.all((x > 2.0) & (x < 2.05)) and y.min() < -half + 0.1 and y.max() > half - 0.1
+    fy, fx = np.nonzero(occ.free)
+    x, y = occ.cell_to_world(fy, fx)
+    assert x.max() < 2.0 and np.all(np.abs(y) <= np.abs(x) * math.tan(math.radians(cam.hfov_deg) / 2) + 0.2)
+    assert occ.is_navigable(1.0, 0.0) and not occ.is_navigable(1.9, 0.0) and not occ.is_navigable(3.0, 0.0)
+    assert occ.is_navigable(3.0, 0.0, optimistic=True) and not occ.is_navigable(2.0, 0.0, optimistic=True)
+    # the band between the explored floor and the unknown beyond the field of view is frontier
+    assert find_frontiers(occ)
+
+
+# ---- the real renderer: a 360 deg spin at the start of scene_1/00 ---------------------------------
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = make_env("smoke-v0")
+    yield e
+    e.close()
+
+
+def spin(env, episode: str):
+    obs, _ = env.reset(seed=0, options={"episode": episode})
+    views = [(obs["depth"], obs["pose"])]
+    for _ in range(12):
+        obs, *_ = env.step(TURN_LEFT)
+        views.append((obs["depth"], obs["pose"]))
+    return views
+
+
+@pytest.fixture(scope="module")
+def spun(env):
+    views = spin(env, "scene_1/00")
+    occ = OccupancyMap(env.camera, views[0][1], stride=1)
+    for depth, pose in views:
+        occ.update(depth, pose)
+    return env.w.scene, env.w.grid, views, occ
+
+
+def rect_distance(pts: np.ndarray, rects: np.ndarray) -> np.ndarray:
+    dx = np.maximum(np.maximum(rects[None, :, 0] - pts[:, None, 0], pts[:, None, 0] - rects[None, :, 2]), 0)
+    dy = np.maximum(np.maximum(rects[None, :, 1] - pts[:, None, 1], pts[:, None, 1] - rects[None, :, 3]), 0)
+    return np.hypot(dx, dy).min(axis=1)
+
+
+def test_spin_points_floor_at_zero_and_walls_on_the_scene_walls(env, spun):
+    scene, _, views, _ = spun
+    walls = np.array([w.bounds for w in scene.walls])
+    furniture = np.array([f.footprint for f in scene.furniture])
+    n_floor = n_wall = 0
+    for depth, pose in views:
+        pts = backproject(depth, pose, env.camera)
+        structure = pts[rect_distance(pts, furniture) > 0.05]  # not on furniture or the objects on it
+        floor = structure[(rect_distance(structure, walls) > 0.05) & (structure[:, 2] < 0.3)]
+        wall = structure[(structure[:, 2] > 0.3) & (structure[:, 2] < 2.0)]  # below the lintels
+        assert np.abs(floor[:, 2]).max(initial=0) < 0.03
+        assert rect_distance(wall, walls).max(initial=0) < 0.05
+        n_floor, n_wall = n_floor + len(floor), n_wall + len(wall)
+    assert n_floor > 5000 and n_wall > 50000
+
+
+def gt_cells_near(grid, occ: OccupancyMap, pose, radius: float = 3.0):
+    """GT cell indices within ``radius`` of the pose and the agent map's cells at their centres."""
+    gy, gx = np.nonzero(np.ones(grid.shape, bool))
+    x, y = grid.cell_to_world(gy, gx)
+    near = np.hypot(x - pose[0], y - pose[1]) <= radius
+    gy, gx, x, y = gy[near], gx[near], x[near], y[near]
+    return gy, gx, occ.world_to_cell(x, y)
+
+
+def test_spin_map_agrees_with_the_gt_navgrid_within_3m(spun):
+    _, grid, views, occ = spun
+    pose = views[0][1]
+    gy, gx, (my, mx) = gt_cells_near(grid, occ, pose)
+    blocked = ~grid.free[gy, gx]
+    ours_obstacle, ours_free = occ.obstacle[my, mx], occ.free[my, mx]
+    # obstacle: our obstacle cells are GT wall/furniture; seen GT boundary cells are our obstacles
+    precision = (ours_obstacle & blocked).sum() / ours_obstacle.sum()
+    seen_free = np.zeros(grid.shape, bool)
+    seen_free[gy[ours_free], gx[ours_free]] = True
+    boundary = (~grid.free & ndimage.binary_dilation(seen_free & grid.free))[gy, gx]
+    recall = (boundary & ours_obstacle).sum() / boundary.sum()
+    # free: GT-free cells in line of sight (no wall between) are explored free, and rarely wrongly so
+    sight = grid._sees(np.full(gy.size, float(pose[0])), np.full(gy.size, float(pose[1])), *grid.cell_to_world(gy, gx))
+    los_free = grid.free[gy, gx] & sight
+    free_recall = (los_free & ours_free).sum() / los_free.sum()
+    free_precision = (ours_free & grid.free[gy, gx]).sum() / ours_free.sum()
+    print(f"obstacle precision {precision:.3f} recall {recall:.3f}; free recall {free_recall:.3f} "
+          f"precision {free_precision:.3f}")
+    assert precision > 0.9 and recall > 0.8 and boundary.sum() > 100
+    assert free_recall > 0.85 and free_precision > 0.98 and los_free.sum() > 2000
+    # what the map calls navigable the GT robot can stand on
+    nav = occ.navigable()[my, mx]
+    assert (nav & grid.navigable[gy, gx]).sum() / nav.sum() > 0.98
+
+
+def test_spin_frontiers_lie_on_the_explored_boundary(spun):
+    _, grid, views, occ = spun
+    frontiers = find_frontiers(occ)
+    assert frontiers and all(f.size >= 5 for f in frontiers)
+    assert [f.size for f in frontiers] == sorted((f.size for f in frontiers), reverse=True)
+    unknown = ~occ.explored & ~occ.obstacle
+    for f in frontiers:
+        iy, ix = f.cells.T
+        assert occ.free[iy, ix].all()
+        assert (unknown[iy - 1, ix] | unknown[iy + 1, ix] | unknown[iy, ix - 1] | unknown[iy, ix + 1]).all()
+    assert frontier_mask(occ).sum() >= sum(f.size for f in frontiers)
+    reach = reachable_area(occ, tuple(views[0][1][:2]))
+    points = [approach_point(occ, f, reach) for f in frontiers]
+    assert sum(p is not None for p in points) >= len(frontiers) // 2
+    for p, f in zip(points, frontiers):
+        if p is not None:
+            # unseen furniture may stand near a frontier: GT-free, not necessarily GT-navigable
+            assert occ.is_navigable(*p) and grid.free[grid.world_to_cell(*p)]
+            assert min(np.hypot(*(np.array(occ.cell_to_world(*f.cells.T)) - np.array(p)[:, None]))) <= 1.0 + 1e-9
+
+
+def test_frontier_of_an_explored_square_is_its_rim():
+    occ = OccupancyMap(CAM, Pose2D(5.0, 5.0, 0.0), size=10.0)
+    occ.explored[:] = False
+    occ.explored[40:60, 40:60] = True
+    (f,) = find_frontiers(occ)
+    assert f.size == 4 * 19
+    assert f.centroid == pytest.approx(occ.cell_to_world(49.5, 49.5))
+    occ.explored[40:60, 40:43] = False
+    occ.obstacle[40:60, 40:43] = True  # a seen wall on one side is no frontier
+    (f,) = find_frontiers(occ)
+    assert f.size == 17 + 17 + 18  # top, bottom and open right side
+
+
+# ---- path following ------------------------------------------------------------------------------
+
+
+def test_follower_reached_and_unreachable_on_a_hand_made_map():
+    occ = OccupancyMap(CAM, Pose2D(5.0, 5.0, 0.0), size=10.0)
+    ty, tx = occ.world_to_cell(7.0, 5.0)
+    occ.obstacle[ty - 10:ty + 11, tx - 10:tx + 11] = True
+    occ.obstacle[ty - 8:ty + 9, tx - 8:tx + 9] = False  # a closed box around the target
+    occ.explored[ty - 8:ty + 9, tx - 8:tx + 9] = True
+    follower = PathFollower(occ)
+    assert follower.step(Pose2D(5.0, 5.0, 0.0), (7.0, 5.0)).status == UNREACHABLE
+    assert follower.step(Pose2D(5.0, 5.0, 0.0), (5.1, 5.0)).status == REACHED
+    step = PathFollower(occ).step(Pose2D(5.0, 5.0, math.pi), (5.0, 6.0))
+    assert step.action == TURN_RIGHT and step.status == "moving"  # facing -x, the target is to the right
+
+
+def test_follower_drives_around_a_coffee_table_in_the_real_env(env):
+    """scene_2/00: a point 3 m away whose straight line crosses the coffee table f8."""
+    views = spin(env, "scene_2/00")
+    start = views[0][1]
+    target = (float(start[0]) + 3 * math.cos(math.radians(45)), float(start[1]) + 3 * math.sin(math.radians(45)))
+    grid, table = env.w.grid, env.w.scene.furniture_by_id("f8")
+    x0, y0, x1, y1 = table.footprint
+    t = np.linspace(0, 1, 100)
+    line = np.stack([start[0] + (target[0] - start[0]) * t, start[1] + (target[1] - start[1]) * t], 1)
+    assert ((line[:, 0] > x0) & (line[:, 0] < x1) & (line[:, 1] > y0) & (line[:, 1] < y1)).any()
+    occ = OccupancyMap(env.camera, start)
+    for depth, pose in views:
+        occ.update(depth, pose)
+    follower = PathFollower(occ)
+    obs = {"depth": views[-1][0], "pose": views[-1][1]}
+    collisions = 0
+    for _ in range(60):
+        step = follower.step(obs["pose"], target, radius=0.3)
+        if step.action is None:
+            break
+        obs, _, _, _, info = env.step(step.action)
+        collisions += info["collided"]
+        occ.update(obs["depth"], obs["pose"])
+    assert step.status == REACHED and collisions <= 2
+    assert math.hypot(obs["pose"][0] - target[0], obs["pose"][1] - target[1]) <= 0.3
+    assert grid.is_navigable(float(obs["pose"][0]), float(obs["pose"][1]))

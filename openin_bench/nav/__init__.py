@@ -1,1 +1,1 @@
-"""Harness-side navigation: the privileged ground-truth navgrid (agents never see it)."""
+"""Navigation: the harness-side GT grid (navgrid, privileged) and agent-side tools built from observations only (pointcloud, mapping, frontiers, follower), plus the action-lattice planner both use."""

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from openin_bench.nav.navgrid import NavGrid
-from openin_bench.scenes.catalog import ROOM_TYPES, SMALL_OBJECTS
+from openin_bench.scenes.catalog import ROOM_FURNITURE, ROOM_TYPES, SMALL_OBJECTS
 from openin_bench.scenes.config import GENERATOR_CONFIG, load_generator_config
 from openin_bench.scenes.generate import GeneratorParams, generate_from_seed
 from openin_bench.scenes.io import SceneFileError, load_scene, save_scene, scene_from_json, scene_to_json
@@ -36,6 +36,9 @@ def test_homes_meet_the_spec(homes):
         assert {"living room", "kitchen", "bedroom", "bathroom"} <= {r.type for r in scene.rooms}
         assert scene.wall_height == 2.5 and all(d.width >= 0.9 for d in scene.doors)
         assert len(scene.carriers) >= 8 and len(scene.objects) >= 20
+        for room in scene.rooms:  # every room has what makes it that room (a bedroom its bed)
+            kinds = {f.kind for f in scene.furniture if f.room_id == room.id}
+            assert {label for label, lo, _ in ROOM_FURNITURE[room.type] if lo >= 1} <= kinds, room.name
         same_category = Counter()
         for category in SMALL_OBJECTS:
             same_category[category] = len({o.color for o in scene.objects if o.category == category})

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from openin_bench.scenes.assets import structure_parts, support_surface
-from openin_bench.scenes.colors import FLOOR_COLORS
+from openin_bench.scenes.colors import CEILING_COLOR, FLOOR_COLORS, WALL_COLOR
 from openin_bench.sim import SceneRenderer
 from openin_bench.sim.bench import bench_render
 from openin_bench.types import CameraConfig, Door, Furniture, Pose2D, Room, Scene, SmallObject, Wall
@@ -141,9 +141,11 @@ def test_render_at_any_viewpoint_looks_down_on_the_table(renderer, scene):
 
 def test_structure_is_merged_per_material(scene):
     parts = structure_parts(scene)
-    assert len(parts) == len({r.type for r in scene.rooms}) + 2  # floors, walls, door frames
-    v = np.concatenate([p.vertices for p in parts])
-    assert v[:, 2].max() == pytest.approx(scene.wall_height)
+    assert len(parts) == len({r.type for r in scene.rooms}) + 3  # floors, walls, ceilings, door frames
+    walls = [p for p in parts if p.rgba == WALL_COLOR]
+    assert len(walls) == 1 and walls[0].vertices[:, 2].max() == pytest.approx(scene.wall_height)
+    ceilings = [p for p in parts if p.rgba == CEILING_COLOR]
+    assert len(ceilings) == 1 and ceilings[0].vertices[:, 2].min() == pytest.approx(scene.wall_height)
     floors = [p for p in parts if p.rgba in FLOOR_COLORS.values()]
     assert all(p.vertices[:, 2].max() == pytest.approx(0.0) for p in floors)
 

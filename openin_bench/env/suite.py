@@ -58,6 +58,7 @@ class SuiteConfig(_Strict):
     detector: DetectorSpec = DetectorSpec()
     max_steps_per_goal: int = Field(500, ge=1)
     success_distance: float = Field(1.0, gt=0)
+    min_goal_separation: float = Field(4.0, ge=0)  # metres between consecutive goals' targets
 
     @model_validator(mode="after")
     def _check_mixes(self):

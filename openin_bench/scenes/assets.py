@@ -22,7 +22,7 @@ import numpy as np
 import trimesh
 
 from ..types import Furniture, Rect, Scene, SmallObject, Surface, Vec2, Vec3
-from .colors import DOOR_FRAME_COLOR, FLOOR_COLORS, OBJECT_COLORS, WALL_COLOR
+from .colors import CEILING_COLOR, DOOR_FRAME_COLOR, FLOOR_COLORS, OBJECT_COLORS, WALL_COLOR
 
 RGBA = tuple[float, float, float, float]
 
@@ -449,8 +449,10 @@ def _door_pieces(scene: Scene, door) -> list[tuple[trimesh.Trimesh, RGBA]]:
 
 
 def structure_parts(scene: Scene) -> list[MeshPart]:
-    """Floors (one colour per room type), walls and door frames, merged into one part per colour."""
+    """Floors (one colour per room type), walls, ceilings and door frames, one part per colour."""
     items = [(_slab(room.bounds, -_FLOOR_DEPTH, 0.0), FLOOR_COLORS[room.type]) for room in scene.rooms]
+    items += [(_slab(room.bounds, scene.wall_height, scene.wall_height + _FLOOR_DEPTH), CEILING_COLOR)
+              for room in scene.rooms]
     items += [(_slab(wall.bounds, 0.0, scene.wall_height), WALL_COLOR) for wall in scene.walls]
     for door in scene.doors:
         items += _door_pieces(scene, door)

@@ -20,7 +20,7 @@ class FurnitureKind:
     """A kind of furniture: its label, ProcTHOR type (sizes, receptacle counts) and meshes.
 
     ``placement`` is "wall" (back against a wall, front into the room) or "free".
-    ``fixed_size`` (width, height, depth) replaces ProcTHOR's sizes where it has no asset of the
+    Sizes are (width, height, depth). ``fixed_size`` replaces ProcTHOR's sizes where it has no asset of the
     type or its assets do not fit the mesh (a basin-only sink, a 2 m shelving unit).
     """
 
@@ -30,28 +30,32 @@ class FurnitureKind:
     carrier: bool
     placement: str
     fixed_size: tuple[float, float, float] | None = None
-    min_width: float = 0.0
+    min_size: tuple[float, float, float] = (0.0, 0.0, 0.0)  # ProcTHOR assets outside these bounds
+    max_size: tuple[float, float, float] = (9.0, 9.0, 9.0)  # do not fit the mesh (L-desks, sectionals)
 
 
 FURNITURE: dict[str, FurnitureKind] = {
     k.label: k
     for k in (
-        FurnitureKind("sofa", "Sofa", ("loungeSofa", "loungeDesignSofa"), True, "wall"),
-        FurnitureKind("armchair", "ArmChair", ("loungeChair",), True, "wall"),
-        FurnitureKind("coffee table", "CoffeeTable", ("tableCoffee", "tableCoffeeSquare"), True, "free"),
+        FurnitureKind("sofa", "Sofa", ("loungeSofa", "loungeDesignSofa"), True, "wall", max_size=(2.4, 1.0, 1.0)),
+        FurnitureKind("armchair", "ArmChair", ("loungeChair",), True, "wall", max_size=(1.1, 1.0, 1.0)),
+        FurnitureKind("coffee table", "CoffeeTable", ("tableCoffee", "tableCoffeeSquare"), True, "free",
+                      min_size=(0.6, 0.3, 0.4), max_size=(1.4, 0.55, 0.9)),
         FurnitureKind("side table", "SideTable", ("sideTable", "sideTableDrawers"), True, "wall",
-                      min_width=0.4),
+                      min_size=(0.4, 0.4, 0.3), max_size=(1.1, 0.9, 0.7)),
         FurnitureKind("tv stand", "TVStand", ("cabinetTelevision",), True, "wall"),
         FurnitureKind("shelf", "ShelvingUnit", ("bookcaseOpenLow",), True, "wall", (0.9, 0.85, 0.4)),
         FurnitureKind("dining table", "DiningTable", ("table", "tableCloth", "tableRound"), True, "free",
-                      min_width=1.2),
+                      min_size=(1.2, 0.65, 0.7), max_size=(2.2, 0.85, 1.2)),
         FurnitureKind("counter", "CounterTop", ("kitchenCabinet", "kitchenCabinetDrawer"), True, "wall",
                       (1.6, 0.92, 0.62)),
         FurnitureKind("kitchen island", "CounterTop", ("kitchenBar",), True, "free", (1.4, 0.92, 0.7)),
-        FurnitureKind("desk", "Desk", ("desk",), True, "wall"),
-        FurnitureKind("bed", "Bed", ("bedDouble", "bedSingle"), True, "wall", min_width=1.2),
+        FurnitureKind("desk", "Desk", ("desk",), True, "wall", min_size=(0.9, 0.65, 0.45),
+                      max_size=(1.8, 0.85, 0.9)),
+        FurnitureKind("bed", "Bed", ("bedDouble", "bedSingle"), True, "wall", min_size=(1.2, 0.4, 1.9),
+                      max_size=(2.1, 1.0, 2.4)),
         FurnitureKind("nightstand", "SideTable", ("cabinetBedDrawerTable",), True, "wall", (0.5, 0.55, 0.45)),
-        FurnitureKind("dresser", "Dresser", ("cabinetBedDrawer",), True, "wall"),
+        FurnitureKind("dresser", "Dresser", ("cabinetBedDrawer",), True, "wall", max_size=(1.6, 1.1, 0.7)),
         FurnitureKind("bathroom cabinet", "Dresser", ("kitchenCabinet",), True, "wall",
                       (0.9, 0.85, 0.5)),
         FurnitureKind("fridge", "Fridge", ("kitchenFridge",), False, "wall"),
@@ -112,7 +116,8 @@ def furniture_sizes(kind: FurnitureKind) -> tuple[tuple[float, float, float], ..
     """Candidate (width, height, depth) sizes of a furniture kind."""
     if kind.fixed_size is not None:
         return (kind.fixed_size,)
-    sizes = tuple(s for s in asset_sizes(kind.procthor_type) if s[0] >= kind.min_width)
+    sizes = tuple(s for s in asset_sizes(kind.procthor_type)
+                  if all(lo <= v <= hi for lo, v, hi in zip(kind.min_size, s, kind.max_size)))
     if not sizes:
         raise ValueError(f"no ProcTHOR asset of type {kind.procthor_type} fits {kind.label}")
     return sizes

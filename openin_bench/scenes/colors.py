@@ -41,4 +41,5 @@ FLOOR_COLORS: dict[str, tuple[float, float, float, float]] = {
     "hallway": (0.70, 0.62, 0.52, 1.0),
 }
 WALL_COLOR = (0.90, 0.88, 0.84, 1.0)
+CEILING_COLOR = (0.96, 0.96, 0.95, 1.0)
 DOOR_FRAME_COLOR = (0.40, 0.28, 0.18, 1.0)

@@ -21,7 +21,7 @@ from .placement import category_weights, choose, new_object
 
 BASE_ROOMS = ("living room", "kitchen", "bedroom", "bathroom")
 EXTRA_ROOMS = ("dining room", "bedroom", "office", "hallway")
-FURNITURE_TRIES = 40
+FURNITURE_TRIES = 40  # random spots tried per optional piece; required ones (min count >= 1) get 4x
 HOME_TRIES = 30
 
 
@@ -69,6 +69,8 @@ def _try_home(params: GeneratorParams, rng: np.random.Generator, scene_id: str, 
     doors = _place_doors(rooms, params, rng)
     walls = _build_walls(extent, splits, doors, params.wall_thickness)
     furniture = _furnish(rooms, doors, params, rng)
+    if furniture is None:
+        return None
     scene = Scene(id=scene_id, seed=seed, extent=extent, wall_height=params.wall_height, rooms=rooms,
                   doors=doors, walls=walls, furniture=furniture, objects=())
     scene = _drop_unreachable(scene, params)
@@ -224,25 +226,32 @@ def _door_zones(doors: tuple[Door, ...]) -> list[Rect]:
     return zones
 
 
-def _furnish(rooms, doors, params: GeneratorParams, rng) -> tuple[Furniture, ...]:
+def _furnish(rooms, doors, params: GeneratorParams, rng) -> tuple[Furniture, ...] | None:
+    """Furniture of every room; None when a room misses a required piece (a bedroom's bed)."""
     placed: list[Furniture] = []
     keep_out = _door_zones(doors)
     for room in rooms:
         for label, lo, hi in ROOM_FURNITURE[room.type]:
+            tries = FURNITURE_TRIES * (4 if lo >= 1 else 1)
+            placed_here = 0
             for _ in range(int(rng.integers(lo, hi + 1))):
-                piece = _place_piece(FURNITURE[label], room, placed, keep_out, params, rng, len(placed) + 1)
+                piece = _place_piece(FURNITURE[label], room, placed, keep_out, params, rng, len(placed) + 1, tries)
                 if piece is not None:
                     placed.append(piece)
+                    placed_here += 1
+            if placed_here < lo:
+                return None
     return tuple(placed)
 
 
-def _place_piece(kind, room: Room, placed: list[Furniture], keep_out: list[Rect], params, rng, number: int):
+def _place_piece(kind, room: Room, placed: list[Furniture], keep_out: list[Rect], params, rng, number: int,
+                 tries: int):
     """One furniture piece in ``room`` at a free spot, with its support surface, or None."""
     sizes = furniture_sizes(kind)
     inset = params.wall_thickness / 2 + 0.02
     x0, y0, x1, y1 = room.bounds
     ix0, iy0, ix1, iy1 = x0 + inset, y0 + inset, x1 - inset, y1 - inset
-    for _ in range(FURNITURE_TRIES):
+    for _ in range(tries):
         width, height, depth = sizes[int(rng.integers(len(sizes)))]
         if kind.placement == "wall":
             side = int(rng.integers(4))  # 0 south wall (faces +y), 1 north, 2 west (faces +x), 3 east

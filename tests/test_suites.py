@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-import gzip
+import math
 import subprocess
 import sys
 
@@ -105,3 +105,18 @@ def test_cli_user_errors_are_one_line_exit_2(tmp_path):
         out = subprocess.run(CLI + args, capture_output=True, text=True, timeout=300)
         assert out.returncode == 2, (args, out.stderr)
         assert needle in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr
+
+
+def test_consecutive_goals_are_apart_so_no_goal_is_trivial():
+    config = load_suite("paper-v0")
+    pairs = apart = 0
+    for episode in load_episodes(config):
+        pos = {o.id: o.position[:2] for o in episode.objects}
+        first = min(math.dist((episode.start.x, episode.start.y), pos[t]) for t in episode.goals[0].target_ids)
+        assert first >= config.min_goal_separation
+        for a, b in zip(episode.goals, episode.goals[1:]):
+            gap = min(math.dist(pos[s], pos[t]) for s in a.target_ids for t in b.target_ids)
+            pairs += 1
+            apart += gap >= config.min_goal_separation
+            assert not set(a.target_ids) & set(b.target_ids)
+    assert apart / pairs >= 0.9

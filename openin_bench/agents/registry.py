@@ -86,6 +86,6 @@ def resolve_agents(spec: str) -> list[AgentConfig]:
             out.append(AgentConfig(name, name, {}))
         else:
             close = difflib.get_close_matches(name, sorted(set(configs) | set(_FACTORIES)), n=3)
-            hint = f"; did you mean {', '.join(close)}?" if close else f"; see `openin-bench agents`"
+            hint = f"; did you mean {', '.join(close)}?" if close else "; see `openin-bench agents`"
             raise AgentError(f"unknown agent {name!r}{hint}")
     return out

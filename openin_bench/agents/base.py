@@ -34,6 +34,9 @@ class EpisodeStart:
 
 @runtime_checkable
 class Agent(Protocol):
+    """``reset`` then ``act`` per step; agents with ``uses_survey = True`` also implement
+    ``prepare(survey)``, called after ``reset`` with the scene's pre-collected tour."""
+
     name: str
     privileged: bool
     uses_survey: bool
@@ -42,8 +45,3 @@ class Agent(Protocol):
 
     def act(self, observation: dict) -> int: ...
 
-
-class SurveyUser(Protocol):
-    """Agents with ``uses_survey = True`` also implement ``prepare`` (called after ``reset``)."""
-
-    def prepare(self, survey) -> None: ...

@@ -31,7 +31,6 @@ class GoalState:
     shortest_length: float
     steps: int = 0
     path_length: float = 0.0
-    collisions: int = 0
     seen: bool = False
     trajectory: list[Vec2] = field(default_factory=list)
 

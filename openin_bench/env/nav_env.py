@@ -31,8 +31,6 @@ from .world import World, object_facts
 MAX_GOALS = 5
 MAX_DETECTIONS = 256
 CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
-INFO_KEYS = ("episode_id", "goal_index", "distance_to_goal", "path_length", "steps", "stop_called",
-             "collided", "goal_ended", "goal_success")
 
 
 class OpenINNavEnv(gym.Env):
@@ -113,7 +111,6 @@ class OpenINNavEnv(gym.Env):
             turn = TURN_STEP_RAD if action == TURN_LEFT else -TURN_STEP_RAD
             self.pose = Pose2D(self.pose.x, self.pose.y, (self.pose.yaw + turn) % (2 * math.pi))
         goal.steps += 1
-        goal.collisions += collided
         stop = action == STOP
         self._frame = self.w.renderer.render(self.pose)
         ended = stop or goal.steps >= self.suite.max_steps_per_goal

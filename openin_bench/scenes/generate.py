@@ -292,11 +292,12 @@ def _drop_unreachable(scene: Scene, params: GeneratorParams) -> Scene | None:
     """Drop carriers with no reachable cell near them; None if a room is cut off."""
     grid = NavGrid.from_scene(scene, robot_radius=params.robot_radius)
     main = grid.largest_component()
-    for room in scene.rooms:
-        if not (main & grid.goal_region([room.bounds], 0.0)).any():
-            return None
-    kept = tuple(f for f in scene.furniture
-                 if not f.is_carrier or (main & grid.goal_region([f.footprint], params.carrier_reach)).any())
+    if grid.unreachable_footprints([r.bounds for r in scene.rooms], within=main, success_distance=0.0):
+        return None
+    carriers = [f for f in scene.furniture if f.is_carrier]
+    cut = {carriers[i].id for i in grid.unreachable_footprints([f.footprint for f in carriers], within=main,
+                                                               success_distance=params.carrier_reach)}
+    kept = tuple(f for f in scene.furniture if f.id not in cut)
     return replace(scene, furniture=kept)
 
 

@@ -14,11 +14,13 @@ from pathlib import Path
 
 import yaml
 
+from .ofm import OFMAgent
 from .reference import OracleAgent, RandomAgent
 
 BASELINES_DIR = Path(__file__).resolve().parents[2] / "baselines"
 
 _FACTORIES: dict[str, tuple[Callable[..., object], str]] = {
+    "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, first target cell as goal, LLM-scored frontiers"),
     "oracle": (OracleAgent, "privileged reference: ground-truth shortest path to the nearest goal cell, then stop"),
     "random": (RandomAgent, "reference lower bound: random turns and moves, random stops"),
 }

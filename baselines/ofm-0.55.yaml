@@ -1,0 +1,3 @@
+agent: ofm
+params:
+  threshold: 0.55

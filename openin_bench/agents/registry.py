@@ -16,6 +16,7 @@ import yaml
 
 from .ofm import OFMAgent
 from .reference import OracleAgent, RandomAgent
+from .vlfm import VLFMAgent
 
 BASELINES_DIR = Path(__file__).resolve().parents[2] / "baselines"
 
@@ -23,6 +24,7 @@ _FACTORIES: dict[str, tuple[Callable[..., object], str]] = {
     "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, first target cell as goal, LLM-scored frontiers"),
     "oracle": (OracleAgent, "privileged reference: ground-truth shortest path to the nearest goal cell, then stop"),
     "random": (RandomAgent, "reference lower bound: random turns and moves, random stops"),
+    "vlfm": (VLFMAgent, "VLFM-like: value map of SBERT caption-category scores over the view cone, value-scored frontiers, category-level detection"),
 }
 
 

@@ -1,0 +1,2 @@
+agent: vlfm
+params: {}

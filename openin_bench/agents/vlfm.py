@@ -27,8 +27,11 @@ Adapted to this benchmark's simulated perception (DESIGN.md sections 6 and 8):
 - **Target.** Category-level detection only: a detection whose label is one of the goal's
   categories with confidence >= ``detect_threshold`` (0.4: VLFM's Grounding-DINO threshold for
   non-COCO classes). Its goal point is the median of its mask's back-projected depth pixels; the
-  agent drives there with the ``PathFollower`` and STOPs within ``stop_radius`` (0.8 m). A target
-  it cannot reach is ignored from then on.
+  agent drives there with the ``PathFollower`` (right away, as VLFM does) and STOPs within
+  ``stop_radius`` (0.8 m) once the object has been seen in ``confirm_frames`` (2) frames within
+  0.5 m of each other: our stand-in for VLFM's object point-cloud map, which keeps one-frame
+  false positives of the simulated detector from ending the goal. A target it cannot reach, or
+  reaches without confirmation, is ignored from then on.
 
 Uses only observations and the agent-side tools in ``openin_bench.nav`` (never the GT grid).
 """
@@ -95,7 +98,9 @@ class VLFMAgent:
     uses_survey = False
 
     def __init__(self, detect_threshold: float = 0.4, stop_radius: float = 0.8, hysteresis: float = 0.05,
-                 replan_every: int = 5, max_range: float = 6.0, llm: dict | None = None):
+                 replan_every: int = 5, max_range: float = 6.0, confirm_frames: int = 2,
+                 llm: dict | None = None):
+        self.confirm_frames = int(confirm_frames)
         self.detect_threshold = float(detect_threshold)
         self.stop_radius = float(stop_radius)
         self.hysteresis = float(hysteresis)
@@ -149,6 +154,7 @@ class VLFMAgent:
         self.spin_left = SPIN_TURNS
         self.target: tuple[float, float] | None = None
         self.bad_targets: list[tuple[float, float]] = []
+        self.candidates: list[list] = []  # [x, y, frames seen] of target detections
         self.frontier_goal: tuple[float, float] | None = None  # approach point being driven to
         self.frontier_mid: tuple[float, float] | None = None
         self.frontier_score = 0.0
@@ -250,17 +256,30 @@ class VLFMAgent:
         point = (float(np.median(pts[:, 0])), float(np.median(pts[:, 1])))
         if any(math.hypot(point[0] - bx, point[1] - by) < 0.5 for bx, by in self.bad_targets):
             return
-        if self.target is None or math.hypot(point[0] - self.target[0], point[1] - self.target[1]) > 0.3:
-            self.target = point  # keep the old point against jitter; move it for a real change
+        near = [c for c in self.candidates if math.hypot(point[0] - c[0], point[1] - c[1]) < 0.5]
+        if near:  # the same object again: keep its first point (no replanning on jitter), count it
+            near[0][2] += 1
+        else:
+            self.candidates.append([point[0], point[1], 1])
+        best_candidate = max(self.candidates, key=lambda c: c[2])
+        if self.target is None or best_candidate[2] > self._target_hits():
+            self.target = (best_candidate[0], best_candidate[1])
+
+    def _target_hits(self) -> int:
+        return next((c[2] for c in self.candidates if (c[0], c[1]) == self.target), 0)
 
     def _go_to_target(self, pose) -> int | None:
+        """Drive to the target; STOP near it once it has been seen in ``confirm_frames`` frames."""
         for radius in (self.stop_radius, self.stop_radius + 0.15):
             step = self.follower.step(pose, self.target, radius=radius)
             if step.status == REACHED:
-                return STOP
+                if self._target_hits() >= self.confirm_frames:
+                    return STOP
+                break  # here, and never seen again: a false positive
             if step.status == MOVING:
                 return step.action
         self.bad_targets.append(self.target)
+        self.candidates = [c for c in self.candidates if (c[0], c[1]) != self.target]
         self.target = None
         return None
 

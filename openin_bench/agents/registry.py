@@ -22,7 +22,7 @@ BASELINES_DIR = Path(__file__).resolve().parents[2] / "baselines"
 
 _FACTORIES: dict[str, tuple[Callable[..., object], str]] = {
     "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, first target cell as goal, LLM-scored frontiers"),
-    "oracle": (OracleAgent, "privileged reference: ground-truth shortest path to the nearest goal cell, then stop"),
+    "oracle": (OracleAgent, "privileged reference: fewest-move path of the action lattice on the ground truth, then stop"),
     "random": (RandomAgent, "reference lower bound: random turns and moves, random stops"),
     "vlfm": (VLFMAgent, "VLFM-like: value map of SBERT caption-category scores over the view cone, value-scored frontiers, category-level detection"),
 }

@@ -18,6 +18,7 @@ import numpy as np
 from ..codec import DecodeError, decode, encode
 from ..nav.navgrid import NavGrid
 from ..scenes.io import load_scene
+from ..scenes.placement import choose
 from ..scenes.relocate import relocate
 from ..types import Episode, Goal, Pose2D, Scene, SmallObject
 from .instructions import available_demands, demand_goal, instance_goal, semantic_goal
@@ -68,12 +69,6 @@ def _start_pose(grid: NavGrid, rng: np.random.Generator, first_targets: list[Sma
     return Pose2D(round(best[0], 3), round(best[1], 3), round(yaw, 6))
 
 
-def _weighted(rng, mix: dict[str, float]) -> str:
-    keys = sorted(mix)
-    p = np.array([mix[k] for k in keys], dtype=float)
-    return keys[int(rng.choice(len(keys), p=p / p.sum()))]
-
-
 def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, rng) -> tuple[Goal, ...]:
     """4-5 goals; each one's targets are new and, where the home allows, far from the previous ones.
 
@@ -109,13 +104,13 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
 
 
 def _draw_goal(suite: SuiteConfig, index: int, objects, contested, used: set[str], carriers, rng) -> Goal | None:
-    kind = _weighted(rng, suite.instruction_mix)
+    kind = choose(rng, suite.instruction_mix)
     if kind == "instance":
         pool = [o for o in (contested or objects) if o.id not in used]
         if not pool:
             return None
         return instance_goal(index, pool[int(rng.integers(len(pool)))], objects,
-                             _weighted(rng, suite.modality_mix), carriers, rng)
+                             choose(rng, suite.modality_mix), carriers, rng)
     if kind == "semantic":
         categories = sorted({o.category for o in objects})
         return semantic_goal(index, categories[int(rng.integers(len(categories)))], objects, rng)

@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from ..scenes.relocate import RelocationParams
 from ..types import CameraConfig
+from ..validation import first_error
 
 TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
 SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
@@ -101,6 +102,4 @@ def load_suite(name_or_path: str) -> SuiteConfig:
     try:
         return SuiteConfig.model_validate(data)
     except ValidationError as e:
-        err = e.errors()[0]
-        where = ".".join(str(p) for p in err["loc"]) or "(top level)"
-        raise SuiteError(f"{path}: field {where}: {err['msg']}") from None
+        raise SuiteError(f"{path}: {first_error(e)}") from None

@@ -11,7 +11,7 @@ import re
 
 import numpy as np
 
-from openin_bench.perception.histogram import histogram_similarity
+from openin_bench.perception.histogram import histogram_similarity, masked_pixels
 from openin_bench.scenes.colors import OBJECT_COLORS
 
 LIGHTNESS_WEIGHT = 0.5
@@ -38,10 +38,7 @@ _PALETTE_LAB = _linear_to_lab(np.array([OBJECT_COLORS[n][:3] for n in _NAMES]))
 
 def dominant_color(rgb: np.ndarray, mask: np.ndarray | None = None) -> str | None:
     """The palette colour most of the (masked) sRGB uint8 pixels are nearest to; None if no pixel."""
-    rgb = np.asarray(rgb)
-    if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] < 3:
-        raise ValueError(f"rgb must be an (H, W, 3) uint8 image, got {rgb.dtype} {rgb.shape}")
-    pixels = rgb[..., :3].reshape(-1, 3) if mask is None else rgb[..., :3][np.asarray(mask, bool)]
+    pixels = masked_pixels(rgb, mask)
     if len(pixels) == 0:
         return None
     colors, counts = np.unique(pixels, axis=0, return_counts=True)  # shading repeats values: name each once

@@ -15,6 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
 from openin_bench.llm.cache import ReplyCache
 from openin_bench.llm.protocol import LanguageModel
+from openin_bench.validation import first_error
 
 
 def default_cache_path() -> str:
@@ -69,9 +70,8 @@ def parse_config(config: dict | None) -> OfflineConfig | OpenAIConfig | ReplayCo
     try:
         return _ADAPTER.validate_python(data)
     except ValidationError as error:
-        first = error.errors()[0]
-        field = ".".join(str(p) for p in first["loc"][1:]) or "backend"
-        raise LLMConfigError(f"llm config: {field}: {first['msg']} (backend {data['backend']!r})") from None
+        # the first location part is the union tag (the backend), named at the end instead
+        raise LLMConfigError(f"llm config: {first_error(error, skip=1)} (backend {data['backend']!r})") from None
 
 
 def make_language_model(config: dict | None = None) -> LanguageModel:

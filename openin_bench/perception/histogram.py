@@ -10,15 +10,20 @@ from __future__ import annotations
 import numpy as np
 
 
+def masked_pixels(rgb: np.ndarray, mask: np.ndarray | None = None) -> np.ndarray:
+    """The (N, 3) uint8 pixels of an (H, W, 3) image under ``mask`` (all of them without one)."""
+    rgb = np.asarray(rgb)
+    if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] < 3:
+        raise ValueError(f"rgb must be an (H, W, 3) uint8 image, got {rgb.dtype} {rgb.shape}")
+    return rgb[..., :3].reshape(-1, 3) if mask is None else rgb[..., :3][np.asarray(mask, bool)]
+
+
 def rgb_histogram(rgb: np.ndarray, mask: np.ndarray | None = None, bins: int = 8) -> np.ndarray:
     """Concatenated R, G, B histograms (shape (3*bins,), float32, sum 1) over the masked pixels.
 
     An empty mask gives all zeros (similar to nothing).
     """
-    rgb = np.asarray(rgb)
-    if rgb.dtype != np.uint8 or rgb.ndim != 3 or rgb.shape[2] < 3:
-        raise ValueError(f"rgb must be an (H, W, 3) uint8 image, got {rgb.dtype} {rgb.shape}")
-    pixels = rgb[..., :3].reshape(-1, 3) if mask is None else rgb[..., :3][np.asarray(mask, bool)]
+    pixels = masked_pixels(rgb, mask)
     # floor(v * K / 256) is exactly the interval index of the paper's indicator condition.
     index = (pixels.astype(np.int64) * bins) // 256 + np.arange(3) * bins
     hist = np.bincount(index.ravel(), minlength=3 * bins).astype(np.float32)

@@ -7,6 +7,7 @@ from pathlib import Path
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from ..validation import first_error
 from .generate import GeneratorParams
 from .io import SceneFileError
 
@@ -26,5 +27,4 @@ def load_generator_config(path: Path = GENERATOR_CONFIG) -> GeneratorConfig:
     except OSError as e:
         raise SceneFileError(f"{path}: cannot read ({e.strerror})") from None
     except ValidationError as e:
-        err = e.errors()[0]
-        raise SceneFileError(f"{path}: field {'.'.join(map(str, err['loc']))}: {err['msg']}") from None
+        raise SceneFileError(f"{path}: {first_error(e)}") from None

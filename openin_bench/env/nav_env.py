@@ -141,8 +141,12 @@ class OpenINNavEnv(gym.Env):
         self.goal: GoalState = start_goal(spec, self.episode.objects, self.w.grid, self.pose,
                                           self.suite.success_distance)
         self.goal.observe(self._frame)
-        self._goal_image = (render_goal_image(self.w, self.episode.objects, spec.image_target_id)
-                            if spec.image_target_id else None)
+        self._goal_image = None
+        if spec.image_target_id:
+            key = (self.episode.id, spec.image_target_id)
+            if key not in self.w.goal_images:
+                self.w.goal_images[key] = render_goal_image(self.w, self.episode.objects, spec.image_target_id)
+            self._goal_image = self.w.goal_images[key]
 
     def _info(self, collided: bool, ended: bool, success: bool, stop: bool = False) -> dict:
         return {"episode_id": self.episode.id, "goal_index": self.goal.spec.index,

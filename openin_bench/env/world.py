@@ -6,7 +6,9 @@ episodes only moves poses (``SceneRenderer.set_objects``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+
+import numpy as np
 
 from ..nav.navgrid import NavGrid
 from ..perception.detector import ObjectFacts
@@ -24,6 +26,8 @@ class World:
     scene: Scene
     grid: NavGrid
     renderer: SceneRenderer
+    # image goals per (episode id, target id): every agent run on an episode sees the same view
+    goal_images: dict[tuple[str, str], np.ndarray] = field(default_factory=dict)
 
     @classmethod
     def build(cls, scene: Scene, camera: CameraConfig) -> "World":

@@ -15,6 +15,15 @@ mesa_major() {
   dpkg-query -W -f='${Version}' mesa-vulkan-drivers 2>/dev/null | sed -E 's/^([0-9]+:)?([0-9]+).*/\2/'
 }
 
+# The URI of the machine's own Debian archive entry (deb822 `URIs:` or a one-line `deb URI
+# bookworm ...`), so the backports line uses the same mirror the machine already trusts.
+debian_mirror() {
+  { grep -hs -A3 '^Types: deb' /etc/apt/sources.list.d/*.sources |
+      awk '/^URIs:/ {print $2}'
+    [ -f /etc/apt/sources.list ] && awk '$1 == "deb" && $3 == "bookworm" {print $2}' /etc/apt/sources.list
+  } | grep -v -- '-security' | grep '/debian/\?$' | head -n1 || true
+}
+
 install_system_packages() {
   local need=()
   local major; major=$(mesa_major || true)
@@ -28,8 +37,10 @@ install_system_packages() {
   local mesa_target=()
   if [ "$debian_major" = 12 ] || grep -q bookworm /etc/debian_version; then
     if ! grep -rqs bookworm-backports /etc/apt/sources.list /etc/apt/sources.list.d/; then
-      log "adding bookworm-backports"
-      echo 'deb http://deb.debian.org/debian bookworm-backports main' |
+      local mirror; mirror=$(debian_mirror)
+      [ -n "$mirror" ] || { echo "setup.sh: no Debian entry in /etc/apt/sources* to take the bookworm-backports mirror from" >&2; exit 2; }
+      log "adding bookworm-backports from $mirror"
+      echo "deb $mirror bookworm-backports main" |
         as_root tee /etc/apt/sources.list.d/bookworm-backports.list >/dev/null
     fi
     mesa_target=(-t bookworm-backports)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from dataclasses import replace
 
 import gymnasium as gym
 import numpy as np
@@ -13,9 +14,11 @@ import openin_bench  # noqa: F401  (registers OpenINNav-v0)
 from openin_bench.agents.base import MOVE_FORWARD, STOP, TURN_LEFT
 from openin_bench.agents.reference import OracleAgent, RandomAgent
 from openin_bench.env.goal_state import footprint
+from openin_bench.env.goal_view import render_goal_image
 from openin_bench.env.rollout import make_env, run_episode
 from openin_bench.env.survey import load_survey, survey_for
 from openin_bench.metrics import mean_spl, success_rate
+from openin_bench.sim.studio import BACKGROUND
 from openin_bench.types import Pose2D
 
 
@@ -117,9 +120,28 @@ def test_image_goal_shows_the_target(env):
     obs, _ = env.reset(seed=0, options={"episode": episode})
     for _ in range(goal.index):  # advance to that goal by stopping
         obs = env.step(STOP)[0]
-    assert obs["has_goal_image"] == 1 and obs["goal_image"].std() > 5
+    assert obs["has_goal_image"] == 1
+    image, labels = obs["goal_image"], obs["goal_detection_labels"]
+    background = (image == BACKGROUND).all(axis=2)
+    # object-centric: the object on the neutral background, nothing of the room at the borders
+    assert background[0].all() and background[-1].all() and background[:, 0].all() and background[:, -1].all()
+    assert 0.01 < (~background).mean() < 0.6
+    (det,) = obs["goal_detections"]
     target = next(o for o in episode.objects if o.id == goal.image_target_id)
+    assert det["label"] in (target.category, "cup", "mug", "bowl", "bottle", "vase", "remote", "phone", "book", "laptop")
+    assert ((labels == 0) <= ~background).all() and (labels == 0).sum() == (~background).sum()
     assert env.w.grid.goal_region([footprint(target)], 1.0).any()
+
+
+def test_goal_image_does_not_depend_on_where_the_target_stands(env):
+    episode = next(e for e in env.episodes.values() if any(g.image_target_id for g in e.goals))
+    goal = next(g for g in episode.goals if g.image_target_id)
+    target = next(o for o in episode.objects if o.id == goal.image_target_id)
+    moved = replace(target, position=(target.position[0] + 1.0, target.position[1] - 0.5, target.position[2] + 0.3),
+                    carrier_id="elsewhere")
+    here = render_goal_image(env.w, episode.objects, episode.id, target.id)
+    there = render_goal_image(env.w, (moved,), episode.id, target.id)
+    assert np.array_equal(here.rgb, there.rgb)
 
 
 def test_survey_visits_every_room_and_is_cached(env, tmp_path, monkeypatch):

@@ -18,7 +18,7 @@ EPISODE = "scene_1/01"  # goal 3 ("Go to a laptop.") succeeds at tau 0.4 with se
 
 
 def start(camera: CameraConfig, privileged=None) -> EpisodeStart:
-    return EpisodeStart(episode_id="t", num_goals=2, camera=camera, max_steps_per_goal=500,
+    return EpisodeStart(episode_token="t", num_goals=2, camera=camera, max_steps_per_goal=500,
                         success_distance=1.0, rng=np.random.default_rng(0), privileged=privileged)
 
 

@@ -12,15 +12,18 @@ from openin_bench.perception import (
     Detection,
     Detections,
     DetectorNoise,
+    FrontEnd,
     ObjectFacts,
+    Phantom,
     TextEncoder,
     detect,
+    detect_with_sources,
     detection_masks,
     get_encoder,
     histogram_similarity,
     rgb_histogram,
 )
-from openin_bench.types import Frame, Pose2D
+from openin_bench.types import CameraConfig, Frame, Pose2D
 
 # ---------------------------------------------------------------- SBERT
 
@@ -93,16 +96,24 @@ def test_histogram_similarity():
 
 # ---------------------------------------------------------------- detector
 
+CUP_COLORS = ("white", "red", "blue", "black", "green", "yellow")
 FACTS = {
-    "f1": ObjectFacts("coffee table", None, "wooden", True),
-    "o1": ObjectFacts("cup", "black", "ceramic"),
+    "f1": ObjectFacts("coffee table", "brown", "wooden", True),
+    "o1": ObjectFacts("cup", "black", "ceramic", colors=CUP_COLORS),
     "o2": ObjectFacts("bottle", "green", "glass"),
-    "o3": ObjectFacts("book", "red"),
-    "o4": ObjectFacts("remote", "grey"),
+    "o3": ObjectFacts("book", "red", "paper"),
+    "o4": ObjectFacts("remote", "grey", "plastic"),
 }
+CAMERA = CameraConfig(320, 240)
+SQUARE = Phantom("vase", ("blue", "white"), "ceramic", (0.12, 0.3), np.ones((8, 8), bool))
+CLEAN = DetectorNoise(label_confusion_near=0.0, color_confusion_near=0.0, miss_prob=0.0, lookalike_prob=0.0)
 
 
-def _frame(regions, shape=(240, 320), background_depth=3.0) -> Frame:
+def _front(phantoms=()) -> FrontEnd:
+    return FrontEnd(FACTS, CAMERA, tuple(phantoms))
+
+
+def _frame(regions, shape=(240, 320), background_depth=3.0, pose=Pose2D(0.0, 0.0, 0.0)) -> Frame:
     """regions: (scene id, (x0, y0, x1, y1), depth) painted in order."""
     h, w = shape
     instance = np.full((h, w), -1, np.int32)
@@ -112,21 +123,29 @@ def _frame(regions, shape=(240, 320), background_depth=3.0) -> Frame:
     for sid, (x0, y0, x1, y1), d in regions:
         instance[y0:y1, x0:x1] = ids.index(sid)
         depth[y0:y1, x0:x1] = d
-    return Frame(rgb, depth, instance, ids, Pose2D(0.0, 0.0, 0.0))
+    return Frame(rgb, depth, instance, ids, pose)
 
 
-def _single(sid, box, depth, seed, noise=DetectorNoise(fp_rate=0.0)) -> Detections:
-    return detect(_frame([(sid, box, depth)]), FACTS.__getitem__, np.random.default_rng(seed), noise)
+def _single(sid, box, depth, detector_seed, noise=DetectorNoise(), frame_seed=0) -> Detections:
+    """One region seen by the detector whose identity is ``detector_seed``."""
+    return detect(_frame([(sid, box, depth)]), _front(), np.random.default_rng(frame_seed),
+                  dataclasses.replace(noise, seed=detector_seed))
 
 
 def _many_instances(n=15) -> Frame:
     regions = [("f1", (0, 150, 320, 240), 2.0)]
     for k in range(n - 1):
         sid = f"o{k + 1}"
-        FACTS.setdefault(sid, ObjectFacts(("cup", "mug", "bowl", "vase", "book")[k % 5], "blue"))
+        FACTS.setdefault(sid, ObjectFacts(("cup", "mug", "bowl", "vase", "book")[k % 5], "blue", "ceramic"))
         x, y = 10 + (k % 7) * 44, 20 + (k // 7) * 60
         regions.append((sid, (x, y, x + 30, y + 40), 1.0 + 0.4 * k))
     return _frame(regions)
+
+
+def _auc(low, high) -> float:
+    """P(a draw of ``high`` exceeds a draw of ``low``)."""
+    low, high = np.asarray(low)[:, None], np.asarray(high)[None, :]
+    return float((high > low).mean() + 0.5 * (high == low).mean())
 
 
 def test_confidence_falls_with_distance_and_small_area():
@@ -142,35 +161,79 @@ def test_confidence_falls_with_distance_and_small_area():
     assert _single("o1", (100, 80, 104, 84), 1.0, 0).items == ()  # 16 px < min_area_px
 
 
-def test_label_and_colour_confusion_grow_with_distance():
-    def rates(depth):
-        dets = [d for s in range(400) for d in _single("o1", (100, 80, 160, 160), depth, s).items]
-        return (np.mean([d.label != "cup" for d in dets]), np.mean(["black" not in d.caption for d in dets]),
-                dets)
+def test_confusions_grow_with_distance_stay_plausible_and_carry_no_confidence_penalty():
+    def detections(depth):
+        return [d for s in range(400) for d in _single("o1", (100, 80, 160, 160), depth, s).items]
 
-    label_near, color_near, _ = rates(1.0)
-    label_far, color_far, far = rates(6.0)
+    near, far = detections(1.0), detections(6.0)
+    label_near, label_far = (np.mean([d.label != "cup" for d in ds]) for ds in (near, far))
+    color_near, color_far = (np.mean(["black" not in d.caption for d in ds]) for ds in (near, far))
     assert label_far > label_near + 0.15 and color_far > color_near + 0.15
-    assert {d.label for d in far} <= {"cup", "mug", "bowl"}
+    assert {d.label for d in far} <= {"cup", "mug", "bowl"}  # labels that exist in the homes
+    assert {d.caption.split()[1] for d in far} <= {"black", "blue"}  # neighbour hues a cup comes in
     confused = [d.confidence for d in far if d.label != "cup"]
     correct = [d.confidence for d in far if d.label == "cup"]
-    assert np.mean(confused) < np.mean(correct)
+    assert 0.4 < _auc(confused, correct) < 0.6  # right and wrong labels overlap
 
 
-def test_caption_and_label():
-    det = _single("o1", (100, 80, 160, 160), 1.0, 3, DetectorNoise(
-        fp_rate=0.0, label_confusion_near=0.0, color_confusion_near=0.0, miss_prob=0.0)).items
+def test_errors_persist_per_view_bin_and_differ_across_bins():
+    facts = dict(FACTS, o9=ObjectFacts("cup", "black", "ceramic", False, (3.0, 0.0, 0.8), CUP_COLORS))
+    front = FrontEnd(facts, CAMERA)
+    noise = dataclasses.replace(DetectorNoise(), label_confusion_near=0.5, color_confusion_near=0.5)
+
+    def seen(pose, frame_seed):
+        dets = detect(_frame([("o9", (100, 80, 160, 160), 2.0)], pose=pose), front,
+                      np.random.default_rng(frame_seed), noise)
+        return [(d.label, d.caption) for d in dets.items]
+
+    same_bin = [seen(Pose2D(1.6 + 0.05 * k, -0.02 * k, 0.0), k) for k in range(8)]  # one sector, one octave
+    assert all(s == same_bin[0] for s in same_bin)  # nearby views repeat the same error
+    around = {tuple(seen(Pose2D(3.0 + 1.5 * np.cos(a), 1.5 * np.sin(a), 0.0), 0))
+              for a in np.linspace(0.2, 2 * np.pi, 8, endpoint=False)}
+    assert len(around) > 1  # other sides of the object are judged afresh
+
+
+def test_phantoms_are_metric_silhouettes_on_carrier_tops():
+    noise = dataclasses.replace(CLEAN, phantom_prob=1.0, phantom_bias=3.0)
+    phantom = Phantom("vase", ("blue", "white"), "ceramic", (0.12, 0.3), ~np.eye(8, dtype=bool)[::-1] | True)
+    heights = {}
+    for depth in (1.5, 3.0):
+        frame = _frame([("f1", (40, 150, 280, 240), depth)], background_depth=6.0)
+        dets, sources = detect_with_sources(frame, _front([phantom]), np.random.default_rng(0), noise)
+        (k,) = [i for i, s in enumerate(sources) if s is None]
+        det, mask = dets.items[k], dets.label_image == k
+        assert det.label == "vase" and det.caption in ("a blue ceramic vase", "a white ceramic vase")
+        ys, _ = np.nonzero(mask)
+        assert ys.max() == 150  # stands on the carrier's top edge
+        heights[depth] = det.box[3] - det.box[1]
+        assert heights[depth] == pytest.approx(0.3 * CAMERA.focal_px / depth, abs=1.5)
+    assert heights[1.5] == pytest.approx(2 * heights[3.0], abs=2)
+
+
+def test_phantom_confidence_is_cut_like_any_detection():
+    frame = _frame([("f1", (40, 150, 280, 240), 5.0)], background_depth=8.0)
+    confidences = []
+    for seed in range(300):
+        noise = dataclasses.replace(CLEAN, seed=seed, phantom_prob=1.0)
+        dets, sources = detect_with_sources(frame, _front([SQUARE]), np.random.default_rng(seed), noise)
+        confidences += [d.confidence for d, s in zip(dets.items, sources) if s is None]
+    assert 20 < len(confidences) < 300  # some fall under min_confidence and are not reported
+    assert min(confidences) >= CLEAN.min_confidence
+
+
+def test_caption_grammar_is_the_same_for_every_kind():
+    det = _single("o1", (100, 80, 160, 160), 1.0, 3, CLEAN).items
     assert [(d.caption, d.label) for d in det] == [("a black ceramic cup", "cup")]
-    table = _single("f1", (0, 150, 320, 240), 1.0, 3, DetectorNoise(fp_rate=0.0, miss_prob=0.0)).items
-    assert table[0].caption in {"a wooden coffee table", "a wooden side table", "a wooden nightstand"}
+    table = _single("f1", (0, 150, 320, 240), 1.0, 3, CLEAN).items
+    assert table[0].caption in {"a brown wooden coffee table", "a brown wooden side table", "a brown wooden nightstand"}
 
 
 def test_seeded_determinism_and_shuffle():
     frame = _many_instances()
-    a = detect(frame, FACTS.__getitem__, np.random.default_rng(7))
-    b = detect(frame, FACTS.__getitem__, np.random.default_rng(7))
+    a = detect(frame, _front(), np.random.default_rng(7))
+    b = detect(frame, _front(), np.random.default_rng(7))
     assert a.items == b.items and np.array_equal(a.label_image, b.label_image)
-    c = detect(frame, FACTS.__getitem__, np.random.default_rng(8))
+    c = detect(frame, _front(), np.random.default_rng(8))
     assert [d.box for d in a.items] != [d.box for d in c.items]
 
 
@@ -179,7 +242,7 @@ def test_no_ground_truth_leaks():
     assert {f.name for f in dataclasses.fields(Detections)} == {"label_image", "items"}
     frame = _many_instances()
     for seed in range(20):
-        dets = detect(frame, FACTS.__getitem__, np.random.default_rng(seed))
+        dets = detect(frame, _front(), np.random.default_rng(seed))
         for d in dets.items:
             for value in dataclasses.astuple(d):
                 text = str(value)
@@ -188,33 +251,27 @@ def test_no_ground_truth_leaks():
 
 def test_label_image_indexes_items():
     frame = _many_instances()
-    noise = DetectorNoise(fp_rate=3.0, miss_prob=0.0, min_confidence=0.0)
-    dets = detect(frame, FACTS.__getitem__, np.random.default_rng(1), noise)
+    noise = dataclasses.replace(CLEAN, phantom_prob=1.0, phantom_bias=3.0, min_confidence=0.0)
+    dets, sources = detect_with_sources(frame, _front([SQUARE]), np.random.default_rng(1), noise)
     assert dets.label_image.dtype == np.int16 and dets.label_image.shape == frame.instance.shape
     masks = detection_masks(dets)
-    assert len(masks) == len(dets.items) and len(dets.items) > len(frame.ids)  # false positives too
-    matched = 0
-    for mask, det in zip(masks, dets.items):
+    assert len(masks) == len(dets.items) == len(frame.ids) + 1  # every instance and one phantom
+    phantom = masks[sources.index(None)]
+    for mask, det, sid in zip(masks, dets.items, sources):
         assert int(mask.sum()) == det.area_px
         ys, xs = np.nonzero(mask)
         assert det.box == (xs.min(), ys.min(), xs.max() + 1, ys.max() + 1)
-        inst = np.unique(frame.instance[mask])
-        assert len(inst) == 1  # one instance (or background for a false positive) per item
-        if inst[0] >= 0:
-            np.testing.assert_array_equal(mask, frame.instance == inst[0])
-            matched += 1
-        else:
-            assert det.confidence <= noise.fp_confidence[1]
-    assert matched == len(frame.ids)
-    assert (dets.label_image[frame.instance < 0] >= -1).all()
-    assert detect(_frame([]), FACTS.__getitem__, np.random.default_rng(0)).label_image.max() <= 0
+        if sid is not None:
+            np.testing.assert_array_equal(mask, (frame.instance == frame.ids.index(sid)) & ~phantom)
+    assert detect(_frame([]), _front(), np.random.default_rng(0)).label_image.max() <= 0
 
 
 def test_detector_is_fast():
     frame = _many_instances()
     rng = np.random.default_rng(0)
-    detect(frame, FACTS.__getitem__, rng)
+    front = _front([SQUARE])
+    detect(frame, front, rng)
     t = time.perf_counter()
     for _ in range(20):
-        detect(frame, FACTS.__getitem__, rng)
+        detect(frame, front, rng)
     assert (time.perf_counter() - t) / 20 < 0.05

@@ -6,8 +6,8 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from openin_bench.scenes.assets import structure_parts, support_surface
-from openin_bench.scenes.colors import CEILING_COLOR, FLOOR_COLORS, WALL_COLOR
+from openin_bench.scenes.assets import home_finishes, structure_parts, support_surface
+from openin_bench.scenes.colors import CEILING_COLOR
 from openin_bench.sim import SceneRenderer
 from openin_bench.sim.bench import bench_render
 from openin_bench.types import CameraConfig, Door, Furniture, Pose2D, Room, Scene, SmallObject, Wall
@@ -141,12 +141,13 @@ def test_render_at_any_viewpoint_looks_down_on_the_table(renderer, scene):
 
 def test_structure_is_merged_per_material(scene):
     parts = structure_parts(scene)
-    assert len(parts) == len({r.type for r in scene.rooms}) + 3  # floors, walls, ceilings, door frames
-    walls = [p for p in parts if p.rgba == WALL_COLOR]
+    floor_colors, wall_color = home_finishes(scene)
+    assert len(parts) == len(set(floor_colors.values()) | {wall_color}) + 2  # floors, walls, ceilings, door frames
+    walls = [p for p in parts if p.rgba == wall_color]
     assert len(walls) == 1 and walls[0].vertices[:, 2].max() == pytest.approx(scene.wall_height)
     ceilings = [p for p in parts if p.rgba == CEILING_COLOR]
     assert len(ceilings) == 1 and ceilings[0].vertices[:, 2].min() == pytest.approx(scene.wall_height)
-    floors = [p for p in parts if p.rgba in FLOOR_COLORS.values()]
+    floors = [p for p in parts if p.rgba in floor_colors.values()]
     assert all(p.vertices[:, 2].max() == pytest.approx(0.0) for p in floors)
 
 

@@ -21,9 +21,13 @@ TURN_STEP_RAD = np.deg2rad(30.0)
 
 @dataclass(frozen=True)
 class EpisodeStart:
-    """Facts an agent may know before its first step (no scene contents)."""
+    """Facts an agent may know before its first step (no scene contents).
 
-    episode_id: str
+    ``episode_token`` names the episode opaquely: stable within a worker process, it says
+    nothing of the suite's episode id (records keep that), so no shipped file can be looked up.
+    """
+
+    episode_token: str
     num_goals: int
     camera: CameraConfig
     max_steps_per_goal: int

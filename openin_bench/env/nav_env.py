@@ -20,13 +20,14 @@ from gymnasium import spaces
 
 from ..agents.base import ACTIONS, FORWARD_STEP_M, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..nav.lattice import plan_moves
-from ..perception.detector import DetectorNoise, detect
+from ..perception.detector import Detections, DetectorNoise, FrontEnd, detect
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
 from .episodes import load_episodes, scene_by_id
 from .goal_state import GoalState, start_goal
+from .front_end import front_end
 from .goal_view import render_goal_image
 from .suite import SuiteConfig, load_suite
-from .world import World, object_facts
+from .world import World
 
 MAX_GOALS = 5
 MAX_DETECTIONS = 256
@@ -56,12 +57,9 @@ class OpenINNavEnv(gym.Env):
             "has_goal_image": spaces.Discrete(2),
             "goal_index": spaces.Discrete(MAX_GOALS),
             "detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
-            "detections": spaces.Sequence(spaces.Dict({
-                "caption": spaces.Text(max_length=128, min_length=0, charset=CHARSET),
-                "label": spaces.Text(max_length=64, min_length=0, charset=CHARSET),
-                "confidence": spaces.Box(0.0, 1.0, (), np.float32),
-                "box": spaces.Box(0, max(h, w), (4,), np.int32),
-            })),
+            "detections": _detections_space(h, w),
+            "goal_detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
+            "goal_detections": _detections_space(h, w),
         })
 
     # ---------------------------------------------------------------- episodes and scenes
@@ -89,7 +87,7 @@ class OpenINNavEnv(gym.Env):
         self.episode = episode
         self.w = self.world(episode.scene_id)
         self.w.renderer.set_objects(episode.objects)
-        self._facts = object_facts(self.w.scene, episode.objects)
+        self._front = front_end(self.w.scene, episode.objects, self.camera)
         noise_seed = int(self.np_random.integers(2**62))
         self._noise_rng = np.random.default_rng(np.random.SeedSequence([noise_seed, zlib.crc32(episode.id.encode())]))
         self.pose = episode.start
@@ -141,12 +139,12 @@ class OpenINNavEnv(gym.Env):
         self.goal: GoalState = start_goal(spec, self.episode.objects, self.w.grid, self.pose,
                                           self.suite.success_distance)
         self.goal.observe(self._frame)
-        self._goal_image = None
+        self._goal_image: tuple[object, Detections] | None = None
         if spec.image_target_id:
             key = (self.episode.id, spec.image_target_id)
-            if key not in self.w.goal_images:
-                self.w.goal_images[key] = render_goal_image(self.w, self.episode.objects, spec.image_target_id)
-            self._goal_image = self.w.goal_images[key]
+            if key not in self.w.goal_frames:
+                self.w.goal_frames[key] = render_goal_image(self.w, self.episode.objects, *key)
+            self._goal_image = (self.w.goal_frames[key], self._goal_detections(self.w.goal_frames[key]))
 
     def _info(self, collided: bool, ended: bool, success: bool, stop: bool = False) -> dict:
         return {"episode_id": self.episode.id, "goal_index": self.goal.spec.index,
@@ -154,23 +152,31 @@ class OpenINNavEnv(gym.Env):
                 "steps": self.goal.steps, "stop_called": stop, "collided": collided, "goal_ended": ended,
                 "goal_success": success}
 
+    def _goal_detections(self, frame: Frame) -> Detections:
+        """The goal image through the same simulated front end and noise (seeded per image)."""
+        target = next(o for o in self.episode.objects if o.id == frame.ids[0])
+        facts = replace(self._front.facts[target.id], position=(0.0, 0.0, target.size[2] / 2))
+        rng = np.random.default_rng(zlib.crc32(f"{self.episode.id}/{target.id}".encode()))
+        return detect(frame, FrontEnd({target.id: facts}, self.camera), rng, self.noise)
+
     def _observe(self) -> dict:
         frame: Frame = self._frame
-        detections = detect(frame, self._facts.__getitem__, self._noise_rng, self.noise)
+        detections = detect(frame, self._front, self._noise_rng, self.noise)
         spec = self.goal.spec
+        goal_frame, goal_dets = self._goal_image or (None, Detections(np.full(frame.depth.shape, -1, np.int16), ()))
         return {
             "rgb": frame.rgb,
             "depth": frame.depth,
             "pose": np.array([self.pose.x, self.pose.y, self.pose.yaw], np.float32),
             "instruction": spec.instruction,
             # fresh arrays every step: gymnasium forbids observations that share data
-            "goal_image": np.zeros_like(frame.rgb) if self._goal_image is None else self._goal_image.copy(),
-            "has_goal_image": int(self._goal_image is not None),
+            "goal_image": np.zeros_like(frame.rgb) if goal_frame is None else goal_frame.rgb.copy(),
+            "has_goal_image": int(goal_frame is not None),
             "goal_index": spec.index,
             "detection_labels": detections.label_image,
-            "detections": tuple({"caption": d.caption, "label": d.label,
-                                 "confidence": np.array(d.confidence, np.float32), "box": np.array(d.box, np.int32)}
-                                for d in detections.items[:MAX_DETECTIONS]),
+            "detections": _detection_dicts(detections),
+            "goal_detection_labels": goal_dets.label_image.copy(),
+            "goal_detections": _detection_dicts(goal_dets),
         }
 
     def episode_record(self) -> EpisodeRecord:
@@ -178,6 +184,20 @@ class OpenINNavEnv(gym.Env):
 
     def privileged_view(self) -> "PrivilegedView":
         return PrivilegedView(self)
+
+
+def _detections_space(h: int, w: int) -> spaces.Sequence:
+    return spaces.Sequence(spaces.Dict({
+        "caption": spaces.Text(max_length=128, min_length=0, charset=CHARSET),
+        "label": spaces.Text(max_length=64, min_length=0, charset=CHARSET),
+        "confidence": spaces.Box(0.0, 1.0, (), np.float32),
+        "box": spaces.Box(0, max(h, w), (4,), np.int32),
+    }))
+
+
+def _detection_dicts(detections: Detections) -> tuple[dict, ...]:
+    return tuple({"caption": d.caption, "label": d.label, "confidence": np.array(d.confidence, np.float32),
+                  "box": np.array(d.box, np.int32)} for d in detections.items[:MAX_DETECTIONS])
 
 
 class PrivilegedView:

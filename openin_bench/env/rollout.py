@@ -9,6 +9,7 @@ from ..types import Episode, EpisodeRecord
 from .nav_env import OpenINNavEnv
 from .suite import SuiteConfig
 from .survey import survey_for
+from .tokens import opaque
 
 
 def make_env(suite: SuiteConfig | str) -> OpenINNavEnv:
@@ -23,7 +24,7 @@ def run_episode(env: OpenINNavEnv, agent, episode: Episode, seed: int, on_step=N
     env_seed, agent_seed = np.random.SeedSequence(seed).generate_state(2)
     obs, info = env.reset(seed=int(env_seed), options={"episode": episode})
     agent.reset(EpisodeStart(
-        episode_id=episode.id, num_goals=len(episode.goals), camera=env.camera,
+        episode_token=opaque(episode.id), num_goals=len(episode.goals), camera=env.camera,
         max_steps_per_goal=env.suite.max_steps_per_goal, success_distance=env.suite.success_distance,
         rng=np.random.default_rng(int(agent_seed)),
         privileged=env.privileged_view() if agent.privileged else None,

@@ -19,13 +19,15 @@ from pathlib import Path
 import numpy as np
 
 from ..codec import decode, encode
-from ..perception.detector import Detection, DetectorNoise, Detections, detect
+from ..perception.detector import NOISE_VERSION, Detection, DetectorNoise, Detections, detect
 from ..scenes.io import scene_to_json
 from ..types import CameraConfig, Pose2D, Rect
-from .world import World, object_facts
+from .front_end import front_end
+from .tokens import opaque
+from .world import World
 
 TURNS = 12
-SURVEY_FORMAT = 1
+SURVEY_FORMAT = 2  # 2: per-home floor and wall materials, detector noise v2
 
 
 @dataclass(frozen=True, eq=False)
@@ -45,7 +47,9 @@ class FloorPlanRoom:
 
 @dataclass(frozen=True, eq=False)
 class Survey:
-    scene_id: str
+    """The tour an agent is handed. ``token`` names the home opaquely (``env.tokens``)."""
+
+    token: str
     camera: CameraConfig
     frames: tuple[SurveyFrame, ...]
     floor_plan: tuple[FloorPlanRoom, ...]
@@ -70,14 +74,14 @@ def collect_survey(world: World, noise: DetectorNoise, seed: int = 0) -> Survey:
     """Render the tour with the scene's own (pre-relocation) object placement."""
     scene = world.scene
     world.renderer.set_objects(scene.objects)
-    facts = object_facts(scene, scene.objects)
+    front = front_end(scene, scene.objects, world.renderer.camera)
     rng = np.random.default_rng(np.random.SeedSequence([seed, 0x5EED]))
     frames = []
     for pose in survey_poses(world):
         frame = world.renderer.render(pose)
-        frames.append(SurveyFrame(pose, frame.rgb.copy(), frame.depth.copy(), detect(frame, facts.__getitem__, rng, noise)))
+        frames.append(SurveyFrame(pose, frame.rgb.copy(), frame.depth.copy(), detect(frame, front, rng, noise)))
     plan = tuple(FloorPlanRoom(r.name, r.type, r.bounds) for r in scene.rooms)
-    return Survey(scene.id, world.renderer.camera, tuple(frames), plan)
+    return Survey(opaque(scene.id), world.renderer.camera, tuple(frames), plan)
 
 
 def cache_dir() -> Path:
@@ -85,12 +89,12 @@ def cache_dir() -> Path:
 
 
 def survey_key(world: World, noise: DetectorNoise) -> str:
-    blob = json.dumps([SURVEY_FORMAT, scene_to_json(world.scene), encode(world.renderer.camera), encode(noise)])
+    blob = json.dumps([SURVEY_FORMAT, NOISE_VERSION, scene_to_json(world.scene), encode(world.renderer.camera), encode(noise)])
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-def save_survey(survey: Survey, path: Path) -> None:
-    meta = {"scene_id": survey.scene_id, "camera": encode(survey.camera),
+def save_survey(survey: Survey, path: Path, scene_id: str) -> None:
+    meta = {"scene_id": scene_id, "camera": encode(survey.camera),
             "poses": [encode(f.pose) for f in survey.frames],
             "detections": [[encode(d) for d in f.detections.items] for f in survey.frames],
             "floor_plan": [encode(r) for r in survey.floor_plan]}
@@ -112,7 +116,7 @@ def load_survey(path: Path) -> Survey:
                     Detections(labels[i], tuple(decode(Detection, d) for d in dets)))
         for i, (p, dets) in enumerate(zip(meta["poses"], meta["detections"])))
     plan = tuple(decode(FloorPlanRoom, r) for r in meta["floor_plan"])
-    return Survey(meta["scene_id"], decode(CameraConfig, meta["camera"]), frames, plan)
+    return Survey(opaque(meta["scene_id"]), decode(CameraConfig, meta["camera"]), frames, plan)
 
 
 def survey_for(env) -> Survey:
@@ -127,5 +131,5 @@ def survey_for(env) -> Survey:
         return load_survey(path)
     survey = collect_survey(world, env.noise)
     world.renderer.set_objects(env.episode.objects)
-    save_survey(survey, path)
+    save_survey(survey, path, world.scene.id)
     return survey

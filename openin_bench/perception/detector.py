@@ -2,58 +2,112 @@
 
 It reads the renderer's instance segmentation (ground truth) and emits what a real front end
 would: per detection a mask (via a per-frame label image), a label, a caption and a confidence,
-degraded by an explicit, seeded noise model (`DetectorNoise`, part of a suite's version).
+degraded by an explicit, seeded noise model (``DetectorNoise``, part of a suite's version).
 No scene id and no ground-truth category leave this module: the item order is shuffled every
 frame, so a label-image value means nothing across frames.
+
+The noise behaves like a real detector's, so that it cannot be inverted:
+- confidence is a calibrated score in logit space: a visibility term of distance and mask
+  area, plus a persistent appearance bias per object, a bias per (object, view bin) and a
+  small per-frame jitter. A confused label carries no confidence penalty of its own: right and
+  wrong labels overlap, related only through what a view shows (far, small, look-alike);
+- errors persist: misses, label and colour confusions are drawn per (object, view bin)
+  (bearing from the object in 45 deg sectors, distance in octaves), so nearby views repeat
+  them, and some objects are look-alikes of another label from every side;
+- false positives ("phantoms") are silhouettes of the home's object categories at their
+  metric size, standing on carrier tops, captioned with the same grammar, under the same
+  confidence model and ``min_confidence`` cut, persistent per (carrier, view bin);
+- confusions go only into labels that exist in the homes, colour confusions only into colours
+  the object's category comes in; every caption is "<colour> <material> <label>".
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+import math
+import zlib
+from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from openin_bench.scenes.colors import NEIGHBOUR_COLORS
-from openin_bench.types import Frame
+from openin_bench.types import CameraConfig, Frame, Vec3
+
+NOISE_VERSION = 2  # bump on any change of the noise model that can move a number
 
 
 @dataclass(frozen=True)
 class ObjectFacts:
-    """Ground truth the detector may describe: category (or furniture kind), colour, material."""
+    """Ground truth the detector may describe about one scene id (furniture or small object).
+
+    ``position`` (world centre) anchors the view bins; ``colors`` are the colours the category
+    comes in (colour confusions stay inside them; empty: any neighbouring hue).
+    """
 
     category: str
     color: str | None = None
     material: str | None = None
     is_carrier: bool = False
+    position: Vec3 | None = None
+    colors: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True, eq=False)
+class Phantom:
+    """What a false positive looks like: a category's side silhouette at its metric size."""
+
+    label: str
+    colors: tuple[str, ...]
+    material: str | None
+    size_m: tuple[float, float]  # width, height
+    silhouette: np.ndarray  # (h, w) bool, row 0 at the top
+
+
+@dataclass(frozen=True, eq=False)
+class FrontEnd:
+    """What the harness tells the simulated detector: facts per scene id, the camera, phantoms."""
+
+    facts: Mapping[str, ObjectFacts]
+    camera: CameraConfig
+    phantoms: tuple[Phantom, ...] = ()
 
 
 @dataclass(frozen=True)
 class DetectorNoise:
-    """Every parameter of the noise model. Distances are median mask depths in metres."""
+    """Every parameter of the noise model. Distances are median mask depths in metres.
 
+    The visibility term and the confusion ramps are the noise model of version 1; the
+    persistence, bias and phantom parameters were chosen on scene_1 survey frames so that the
+    per-frame recall, confusion and false-positive rates stay near version 1's (the leak
+    probes of ``openin-bench bench leaks`` were run on scene_1 only).
+    """
+
+    seed: int = 0  # the detector's identity: which objects and views it gets wrong
     min_area_px: int = 20  # smaller visible regions are never detected
     conf_max: float = 0.95
     conf_mid_m: float = 4.5  # the distance term is a logistic falling around here ...
     conf_scale_m: float = 0.75
     conf_far_floor: float = 0.3  # ... down to this fraction (large far things stay detectable)
     area_half_px: float = 40.0  # area term area / (area + area_half_px)
-    conf_sigma: float = 0.05  # Gaussian jitter on the confidence
-    min_confidence: float = 0.15  # detections below are missed
-    miss_prob: float = 0.03  # extra random misses
+    object_bias_sigma: float = 0.6  # logit sd of an object's persistent appearance bias
+    view_bias_sigma: float = 0.4  # logit sd of the bias per (object, view bin)
+    frame_sigma: float = 0.15  # logit sd of the per-frame jitter
+    min_confidence: float = 0.15  # detections below are missed (phantoms too)
+    miss_prob: float = 0.03  # extra misses, per (object, view bin)
+    view_bin_deg: float = 45.0  # bearing sectors around an object
     ramp_near_m: float = 1.0  # label / colour confusion ramps linearly between these distances
     ramp_far_m: float = 6.0
     label_confusion_near: float = 0.02
     label_confusion_far: float = 0.35
+    lookalike_prob: float = 0.1  # objects that resemble another label of their group ...
+    lookalike_rate: float = 0.5  # ... and are called by it in this share of their view bins
     color_confusion_near: float = 0.02
     color_confusion_far: float = 0.4
-    confused_conf_factor: float = 0.75  # a confused label comes with lower confidence
-    fp_rate: float = 0.2  # mean false positives per frame (Poisson)
-    fp_size_px: tuple[int, int] = (12, 48)  # side of a false positive's box
-    fp_confidence: tuple[float, float] = (0.1, 0.45)
-    fp_labels: tuple[str, ...] = ("cup", "mug", "bottle", "vase", "book", "remote", "phone", "clock")
+    phantom_prob: float = 0.06  # per (visible carrier, view bin): a phantom stands on its top
+    phantom_bias: float = -0.8  # logit shift of a phantom's confidence (overlaps real ones)
     label_groups: tuple[tuple[str, ...], ...] = (
-        ("cup", "mug", "bowl"), ("bottle", "vase"), ("book", "box"), ("remote", "phone"),
+        ("cup", "mug", "bowl"), ("bottle", "vase"), ("remote", "phone"), ("book", "laptop"),
     )
     carrier_label_groups: tuple[tuple[str, ...], ...] = (
         ("side table", "nightstand", "coffee table"), ("desk", "dining table"), ("sofa", "armchair"),
@@ -86,62 +140,174 @@ def detection_masks(detections: Detections) -> list[np.ndarray]:
 
 
 def caption(label: str, color: str | None, material: str | None) -> str:
-    """Caption of a region, e.g. "a black ceramic mug", "an orange cup", "a coffee table"."""
+    """Caption of a region, e.g. "a black ceramic mug", "a brown wooden coffee table"."""
     words = " ".join(w for w in (color, material, label) if w)
     return ("an " if words[0] in "aeiou" else "a ") + words
 
 
-def detect(
-    frame: Frame,
-    describe: Callable[[str], ObjectFacts],
-    rng: np.random.Generator,
-    noise: DetectorNoise = DetectorNoise(),
-) -> Detections:
-    """Detect and caption the instances visible in ``frame`` under ``noise``, drawing from ``rng``."""
-    stats = _instance_stats(frame.instance, frame.depth, noise.min_area_px)
-    n = len(stats["index"])
-    u = rng.random((n, 5))  # miss, label confusion, label pick, colour confusion, colour pick
-    jitter = rng.normal(0.0, noise.conf_sigma, n)
+def detect(frame: Frame, front: FrontEnd, rng: np.random.Generator,
+           noise: DetectorNoise = DetectorNoise()) -> Detections:
+    """Detect and caption the instances visible in ``frame`` under ``noise``; jitter from ``rng``."""
+    return detect_with_sources(frame, front, rng, noise)[0]
 
-    found: list[tuple[Detection, int | np.ndarray]] = []  # (detection, instance index or FP mask)
-    for j in range(n):
-        facts = describe(frame.ids[stats["index"][j]])
+
+def detect_with_sources(frame: Frame, front: FrontEnd, rng: np.random.Generator,
+                        noise: DetectorNoise = DetectorNoise()) -> tuple[Detections, tuple[str | None, ...]]:
+    """``detect`` plus, per item, the scene id it shows (None for a phantom): for evaluation only."""
+    camera_xy = (frame.pose.x, frame.pose.y)
+    instance, phantom_of = _with_phantoms(frame, front, noise, camera_xy)
+    stats = _instance_stats(instance, frame.depth, noise.min_area_px)
+    jitter = rng.normal(0.0, noise.frame_sigma, len(stats["index"]))
+
+    found: list[tuple[Detection, int, str | None]] = []  # (detection, index in the map, scene id)
+    for j, index in enumerate(stats["index"]):
         dist, area = float(stats["depth"][j]), int(stats["area"][j])
-        conf = _base_confidence(dist, area, noise)
-        label = facts.category
-        groups = noise.carrier_label_groups if facts.is_carrier else noise.label_groups
-        group = next((g for g in groups if label in g), ())
-        if len(group) > 1 and u[j, 1] < _ramp(dist, noise.label_confusion_near, noise.label_confusion_far, noise):
-            others = [g for g in group if g != label]
-            label = others[int(u[j, 2] * len(others))]
-            conf *= noise.confused_conf_factor
-        color = facts.color
-        if color in NEIGHBOUR_COLORS and u[j, 3] < _ramp(dist, noise.color_confusion_near, noise.color_confusion_far, noise):
-            hues = NEIGHBOUR_COLORS[color]
-            color = hues[int(u[j, 4] * len(hues))]
-        conf = float(np.clip(conf + jitter[j], 0.01, 0.99))
-        if conf < noise.min_confidence or u[j, 0] < noise.miss_prob:
-            continue
         box = tuple(int(v) for v in stats["box"][j])
-        found.append((Detection(caption(label, color, facts.material), label, round(conf, 4), box, area),
-                      int(stats["index"][j])))
-
-    background = (frame.instance < 0) & (frame.depth > 0)
-    found.extend(_false_positives(background, rng, noise))
+        if index < len(frame.ids):
+            sid = frame.ids[index]
+            described = _describe(front.facts[sid], sid, dist, camera_xy, noise)
+            if described is None:
+                continue
+            label, color, material, bias = described
+        else:
+            sid = None
+            label, color, material, bias = phantom_of[index]
+        conf = _confidence(_visibility(dist, area, noise) + bias + jitter[j])
+        if conf < noise.min_confidence:
+            continue
+        found.append((Detection(caption(label, color, material), label, conf, box, area), int(index), sid))
 
     order = rng.permutation(len(found))
-    lut = np.full(len(frame.ids) + 1, -1, np.int16)  # instance index + 1 -> item index
-    fp_masks = []
+    lut = np.full(instance.max(initial=-1) + 2, -1, np.int16)  # map index + 1 -> item index
     for k, j in enumerate(order):
-        source = found[j][1]
-        if isinstance(source, np.ndarray):
-            fp_masks.append((k, source))
-        else:
-            lut[source + 1] = k
-    label_image = lut[frame.instance + 1]
-    for k, mask in fp_masks:
-        label_image[mask] = k
-    return Detections(label_image, tuple(found[j][0] for j in order))
+        lut[found[j][1] + 1] = k
+    items = tuple(found[j][0] for j in order)
+    return Detections(lut[instance + 1], items), tuple(found[j][2] for j in order)
+
+
+# ---------------------------------------------------------------- the noise model
+
+
+def _describe(facts: ObjectFacts, sid: str, dist: float, camera_xy, noise: DetectorNoise):
+    """(label, colour, material, logit bias) of a real instance, or None when this view misses it."""
+    appearance, lookalike_u, lookalike_pick = _object_draws(noise.seed, sid)
+    view = _view_draws(noise.seed, sid, _view_bin(facts.position, camera_xy, noise))
+    if view[1] < noise.miss_prob:
+        return None
+    label = facts.category
+    groups = noise.carrier_label_groups if facts.is_carrier else noise.label_groups
+    others = [g for g in next((g for g in groups if label in g), ()) if g != label]
+    if others:
+        if lookalike_u < noise.lookalike_prob and view[2] < noise.lookalike_rate:
+            label = others[int(lookalike_pick * len(others))]
+        elif view[3] < _ramp(dist, noise.label_confusion_near, noise.label_confusion_far, noise):
+            label = others[int(view[4] * len(others))]
+    color = facts.color
+    hues = [c for c in NEIGHBOUR_COLORS.get(color, ()) if not facts.colors or c in facts.colors]
+    if hues and view[5] < _ramp(dist, noise.color_confusion_near, noise.color_confusion_far, noise):
+        color = hues[int(view[6] * len(hues))]
+    bias = noise.object_bias_sigma * appearance + noise.view_bias_sigma * view[0]
+    return label, color, facts.material, bias
+
+
+def _with_phantoms(frame: Frame, front: FrontEnd, noise: DetectorNoise, camera_xy):
+    """The instance map with phantoms drawn on carrier tops (indices from len(ids) on), and
+    per phantom index its (label, colour, material, logit bias)."""
+    instance = frame.instance
+    described: dict[int, tuple] = {}
+    if not front.phantoms or noise.phantom_prob <= 0:
+        return instance, described
+    counts = np.bincount(instance.ravel() + 1, minlength=len(frame.ids) + 1)[1:]
+    focal = front.camera.focal_px
+    for index in np.flatnonzero(counts >= noise.min_area_px):
+        sid = frame.ids[index]
+        facts = front.facts[sid]
+        if not facts.is_carrier:
+            continue
+        draw = _view_draws(noise.seed, "phantom:" + sid, _view_bin(facts.position, camera_xy, noise))
+        if draw[1] >= noise.phantom_prob:
+            continue
+        phantom = front.phantoms[int(draw[2] * len(front.phantoms))]
+        mask = _phantom_mask(instance, frame.depth, int(index), phantom, focal, draw[3])
+        if mask is None:
+            continue
+        if instance is frame.instance:
+            instance = instance.copy()
+        new = len(frame.ids) + len(described)
+        instance[mask] = new
+        color = phantom.colors[int(draw[4] * len(phantom.colors))] if phantom.colors else None
+        described[new] = (phantom.label, color, phantom.material, noise.object_bias_sigma * draw[0] + noise.phantom_bias)
+    return instance, described
+
+
+def _phantom_mask(instance: np.ndarray, depth: np.ndarray, index: int, phantom: Phantom, focal: float,
+                  column_u: float) -> np.ndarray | None:
+    """The phantom's pixels: its silhouette at metric size standing on the carrier's top edge."""
+    ys, xs = np.nonzero(instance == index)
+    columns = np.unique(xs)
+    col = int(columns[min(int(column_u * len(columns)), len(columns) - 1)])
+    row = int(ys[xs == col].min())
+    d = float(depth[row, col])
+    if d <= 0:
+        return None
+    w_px = max(3, int(round(phantom.size_m[0] * focal / d)))
+    h_px = max(3, int(round(phantom.size_m[1] * focal / d)))
+    sil = phantom.silhouette
+    rows = (np.arange(h_px) * sil.shape[0] // h_px)[:, None]
+    cols = (np.arange(w_px) * sil.shape[1] // w_px)[None, :]
+    shape = sil[rows, cols]
+    top, left = row + 1 - h_px, col - w_px // 2
+    mask = np.zeros(instance.shape, bool)
+    y0, x0 = max(top, 0), max(left, 0)
+    y1, x1 = min(top + h_px, instance.shape[0]), min(left + w_px, instance.shape[1])
+    if y1 <= y0 or x1 <= x0:
+        return None
+    mask[y0:y1, x0:x1] = shape[y0 - top:y1 - top, x0 - left:x1 - left]
+    behind = (depth == 0) | (depth >= d - 0.1)  # nearer surfaces occlude the phantom
+    mask &= behind & ((instance < 0) | (instance == index))  # not over objects or other phantoms
+    return mask
+
+
+def _view_bin(position: Vec3 | None, camera_xy, noise: DetectorNoise) -> tuple[int, int]:
+    """(bearing sector from the object to the camera, distance octave)."""
+    if position is None:
+        return (0, 0)
+    dx, dy = camera_xy[0] - position[0], camera_xy[1] - position[1]
+    sector = int(math.floor((math.atan2(dy, dx) % (2 * math.pi)) / math.radians(noise.view_bin_deg)))
+    octave = int(math.floor(math.log2(max(math.hypot(dx, dy), 0.5) / 0.5)))
+    return sector, octave
+
+
+@lru_cache(maxsize=65536)
+def _object_draws(seed: int, sid: str) -> tuple[float, float, float]:
+    """Per object: appearance bias (standard normal), look-alike draw, look-alike pick."""
+    g = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(sid.encode()), 0]))
+    return float(g.normal()), float(g.random()), float(g.random())
+
+
+@lru_cache(maxsize=262144)
+def _view_draws(seed: int, sid: str, view_bin: tuple[int, int]) -> tuple[float, ...]:
+    """Per (object, view bin): bias (standard normal), then six uniforms."""
+    sector, octave = view_bin
+    g = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(sid.encode()), 1, sector, octave + 8]))
+    return (float(g.normal()), *(float(u) for u in g.random(6)))
+
+
+def _visibility(dist: float, area: int, noise: DetectorNoise) -> float:
+    """Logit of the noise-free confidence: falls with distance (logistic to a floor) and small area."""
+    far = 1.0 / (1.0 + math.exp((dist - noise.conf_mid_m) / noise.conf_scale_m))
+    by_distance = noise.conf_far_floor + (1.0 - noise.conf_far_floor) * far
+    q = min(max(noise.conf_max * by_distance * area / (area + noise.area_half_px), 1e-3), 1 - 1e-3)
+    return math.log(q / (1.0 - q))
+
+
+def _confidence(logit: float) -> float:
+    return round(min(max(1.0 / (1.0 + math.exp(-logit)), 0.01), 0.99), 4)
+
+
+def _ramp(dist: float, near: float, far: float, noise: DetectorNoise) -> float:
+    t = np.clip((dist - noise.ramp_near_m) / (noise.ramp_far_m - noise.ramp_near_m), 0.0, 1.0)
+    return near + (far - near) * float(t)
 
 
 def _instance_stats(instance: np.ndarray, depth: np.ndarray, min_area: int) -> dict[str, np.ndarray]:
@@ -158,40 +324,3 @@ def _instance_stats(instance: np.ndarray, depth: np.ndarray, min_area: int) -> d
                     np.maximum.reduceat(xs, starts) + 1, np.maximum.reduceat(ys, starts) + 1], axis=1)
     keep = counts >= min_area
     return {"index": index[keep], "area": counts[keep], "depth": median[keep], "box": box[keep]}
-
-
-def _base_confidence(dist: float, area: int, noise: DetectorNoise) -> float:
-    """Noise-free confidence: falls with distance (logistic to a floor) and with small area."""
-    far = 1.0 / (1.0 + np.exp((dist - noise.conf_mid_m) / noise.conf_scale_m))
-    by_distance = noise.conf_far_floor + (1.0 - noise.conf_far_floor) * far
-    return noise.conf_max * by_distance * area / (area + noise.area_half_px)
-
-
-def _ramp(dist: float, near: float, far: float, noise: DetectorNoise) -> float:
-    t = np.clip((dist - noise.ramp_near_m) / (noise.ramp_far_m - noise.ramp_near_m), 0.0, 1.0)
-    return near + (far - near) * float(t)
-
-
-def _false_positives(background: np.ndarray, rng: np.random.Generator, noise: DetectorNoise):
-    """Low-confidence boxes of plausible labels on structure / background pixels."""
-    h, w = background.shape
-    for _ in range(rng.poisson(noise.fp_rate)):
-        ys, xs = np.nonzero(background)
-        if len(ys) == 0:
-            return
-        p = rng.integers(len(ys))
-        side = rng.integers(noise.fp_size_px[0], noise.fp_size_px[1] + 1, size=2)
-        x0, y0 = max(0, xs[p] - side[0] // 2), max(0, ys[p] - side[1] // 2)
-        mask = np.zeros((h, w), bool)
-        mask[y0:y0 + side[1], x0:x0 + side[0]] = True
-        mask &= background
-        area = int(mask.sum())
-        label = noise.fp_labels[rng.integers(len(noise.fp_labels))]
-        color = list(NEIGHBOUR_COLORS)[rng.integers(len(NEIGHBOUR_COLORS))]
-        conf = round(float(rng.uniform(*noise.fp_confidence)), 4)
-        if area < noise.min_area_px:
-            continue
-        mys, mxs = np.nonzero(mask)
-        box = (int(mxs.min()), int(mys.min()), int(mxs.max()) + 1, int(mys.max()) + 1)
-        background = background & ~mask  # false positives do not overlap
-        yield Detection(caption(label, color, None), label, conf, box, area), mask

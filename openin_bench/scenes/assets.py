@@ -22,7 +22,7 @@ import numpy as np
 import trimesh
 
 from ..types import Furniture, Rect, Scene, SmallObject, Surface, Vec2, Vec3
-from .colors import CEILING_COLOR, DOOR_FRAME_COLOR, FLOOR_COLORS, OBJECT_COLORS, WALL_COLOR
+from .colors import CEILING_COLOR, DOOR_FRAME_COLOR, FLOOR_FINISHES, OBJECT_COLORS, WALL_FINISHES
 
 RGBA = tuple[float, float, float, float]
 
@@ -420,7 +420,7 @@ def _slab(rect: Rect, z0: float, z1: float) -> trimesh.Trimesh:
     return _box((x0, y0, z0), (x1, y1, z1), None)[0]
 
 
-def _door_pieces(scene: Scene, door) -> list[tuple[trimesh.Trimesh, RGBA]]:
+def _door_pieces(scene: Scene, door, wall_color: RGBA) -> list[tuple[trimesh.Trimesh, RGBA]]:
     """Jambs and lintel (frame colour) around one door opening and the wall above it.
 
     The wall slabs beside the opening give its thickness (walls are cut full height).
@@ -444,16 +444,26 @@ def _door_pieces(scene: Scene, door) -> list[tuple[trimesh.Trimesh, RGBA]]:
               (_slab(rect(mid - half - _FRAME, mid + half + _FRAME, 0.01), DOOR_HEIGHT - 0.005, DOOR_HEIGHT + _FRAME),
                DOOR_FRAME_COLOR)]
     if scene.wall_height > DOOR_HEIGHT:
-        pieces.append((_slab(rect(mid - half, mid + half, 0.0), DOOR_HEIGHT, scene.wall_height), WALL_COLOR))
+        pieces.append((_slab(rect(mid - half, mid + half, 0.0), DOOR_HEIGHT, scene.wall_height), wall_color))
     return pieces
 
 
+def home_finishes(scene: Scene) -> tuple[dict[str, RGBA], RGBA]:
+    """(floor colour per room id, wall colour): drawn from the finishes by the home's seed,
+    independent of room types, so a floor does not name its room."""
+    rng = np.random.default_rng(np.random.SeedSequence([scene.seed, 0xF1002]))
+    floors = rng.integers(len(FLOOR_FINISHES), size=len(scene.rooms))
+    wall = WALL_FINISHES[int(rng.integers(len(WALL_FINISHES)))]
+    return {room.id: FLOOR_FINISHES[int(k)] for room, k in zip(scene.rooms, floors)}, wall
+
+
 def structure_parts(scene: Scene) -> list[MeshPart]:
-    """Floors (one colour per room type), walls, ceilings and door frames, one part per colour."""
-    items = [(_slab(room.bounds, -_FLOOR_DEPTH, 0.0), FLOOR_COLORS[room.type]) for room in scene.rooms]
+    """Floors (a finish per room), walls (one paint per home), ceilings and door frames, one part per colour."""
+    floors, wall = home_finishes(scene)
+    items = [(_slab(room.bounds, -_FLOOR_DEPTH, 0.0), floors[room.id]) for room in scene.rooms]
     items += [(_slab(room.bounds, scene.wall_height, scene.wall_height + _FLOOR_DEPTH), CEILING_COLOR)
               for room in scene.rooms]
-    items += [(_slab(wall.bounds, 0.0, scene.wall_height), WALL_COLOR) for wall in scene.walls]
+    items += [(_slab(w.bounds, 0.0, scene.wall_height), wall) for w in scene.walls]
     for door in scene.doors:
-        items += _door_pieces(scene, door)
+        items += _door_pieces(scene, door, wall)
     return list(_group(items))

@@ -25,7 +25,7 @@ AMBIENT = (0.2, 0.2, 0.2)
 LIGHTS = (((0.5, 0.7, -1.0), (2.0, 1.95, 1.85)), ((-0.7, -0.3, -0.4), (0.9, 0.92, 1.0)))  # emission / pi is the diffuse gain
 
 
-def _shape(part: MeshPart) -> sr.RenderShapeTriangleMesh:
+def flat_shape(part: MeshPart) -> sr.RenderShapeTriangleMesh:
     """A flat-shaded render shape of one part: every triangle gets its own vertices and face normal."""
     corners = part.vertices[part.faces]  # (M, 3, 3)
     normals = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
@@ -85,7 +85,7 @@ class SceneRenderer:
         entity.name = name
         body = sr.RenderBodyComponent()
         for part in parts:
-            body.attach(_shape(part))
+            body.attach(flat_shape(part))
         entity.add_component(body)
         entity.set_pose(sapien_pose(position, yaw))
         self._sapien.add_entity(entity)

@@ -14,7 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.patches import Circle, Rectangle  # noqa: E402
 
-from ..scenes.colors import FLOOR_COLORS, OBJECT_COLORS  # noqa: E402
+from ..scenes.assets import home_finishes  # noqa: E402
+from ..scenes.colors import OBJECT_COLORS  # noqa: E402
 from ..types import Scene, SmallObject, Vec2  # noqa: E402
 
 
@@ -22,9 +23,10 @@ def draw_scene(ax, scene: Scene, objects: Sequence[SmallObject] | None = None, l
                highlight: Sequence[str] = ()) -> None:
     """Draw ``scene`` (with ``objects`` instead of its own if given) on a matplotlib axis."""
     objects = scene.objects if objects is None else objects
+    floors, _ = home_finishes(scene)
     for room in scene.rooms:
         x0, y0, x1, y1 = room.bounds
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=FLOOR_COLORS[room.type][:3], alpha=0.35, lw=0))
+        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, color=floors[room.id][:3], alpha=0.35, lw=0))
         if labels:
             ax.text(x0 + 0.15, y1 - 0.15, room.name, fontsize=8, weight="bold", va="top", color="#333")
     for wall in scene.walls:

@@ -1,0 +1,113 @@
+"""What the simulated detector is told about a home (harness side: it reads the ``Scene``).
+
+Per scene id: the category, a colour named from what the mesh shows, a material, the
+position (the detector's errors persist per view bin around it) and the colours the category
+comes in. Furniture gets its real material per kind (a fabric sofa, a metal fridge, a stone
+counter), drawn per piece from the kinds a person would see, independent of whether it is a
+carrier, so no caption word but the label itself tells a carrier. The phantoms (false
+positives) are side silhouettes of the categories present in the home at their real size.
+"""
+
+from __future__ import annotations
+
+import zlib
+from functools import lru_cache
+
+import numpy as np
+
+from ..perception.colornames import name_linear_rgb
+from ..perception.detector import FrontEnd, ObjectFacts, Phantom
+from ..scenes.assets import furniture_parts, small_object_parts
+from ..scenes.catalog import SMALL_OBJECTS
+from ..types import CameraConfig, Furniture, Scene, SmallObject
+
+OBJECT_MATERIALS = {"cup": "ceramic", "mug": "ceramic", "bowl": "ceramic", "vase": "ceramic", "bottle": "glass",
+                    "book": "paper", "clock": "plastic", "remote": "plastic", "laptop": "metal", "plant": "potted",
+                    "phone": "plastic", "keys": "metal"}
+# What each furniture kind is made of, as a captioner would call it; one is drawn per piece.
+FURNITURE_MATERIALS = {
+    "sofa": ("fabric", "leather"), "armchair": ("fabric", "leather", "wooden"),
+    "coffee table": ("wooden", "glass", "stone"), "side table": ("wooden", "metal"), "tv stand": ("wooden", "metal"),
+    "shelf": ("wooden", "metal"), "dining table": ("wooden", "glass"), "counter": ("stone", "wooden", "ceramic"),
+    "kitchen island": ("stone", "wooden"), "desk": ("wooden", "metal"), "bed": ("fabric",),
+    "nightstand": ("wooden",), "dresser": ("wooden",), "bathroom cabinet": ("wooden", "ceramic"),
+    "fridge": ("metal",), "stove": ("metal",), "toilet": ("ceramic",), "bathtub": ("ceramic", "stone"),
+    "sink": ("ceramic", "stone", "metal"), "chair": ("wooden", "metal", "fabric", "leather"),
+    "floor lamp": ("metal", "glass"), "plant pot": ("ceramic", "stone"),
+}
+SILHOUETTE_PX = 32  # side of the raster a phantom's silhouette is drawn in
+
+
+def front_end(scene: Scene, objects: tuple[SmallObject, ...], camera: CameraConfig) -> FrontEnd:
+    """The detector's view of ``scene`` with ``objects`` placed (survey or episode placement)."""
+    facts = {f.id: _furniture_facts(scene.seed, f) for f in scene.furniture}
+    facts.update({o.id: ObjectFacts(o.category, o.color, OBJECT_MATERIALS.get(o.category), False,
+                                    (o.position[0], o.position[1], o.position[2] + o.size[2] / 2),
+                                    SMALL_OBJECTS[o.category].colors if o.category in SMALL_OBJECTS else ())
+                  for o in objects})
+    return FrontEnd(facts, camera, phantoms(scene))
+
+
+def _furniture_facts(seed: int, f: Furniture) -> ObjectFacts:
+    choices = FURNITURE_MATERIALS.get(f.kind, ("wooden",))
+    material = choices[zlib.crc32(f"{seed}:{f.id}".encode()) % len(choices)]
+    return ObjectFacts(f.kind, _mesh_color(f.mesh, tuple(f.size), f.yaw), material, f.is_carrier,
+                       (f.center[0], f.center[1], f.size[2] / 2))
+
+
+@lru_cache(maxsize=512)
+def _mesh_color(mesh: str, size: tuple, yaw: float) -> str:
+    """The basic colour term of the mesh's largest-area material."""
+    parts = furniture_parts(Furniture("f", "", "", (0.0, 0.0), yaw, size, mesh))
+    return name_linear_rgb(max(parts, key=lambda p: _triangle_areas(p.vertices[p.faces]).sum()).rgba)
+
+
+def _triangle_areas(corners: np.ndarray) -> np.ndarray:
+    """Areas of (M, 3, 2) or (M, 3, 3) triangles."""
+    u, v = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    if corners.shape[2] == 2:
+        return 0.5 * np.abs(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0])
+    return 0.5 * np.linalg.norm(np.cross(u, v), axis=1)
+
+
+def phantoms(scene: Scene) -> tuple[Phantom, ...]:
+    """One phantom per small-object category of the home (survey placement), in sorted order."""
+    first = {}
+    for o in scene.objects:
+        first.setdefault(o.category, o)
+    return tuple(_phantom(o.mesh, tuple(o.size), o.category) for _, o in sorted(first.items()))
+
+
+@lru_cache(maxsize=256)
+def _phantom(mesh: str, size: tuple, category: str) -> Phantom:
+    obj = SmallObject("phantom", category, "grey", size, mesh, "", (0.0, 0.0, 0.0), 0.0)
+    colors = SMALL_OBJECTS[category].colors if category in SMALL_OBJECTS else ()
+    return Phantom(category, colors, OBJECT_MATERIALS.get(category), (max(size[0], size[1]), size[2]),
+                   side_silhouette(small_object_parts(obj)))
+
+
+def side_silhouette(parts, px: int = SILHOUETTE_PX) -> np.ndarray:
+    """(px, px) bool raster of the parts' triangles seen from the side (x right, z up)."""
+    tris = np.concatenate([p.vertices[p.faces][:, :, [0, 2]] for p in parts]).astype(np.float64)
+    tris = tris[_triangle_areas(tris) > 1e-12]  # edge-on faces cover nothing
+    lo, hi = tris.reshape(-1, 2).min(0), tris.reshape(-1, 2).max(0)
+    tris = (tris - lo) / np.maximum(hi - lo, 1e-9) * px
+    gx, gz = np.meshgrid(np.arange(px) + 0.5, np.arange(px) + 0.5)
+    points = np.stack([gx.ravel(), gz.ravel()], 1)
+    inside = np.zeros(len(points), bool)
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    for start in range(0, len(tris), 256):
+        sa, sb, sc = a[start:start + 256], b[start:start + 256], c[start:start + 256]
+        d1 = _edge(points, sa, sb)
+        d2 = _edge(points, sb, sc)
+        d3 = _edge(points, sc, sa)
+        neg = (d1 < 0) | (d2 < 0) | (d3 < 0)
+        pos = (d1 > 0) | (d2 > 0) | (d3 > 0)
+        inside |= (~(neg & pos)).any(axis=1)
+    return inside.reshape(px, px)[::-1]  # row 0 at the top
+
+
+def _edge(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Signed area of (a, b, p) for every point (rows) and triangle edge (columns)."""
+    return ((b[None, :, 0] - a[None, :, 0]) * (p[:, None, 1] - a[None, :, 1])
+            - (b[None, :, 1] - a[None, :, 1]) * (p[:, None, 0] - a[None, :, 0]))

@@ -177,6 +177,21 @@ def bench_env_cmd(suite: str = "smoke-v0", width: int = 320, height: int = 240, 
     typer.echo(" ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in result.items()))
 
 
+@bench_app.command("leaks")
+@user_errors
+def bench_leaks_cmd(scenes: str = typer.Option("scene_1", help="comma-separated committed scenes"),
+                    width: int = 320, height: int = 240, seeds: int = typer.Option(5, min=1)):
+    """Probes that try to read ground truth from what agents get, each beside its chance level."""
+    from .env.leaks import run_probes
+    from .types import CameraConfig
+
+    probes = run_probes(tuple(s.strip() for s in scenes.split(",") if s.strip()),
+                        CameraConfig(width=width, height=height), seeds=seeds)
+    typer.echo(f"{'probe':48s} {'measure':9s} {'value':>6s} {'chance':>7s} {'n':>6s}")
+    for p in probes:
+        typer.echo(f"{p.name:48s} {p.measure:9s} {p.value:6.3f} {p.chance:7.3f} {p.samples:6d}")
+
+
 from .runner.commands import register as _register_runner  # noqa: E402
 
 _register_runner(app, run_app, user_errors)

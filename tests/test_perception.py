@@ -15,6 +15,7 @@ from openin_bench.perception import (
     FrontEnd,
     ObjectFacts,
     Phantom,
+    PhantomView,
     TextEncoder,
     detect,
     detect_with_sources,
@@ -105,7 +106,7 @@ FACTS = {
     "o4": ObjectFacts("remote", "grey", "plastic"),
 }
 CAMERA = CameraConfig(320, 240)
-SQUARE = Phantom("vase", ("blue", "white"), "ceramic", (0.12, 0.3), np.ones((8, 8), bool))
+SQUARE = Phantom("vase", ("blue", "white"), "ceramic", (PhantomView(0.0, (0.12, 0.3), np.ones((8, 8), bool)),))
 CLEAN = DetectorNoise(label_confusion_near=0.0, color_confusion_near=0.0, miss_prob=0.0, lookalike_prob=0.0)
 
 
@@ -195,7 +196,8 @@ def test_errors_persist_per_view_bin_and_differ_across_bins():
 
 def test_phantoms_are_metric_silhouettes_on_carrier_tops():
     noise = dataclasses.replace(CLEAN, phantom_prob=1.0, phantom_bias=3.0)
-    phantom = Phantom("vase", ("blue", "white"), "ceramic", (0.12, 0.3), ~np.eye(8, dtype=bool)[::-1] | True)
+    steep = PhantomView(45.0, (0.5, 0.5), np.ones((4, 4), bool))  # not the elevation of this view
+    phantom = Phantom("vase", ("blue", "white"), "ceramic", (SQUARE.views[0], steep))
     heights = {}
     for depth in (1.5, 3.0):
         frame = _frame([("f1", (40, 150, 280, 240), depth)], background_depth=6.0)
@@ -204,7 +206,7 @@ def test_phantoms_are_metric_silhouettes_on_carrier_tops():
         det, mask = dets.items[k], dets.label_image == k
         assert det.label == "vase" and det.caption in ("a blue ceramic vase", "a white ceramic vase")
         ys, _ = np.nonzero(mask)
-        assert ys.max() == 150  # stands on the carrier's top edge
+        assert ys.min() >= 150 and (frame.instance[mask] == 0).all()  # on the carrier, nowhere else
         heights[depth] = det.box[3] - det.box[1]
         assert heights[depth] == pytest.approx(0.3 * CAMERA.focal_px / depth, abs=1.5)
     assert heights[1.5] == pytest.approx(2 * heights[3.0], abs=2)

@@ -8,6 +8,7 @@ from typer.testing import CliRunner
 
 from openin_bench.agents.registry import AgentConfig, registered
 from openin_bench.cli import app
+from openin_bench.env.suite import load_suite
 
 
 @pytest.mark.parametrize("args, message", [
@@ -31,10 +32,12 @@ def test_user_errors_are_one_line(tmp_path, args, message):
 
 
 def test_a_run_directory_keeps_its_suite_and_seed(tmp_path):
-    (tmp_path / "config.json").write_text(json.dumps({"suite": {"name": "smoke-v0", "version": 0}, "seed": 5,
+    version = load_suite("smoke-v0").version
+    (tmp_path / "config.json").write_text(json.dumps({"suite": {"name": "smoke-v0", "version": version}, "seed": 5,
                                                       "agents": []}))
     res = CliRunner().invoke(app, ["run", "suite", "smoke-v0", "--agents", "oracle", "--out", str(tmp_path)])
-    assert res.exit_code == 2 and "holds suite smoke-v0 v0 seed 5, not smoke-v0 v0 seed 0" in res.output
+    assert res.exit_code == 2
+    assert f"holds suite smoke-v0 v{version} seed 5, not smoke-v0 v{version} seed 0" in res.output
 
 
 def test_agents_lists_one_line_per_registered_agent():

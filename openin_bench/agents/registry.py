@@ -55,6 +55,11 @@ class AgentConfig:
         blob = json.dumps({"agent": self.agent, "params": self.params}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
+    @property
+    def privileged(self) -> bool:
+        """Whether the agent declares itself privileged (a class attribute of its factory)."""
+        return bool(getattr(_FACTORIES[self.agent][0], "privileged", False))
+
     def build(self):
         factory, _ = _FACTORIES[self.agent]
         try:

@@ -16,7 +16,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..perception.colornames import name_linear_rgb
-from ..perception.detector import FrontEnd, ObjectFacts, Phantom
+from ..perception.detector import FrontEnd, ObjectFacts, Phantom, PhantomView
 from ..scenes.assets import furniture_parts, small_object_parts
 from ..scenes.catalog import SMALL_OBJECTS
 from ..types import CameraConfig, Furniture, Scene, SmallObject
@@ -25,17 +25,19 @@ OBJECT_MATERIALS = {"cup": "ceramic", "mug": "ceramic", "bowl": "ceramic", "vase
                     "book": "paper", "clock": "plastic", "remote": "plastic", "laptop": "metal", "plant": "potted",
                     "phone": "plastic", "keys": "metal"}
 # What each furniture kind is made of, as a captioner would call it; one is drawn per piece.
+# Carriers and the rest draw from the same six words, so a material never tells a carrier.
 FURNITURE_MATERIALS = {
-    "sofa": ("fabric", "leather"), "armchair": ("fabric", "leather", "wooden"),
-    "coffee table": ("wooden", "glass", "stone"), "side table": ("wooden", "metal"), "tv stand": ("wooden", "metal"),
-    "shelf": ("wooden", "metal"), "dining table": ("wooden", "glass"), "counter": ("stone", "wooden", "ceramic"),
-    "kitchen island": ("stone", "wooden"), "desk": ("wooden", "metal"), "bed": ("fabric",),
-    "nightstand": ("wooden",), "dresser": ("wooden",), "bathroom cabinet": ("wooden", "ceramic"),
-    "fridge": ("metal",), "stove": ("metal",), "toilet": ("ceramic",), "bathtub": ("ceramic", "stone"),
-    "sink": ("ceramic", "stone", "metal"), "chair": ("wooden", "metal", "fabric", "leather"),
-    "floor lamp": ("metal", "glass"), "plant pot": ("ceramic", "stone"),
+    "sofa": ("fabric",), "armchair": ("fabric", "wooden"), "coffee table": ("wooden", "glass", "stone"),
+    "side table": ("wooden", "metal"), "tv stand": ("wooden", "metal"), "shelf": ("wooden", "metal"),
+    "dining table": ("wooden", "glass"), "counter": ("stone", "wooden", "ceramic"), "kitchen island": ("stone", "wooden"),
+    "desk": ("wooden", "metal"), "bed": ("fabric", "wooden"), "nightstand": ("wooden",), "dresser": ("wooden",),
+    "bathroom cabinet": ("wooden", "ceramic"), "fridge": ("metal",), "stove": ("metal",), "toilet": ("ceramic",),
+    "bathtub": ("ceramic", "stone"), "sink": ("ceramic", "stone", "metal"), "chair": ("wooden", "metal", "fabric"),
+    "floor lamp": ("metal", "glass", "fabric"), "plant pot": ("ceramic", "stone", "wooden"),
 }
 SILHOUETTE_PX = 32  # side of the raster a phantom's silhouette is drawn in
+PHANTOM_ELEVATIONS = (0.0, 15.0, 30.0, 45.0)  # degrees above the horizontal a phantom is seen from
+PHANTOM_AZIMUTHS = (0.0, 45.0, 90.0, 135.0)  # degrees around it (silhouettes repeat past 180)
 
 
 def front_end(scene: Scene, objects: tuple[SmallObject, ...], camera: CameraConfig) -> FrontEnd:
@@ -82,16 +84,27 @@ def phantoms(scene: Scene) -> tuple[Phantom, ...]:
 def _phantom(mesh: str, size: tuple, category: str) -> Phantom:
     obj = SmallObject("phantom", category, "grey", size, mesh, "", (0.0, 0.0, 0.0), 0.0)
     colors = SMALL_OBJECTS[category].colors if category in SMALL_OBJECTS else ()
-    return Phantom(category, colors, OBJECT_MATERIALS.get(category), (max(size[0], size[1]), size[2]),
-                   side_silhouette(small_object_parts(obj)))
+    parts = small_object_parts(obj)
+    views = tuple(silhouette_view(parts, e, a) for e in PHANTOM_ELEVATIONS for a in PHANTOM_AZIMUTHS)
+    return Phantom(category, colors, OBJECT_MATERIALS.get(category), views)
 
 
-def side_silhouette(parts, px: int = SILHOUETTE_PX) -> np.ndarray:
-    """(px, px) bool raster of the parts' triangles seen from the side (x right, z up)."""
-    tris = np.concatenate([p.vertices[p.faces][:, :, [0, 2]] for p in parts]).astype(np.float64)
+def silhouette_view(parts, elevation_deg: float, azimuth_deg: float, px: int = SILHOUETTE_PX) -> PhantomView:
+    """The parts' outline seen (orthographically) from ``elevation_deg`` above the horizontal
+    and ``azimuth_deg`` around z: a (px, px) raster and its metric width and height."""
+    e, a = np.radians(elevation_deg), np.radians(azimuth_deg)
+    right = np.array([-np.sin(a), np.cos(a), 0.0])
+    up = np.array([-np.sin(e) * np.cos(a), -np.sin(e) * np.sin(a), np.cos(e)])
+    corners = np.concatenate([p.vertices[p.faces] for p in parts]).astype(np.float64)
+    tris = np.stack([corners @ right, corners @ up], axis=-1)
     tris = tris[_triangle_areas(tris) > 1e-12]  # edge-on faces cover nothing
     lo, hi = tris.reshape(-1, 2).min(0), tris.reshape(-1, 2).max(0)
-    tris = (tris - lo) / np.maximum(hi - lo, 1e-9) * px
+    size = tuple(float(v) for v in np.maximum(hi - lo, 1e-3))
+    return PhantomView(elevation_deg, size, _raster((tris - lo) / np.maximum(hi - lo, 1e-9) * px, px))
+
+
+def _raster(tris: np.ndarray, px: int) -> np.ndarray:
+    """(px, px) bool: pixel centres inside any of the (M, 3, 2) triangles, row 0 at the top."""
     gx, gz = np.meshgrid(np.arange(px) + 0.5, np.arange(px) + 0.5)
     points = np.stack([gx.ravel(), gz.ravel()], 1)
     inside = np.zeros(len(points), bool)

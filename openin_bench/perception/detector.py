@@ -28,6 +28,7 @@ import zlib
 from collections.abc import Mapping
 from dataclasses import dataclass
 from functools import lru_cache
+from statistics import NormalDist
 
 import numpy as np
 
@@ -35,6 +36,7 @@ from openin_bench.scenes.colors import NEIGHBOUR_COLORS
 from openin_bench.types import CameraConfig, Frame, Vec3
 
 NOISE_VERSION = 2  # bump on any change of the noise model that can move a number
+PHANTOM_DEPTH_BAND_M = 0.3  # a phantom covers the carrier pixels within this depth of its anchor
 
 
 @dataclass(frozen=True)
@@ -54,14 +56,22 @@ class ObjectFacts:
 
 
 @dataclass(frozen=True, eq=False)
+class PhantomView:
+    """A category's silhouette seen from ``elevation_deg`` above the horizontal, at metric size."""
+
+    elevation_deg: float
+    size_m: tuple[float, float]  # width, height of the silhouette's box
+    silhouette: np.ndarray  # (h, w) bool, row 0 at the top
+
+
+@dataclass(frozen=True, eq=False)
 class Phantom:
-    """What a false positive looks like: a category's side silhouette at its metric size."""
+    """What a false positive looks like: a category of the home, seen from several sides."""
 
     label: str
     colors: tuple[str, ...]
     material: str | None
-    size_m: tuple[float, float]  # width, height
-    silhouette: np.ndarray  # (h, w) bool, row 0 at the top
+    views: tuple[PhantomView, ...]
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,7 +115,7 @@ class DetectorNoise:
     color_confusion_near: float = 0.02
     color_confusion_far: float = 0.4
     phantom_prob: float = 0.06  # per (visible carrier, view bin): a phantom stands on its top
-    phantom_bias: float = -0.8  # logit shift of a phantom's confidence (overlaps real ones)
+    phantom_bias: float = 0.0  # logit shift of a phantom's confidence: none, the same model as real ones
     label_groups: tuple[tuple[str, ...], ...] = (
         ("cup", "mug", "bowl"), ("bottle", "vase"), ("remote", "phone"), ("book", "laptop"),
     )
@@ -172,7 +182,7 @@ def detect_with_sources(frame: Frame, front: FrontEnd, rng: np.random.Generator,
         else:
             sid = None
             label, color, material, bias = phantom_of[index]
-        conf = _confidence(_visibility(dist, area, noise) + bias + jitter[j])
+        conf = _confidence(visibility_logit(dist, area, noise) + bias + jitter[j])
         if conf < noise.min_confidence:
             continue
         found.append((Detection(caption(label, color, material), label, conf, box, area), int(index), sid))
@@ -228,43 +238,49 @@ def _with_phantoms(frame: Frame, front: FrontEnd, noise: DetectorNoise, camera_x
         if draw[1] >= noise.phantom_prob:
             continue
         phantom = front.phantoms[int(draw[2] * len(front.phantoms))]
-        mask = _phantom_mask(instance, frame.depth, int(index), phantom, focal, draw[3])
+        mask = _phantom_mask(instance, frame.depth, int(index), phantom, focal, draw[3], draw[6], draw[4])
         if mask is None:
             continue
         if instance is frame.instance:
             instance = instance.copy()
         new = len(frame.ids) + len(described)
         instance[mask] = new
-        color = phantom.colors[int(draw[4] * len(phantom.colors))] if phantom.colors else None
-        described[new] = (phantom.label, color, phantom.material, noise.object_bias_sigma * draw[0] + noise.phantom_bias)
+        color = phantom.colors[int(draw[7] * len(phantom.colors))] if phantom.colors else None
+        spread = math.hypot(noise.object_bias_sigma, noise.view_bias_sigma)  # as a real object's two biases
+        bias = spread * NormalDist().inv_cdf(min(max(draw[5], 1e-9), 1 - 1e-9)) + noise.phantom_bias
+        described[new] = (phantom.label, color, phantom.material, bias)
     return instance, described
 
 
 def _phantom_mask(instance: np.ndarray, depth: np.ndarray, index: int, phantom: Phantom, focal: float,
-                  column_u: float) -> np.ndarray | None:
-    """The phantom's pixels: its silhouette at metric size standing on the carrier's top edge."""
+                  column_u: float, view_u: float, row_u: float) -> np.ndarray | None:
+    """The phantom's pixels: a silhouette at its metric size for the depth where it appears,
+    seen from that ray's elevation, on the carrier's surface (a pattern a detector mistakes
+    for an object: every pixel lies on the carrier, at the carrier's depth)."""
     ys, xs = np.nonzero(instance == index)
     columns = np.unique(xs)
     col = int(columns[min(int(column_u * len(columns)), len(columns) - 1)])
-    row = int(ys[xs == col].min())
+    rows = ys[xs == col]
+    row = int(rows.min() + row_u * 0.5 * (rows.max() - rows.min()))  # the upper half: the top and its front
     d = float(depth[row, col])
     if d <= 0:
         return None
-    w_px = max(3, int(round(phantom.size_m[0] * focal / d)))
-    h_px = max(3, int(round(phantom.size_m[1] * focal / d)))
-    sil = phantom.silhouette
-    rows = (np.arange(h_px) * sil.shape[0] // h_px)[:, None]
-    cols = (np.arange(w_px) * sil.shape[1] // w_px)[None, :]
-    shape = sil[rows, cols]
-    top, left = row + 1 - h_px, col - w_px // 2
-    mask = np.zeros(instance.shape, bool)
+    elevation = math.degrees(math.atan(max(0.0, (row + 0.5 - instance.shape[0] / 2) / focal)))
+    nearest = min(abs(v.elevation_deg - elevation) for v in phantom.views)
+    views = [v for v in phantom.views if abs(v.elevation_deg - elevation) == nearest]
+    view = views[min(int(view_u * len(views)), len(views) - 1)]
+    w_px = max(3, int(round(view.size_m[0] * focal / d)))
+    h_px = max(3, int(round(view.size_m[1] * focal / d)))
+    sil = view.silhouette
+    rows = ((np.arange(h_px) + 0.5) * sil.shape[0] / h_px).astype(int)  # sample at pixel centres,
+    cols = ((np.arange(w_px) + 0.5) * sil.shape[1] / w_px).astype(int)  # as a rasteriser does
+    shape = sil[rows[:, None], cols[None, :]]
+    top, left = row - h_px // 2, col - w_px // 2
     y0, x0 = max(top, 0), max(left, 0)
     y1, x1 = min(top + h_px, instance.shape[0]), min(left + w_px, instance.shape[1])
-    if y1 <= y0 or x1 <= x0:
-        return None
+    mask = np.zeros(instance.shape, bool)
     mask[y0:y1, x0:x1] = shape[y0 - top:y1 - top, x0 - left:x1 - left]
-    behind = (depth == 0) | (depth >= d - 0.1)  # nearer surfaces occlude the phantom
-    mask &= behind & ((instance < 0) | (instance == index))  # not over objects or other phantoms
+    mask &= (instance == index) & (np.abs(depth - d) < PHANTOM_DEPTH_BAND_M)
     return mask
 
 
@@ -287,13 +303,13 @@ def _object_draws(seed: int, sid: str) -> tuple[float, float, float]:
 
 @lru_cache(maxsize=262144)
 def _view_draws(seed: int, sid: str, view_bin: tuple[int, int]) -> tuple[float, ...]:
-    """Per (object, view bin): bias (standard normal), then six uniforms."""
+    """Per (object, view bin): bias (standard normal), then eight uniforms."""
     sector, octave = view_bin
     g = np.random.default_rng(np.random.SeedSequence([seed, zlib.crc32(sid.encode()), 1, sector, octave + 8]))
-    return (float(g.normal()), *(float(u) for u in g.random(6)))
+    return (float(g.normal()), *(float(u) for u in g.random(8)))
 
 
-def _visibility(dist: float, area: int, noise: DetectorNoise) -> float:
+def visibility_logit(dist: float, area: int, noise: DetectorNoise) -> float:
     """Logit of the noise-free confidence: falls with distance (logistic to a floor) and small area."""
     far = 1.0 / (1.0 + math.exp((dist - noise.conf_mid_m) / noise.conf_scale_m))
     by_distance = noise.conf_far_floor + (1.0 - noise.conf_far_floor) * far

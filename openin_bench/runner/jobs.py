@@ -23,6 +23,7 @@ class Job:
     agent: AgentConfig
     episode: Episode
     run_seed: int
+    sealed: bool = False  # run the agent in its own process (``runner.sealed``); records are the same
 
     @property
     def seed(self) -> int:
@@ -41,8 +42,8 @@ def episode_seed(run_seed: int, jid: str) -> int:
 
 
 def make_jobs(suite: str, suite_version: int, episodes: Sequence[Episode], agents: Sequence[AgentConfig],
-              run_seed: int) -> list[Job]:
+              run_seed: int, sealed: bool = False) -> list[Job]:
     """Every (agent, episode) pair, ordered by scene so neighbours share a built scene."""
     ordered = sorted(episodes, key=lambda e: (e.scene_id, e.id))
-    return [Job(job_id(suite, suite_version, a.hash, e.id, run_seed), suite, suite_version, a, e, run_seed)
+    return [Job(job_id(suite, suite_version, a.hash, e.id, run_seed), suite, suite_version, a, e, run_seed, sealed)
             for e in ordered for a in agents]

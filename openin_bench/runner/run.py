@@ -25,11 +25,14 @@ class RunSummary:
     skipped: int
     ran: int
     failed: int
+    sealed_ms_per_step: float | None = None  # pipe and pickling cost per step of sealed agents
 
 
 def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: int = 0, workers: int | None = None,
-              executor: str = "local", address: str | None = None, console: Console | None = None) -> RunSummary:
-    """Run every (agent, episode) job of a suite not already finished in ``out``."""
+              executor: str = "local", address: str | None = None, console: Console | None = None,
+              sealed: bool = False) -> RunSummary:
+    """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
+    each unprivileged agent in a process of its own (``runner.sealed``)."""
     from ..env.episodes import load_episodes
     from ..env.suite import load_suite
 
@@ -39,7 +42,7 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
         raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
     agents = list({a.hash: a for a in agents}.values())
-    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed)
+    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed)
     store = ResultStore(out)
     console = console or Console(stderr=True)
     with store.writer() as writer:
@@ -52,6 +55,7 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
                           f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)")
         todo = [j for j in jobs if j.id not in finished]
         failed = 0
+        sealed_steps, sealed_s = 0, 0.0
         if todo:
             pool = _pool(executor, workers, suite_ref, address, len(todo))
             meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
@@ -60,11 +64,14 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
                     for job, result in execute(todo, pool):
                         writer.append(_line(job, result, meta))
                         bad = result["status"] != "ok"
+                        sealed_steps += result.get("sealed", {}).get("steps", 0)
+                        sealed_s += result.get("sealed", {}).get("ipc_s", 0.0)
                         failed += bad
                         bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
             finally:
                 pool.close()
-    return RunSummary(len(jobs), len(jobs) - len(todo), len(todo), failed)
+    return RunSummary(len(jobs), len(jobs) - len(todo), len(todo), failed,
+                      1000 * sealed_s / sealed_steps if sealed_steps else None)
 
 
 def _last_line(text: str) -> str:

@@ -31,6 +31,7 @@ class Worker:
     def __init__(self, suite_ref: str):
         self.suite_ref = suite_ref
         self._env = None
+        self._sealed: dict[str, object] = {}  # agent hash -> its SealedProcess
 
     @property
     def env(self):
@@ -47,10 +48,12 @@ class Worker:
         try:
             from ..env.rollout import run_episode
 
-            agent = job.agent.build()
+            agent = self._sealed_agent(job) if job.sealed and not job.agent.privileged else job.agent.build()
             out["privileged"] = bool(getattr(agent, "privileged", False))
             out["record"] = encode(run_episode(self.env, agent, job.episode, job.seed))
             out["status"] = "ok"
+            if hasattr(agent, "ipc_s"):
+                out["sealed"] = {"steps": agent.steps, "ipc_s": round(agent.ipc_s, 4)}
         except Exception:
             out["status"] = "error"
             out["error"] = traceback.format_exc()
@@ -58,7 +61,17 @@ class Worker:
         out["worker"] = _worker_name()
         return out
 
+    def _sealed_agent(self, job: Job):
+        from .sealed import SealedAgent, SealedProcess
+
+        if job.agent.hash not in self._sealed:
+            self._sealed[job.agent.hash] = SealedProcess(job.agent)
+        return SealedAgent(self._sealed[job.agent.hash])
+
     def close(self) -> None:
+        for process in self._sealed.values():
+            process.close()
+        self._sealed.clear()
         if self._env is not None:
             self._env.close()
             self._env = None

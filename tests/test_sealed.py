@@ -1,0 +1,50 @@
+"""Sealed mode: an agent in its own process gives the same records; its failures surface."""
+
+from __future__ import annotations
+
+import pytest
+
+from openin_bench.agents.registry import AgentConfig
+from openin_bench.env.episodes import load_episodes
+from openin_bench.env.suite import load_suite
+from openin_bench.runner.jobs import make_jobs
+from openin_bench.runner.sealed import SealedAgent, SealedAgentError, SealedProcess
+from openin_bench.runner.worker import Worker
+
+
+@pytest.fixture(scope="module")
+def worker():
+    w = Worker("smoke-v0")
+    yield w
+    w.close()
+
+
+def _job(agent: AgentConfig, sealed: bool):
+    suite = load_suite("smoke-v0")
+    episodes = [e for e in load_episodes(suite) if e.id == "scene_1/00"]
+    (job,) = make_jobs(suite.name, suite.version, episodes, [agent], 0, sealed)
+    return job
+
+
+def test_sealed_records_equal_the_normal_mode(worker):
+    agent = AgentConfig("random-fast", "random", {"stop_prob": 0.05})
+    normal = worker.run(_job(agent, sealed=False))
+    sealed = worker.run(_job(agent, sealed=True))
+    assert normal["status"] == sealed["status"] == "ok", sealed.get("error")
+    assert sealed["record"] == normal["record"]
+    assert "sealed" not in normal and sealed["sealed"]["steps"] == sum(g["steps"] for g in normal["record"]["goals"])
+    assert sealed["sealed"]["ipc_s"] > 0
+
+
+def test_privileged_agents_run_unsealed(worker):
+    result = worker.run(_job(AgentConfig("oracle", "oracle", {}), sealed=True))
+    assert result["status"] == "ok" and result["privileged"] is True and "sealed" not in result
+
+
+def test_a_failing_sealed_agent_raises_with_its_traceback():
+    process = SealedProcess(AgentConfig("bad", "random", {"no_such_param": 1}))
+    try:
+        with pytest.raises(SealedAgentError, match="bad parameters"):
+            SealedAgent(process)
+    finally:
+        process.close()

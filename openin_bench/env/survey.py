@@ -119,17 +119,22 @@ def load_survey(path: Path) -> Survey:
     return Survey(opaque(meta["scene_id"]), decode(CameraConfig, meta["camera"]), frames, plan)
 
 
-def survey_for(env) -> Survey:
-    """The survey of the env's current scene: from the disk cache, or collected and cached.
+def cached_survey(world: World, noise: DetectorNoise, restore: tuple | None = None) -> Survey:
+    """The survey of ``world``'s scene: from the disk cache, or collected and cached.
 
-    Collecting moves the renderer's objects back to the survey placement; the env's episode
-    placement is restored afterwards.
+    Collecting moves the renderer's objects to the survey placement; ``restore`` (objects)
+    puts them back afterwards.
     """
-    world = env.w
-    path = cache_dir() / "survey" / f"{world.scene.id}-{survey_key(world, env.noise)}.npz"
+    path = cache_dir() / "survey" / f"{world.scene.id}-{survey_key(world, noise)}.npz"
     if path.exists():
         return load_survey(path)
-    survey = collect_survey(world, env.noise)
-    world.renderer.set_objects(env.episode.objects)
+    survey = collect_survey(world, noise)
+    if restore is not None:
+        world.renderer.set_objects(restore)
     save_survey(survey, path, world.scene.id)
     return survey
+
+
+def survey_for(env) -> Survey:
+    """The survey of the env's current scene (cached); the episode's placement is kept."""
+    return cached_survey(env.w, env.noise, restore=env.episode.objects)

@@ -275,7 +275,7 @@ def _phantom_mask(instance: np.ndarray, depth: np.ndarray, index: int, phantom: 
     rows = ((np.arange(h_px) + 0.5) * sil.shape[0] / h_px).astype(int)  # sample at pixel centres,
     cols = ((np.arange(w_px) + 0.5) * sil.shape[1] / w_px).astype(int)  # as a rasteriser does
     shape = sil[rows[:, None], cols[None, :]]
-    top, left = row - h_px // 2, col - w_px // 2
+    top, left = max(row - h_px // 2, int(rows.min())), col - w_px // 2  # not above the carrier's edge
     y0, x0 = max(top, 0), max(left, 0)
     y1, x1 = min(top + h_px, instance.shape[0]), min(left + w_px, instance.shape[1])
     mask = np.zeros(instance.shape, bool)

@@ -150,7 +150,9 @@ def test_survey_visits_every_room_and_is_cached(env, tmp_path, monkeypatch):
     survey = survey_for(env)
     rooms = {env.w.scene.room_at(f.pose.x, f.pose.y).id for f in survey.frames}
     assert rooms == {r.id for r in env.w.scene.rooms}
-    assert len(survey.frames) % 12 == 0 and survey.frames[0].rgb.std() > 5
+    scene = env.w.scene
+    assert len(survey.frames) == 12 * (len(scene.rooms) + len(scene.doors)) + len(scene.carriers)
+    assert survey.frames[0].rgb.std() > 5
     assert sum(len(f.detections.items) for f in survey.frames) > len(survey.frames)
     (cached,) = list((tmp_path / "survey").glob("*.npz"))
     again = load_survey(cached)

@@ -1,7 +1,8 @@
 """The survey: a pre-collected RGB-D tour of a scene before relocation (the paper's offline data).
 
 At the navigable cell nearest each room's centre (and each door) the robot turns 360 deg in
-30 deg steps; every frame keeps its pose, RGB, depth and simulated detections. The floor plan
+30 deg steps, and it takes one view of every carrier's top from about 1.2 m; every frame
+keeps its pose, RGB, depth and simulated detections. The floor plan
 (room names and rectangles, no objects) comes with it: the paper's prior-based room partition.
 Cached on disk per (scene, camera, detector noise) under ``$OPENIN_CACHE`` (default
 ``~/.cache/openin-bench``), so a worker collects each scene's survey once.
@@ -27,7 +28,9 @@ from .tokens import opaque
 from .world import World
 
 TURNS = 12
-SURVEY_FORMAT = 2  # 2: per-home floor and wall materials, detector noise v2
+SURVEY_FORMAT = 3  # 2: per-home floors and walls, detector noise v2; 3: a view of every carrier's top
+CARRIER_VIEW_M = 1.2  # metres from a carrier's top centre to its survey view, within ...
+CARRIER_VIEW_MAX_M = 2.0  # ... this distance of the top (the issue's 'within about 2 m')
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,7 +59,10 @@ class Survey:
 
 
 def survey_poses(world: World) -> list[Pose2D]:
-    """Viewpoints: the reachable cell nearest each room centre and each door, 12 headings each."""
+    """Viewpoints: a 360 deg spin (12 headings) at the reachable cell nearest each room centre and
+    each door, then one view of every carrier's top, as the person collecting the offline data
+    would take it: from the reachable cell about ``CARRIER_VIEW_M`` from the top's centre that
+    sees it past walls, facing it."""
     grid, scene = world.grid, world.scene
     main = grid.largest_component()
     iy, ix = np.nonzero(main)
@@ -67,6 +73,16 @@ def survey_poses(world: World) -> list[Pose2D]:
         k = int(np.argmin(np.hypot(xs - sx, ys - sy)))
         poses += [Pose2D(round(float(xs[k]), 3), round(float(ys[k]), 3), round(t * 2 * math.pi / TURNS, 6))
                   for t in range(TURNS)]
+    for carrier in scene.carriers:
+        seen = grid.goal_region([carrier.surface.bounds], CARRIER_VIEW_MAX_M) & main
+        if not seen.any():
+            continue
+        cy, cx = np.nonzero(seen)
+        px, py = (cx + 0.5) * grid.resolution, (cy + 0.5) * grid.resolution
+        tx, ty = carrier.center
+        k = int(np.lexsort((py, px, np.abs(np.hypot(px - tx, py - ty) - CARRIER_VIEW_M)))[0])
+        poses.append(Pose2D(round(float(px[k]), 3), round(float(py[k]), 3),
+                            round(math.atan2(ty - py[k], tx - px[k]) % (2 * math.pi), 6)))
     return poses
 
 

@@ -289,6 +289,8 @@ def test_offline_same_room_principle(offline):
 def test_offline_is_carrier(offline):
     assert offline.is_carrier("dining table") > 0.5 > offline.is_carrier("cup")
     assert offline.is_carrier("a wooden shelf") > offline.is_carrier("a black ceramic mug")
+    # a word shared with an object name ("phone stand") does not make a tv stand an object
+    assert offline.is_carrier("tv stand") > 0.5 > offline.is_carrier("phone")
 
 
 def test_offline_parses_instructions(offline):
@@ -311,6 +313,37 @@ def test_offline_describes_pixels_by_colour(offline):
     assert "blue" in offline.describe_image(rgb, mask)
     assert offline.describe_image(rgb) == "a white object"  # unmasked, the light background dominates
     assert offline.describe_image(np.full((4, 4, 3), (230, 110, 20), np.uint8)) == "an orange object"
+
+
+def test_offline_describes_from_the_most_confident_detection(offline):
+    from openin_bench.perception.detector import Detection, Detections
+
+    rgb = np.full((30, 30, 3), 128, np.uint8)
+    rgb[8:20, 8:20] = (200, 30, 30)
+    label_image = np.full((30, 30), -1, np.int16)
+    label_image[8:20, 8:20] = 1
+    label_image[0:3, 0:3] = 0
+    items = (Detection("a blue paper book", "book", 0.3, (0, 0, 3, 3), 9),
+             Detection("a red ceramic mug", "mug", 0.8, (8, 8, 20, 20), 144))
+    # the caption's colour and the label, errors and all (a cup labelled "mug" stays a mug)
+    assert offline.describe_image(rgb, detections=Detections(label_image, items)) == "a red mug"
+    # no colour word in the caption: the colour of that detection's pixels
+    plain = (items[0], Detection("a ceramic cup", "cup", 0.8, (8, 8, 20, 20), 144))
+    assert offline.describe_image(rgb, detections=Detections(label_image, plain)) == "a red cup"
+    # no detections: as before, from the pixels only
+    none = offline.describe_image(rgb, detections=Detections(label_image, ()))
+    assert none == offline.describe_image(rgb) and none.endswith(" object")
+
+
+def test_openai_describe_image_ignores_detections(server, client):
+    from openin_bench.perception.detector import Detection, Detections
+
+    server.default = '{"description": "a blue clock"}'
+    rgb = np.zeros((8, 8, 3), np.uint8)
+    dets = Detections(np.zeros((8, 8), np.int16), (Detection("a red cup", "cup", 0.9, (0, 0, 8, 8), 64),))
+    assert client.describe_image(rgb, detections=dets) == "a blue clock"
+    assert client.describe_image(rgb) == "a blue clock"  # the same messages: answered from the cache
+    assert len(server.requests) == 1
 
 
 def test_offline_same_object(offline):

@@ -157,7 +157,11 @@ class ChatModel:
 
         return self._ask("parse_instruction", user, parse)
 
-    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None) -> str:
+    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None,
+                       detections: object | None = None) -> str:
+        """The VLM looks at the pixels only (as GPT-4o does in the paper); ``detections`` are
+        ignored, so the messages, and the cache keys of recorded runs, stay the same."""
+        del detections
         user = [{"type": "text", "text": "Describe the object in this image (grey pixels are background) in a short "
                  'phrase: article, colour, category, e.g. "a blue clock". Reply {"description": phrase}.'},
                 {"type": "image_url", "image_url": {"url": image_data_url(rgb, mask)}}]

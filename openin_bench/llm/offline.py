@@ -53,13 +53,16 @@ class OfflineModel:
         self.vocabulary = tuple(vocabulary or SMALL_OBJECTS)
 
     def is_carrier(self, label: str) -> float:
-        """Anchor similarity plus how readily people use the matched Housekeep receptacle,
-        less how much more the label resembles a Housekeep object than a receptacle."""
+        """Anchor similarity plus how readily people use the matched Housekeep receptacle, less
+        how much more the label resembles a Housekeep object than a receptacle when it names
+        one (a match of CATEGORY_SIMILARITY or more: "cup"; not a shared word: "tv stand" is
+        no "phone stand")."""
         bare = bare_label(label)
         anchor = self.encoder.similarity(CARRIER_ANCHOR, bare)
         rec, obj = self.housekeep.match(bare, "receptacles"), self.housekeep.match(bare, "objects")
         usage = rec.best * float(rec.weight @ self.housekeep.capacity[rec.index])
-        evidence = 0.5 * anchor + 0.5 * usage - 0.5 * max(0.0, obj.best - rec.best)
+        names_object = obj.best >= CATEGORY_SIMILARITY
+        evidence = 0.5 * anchor + 0.5 * usage - (0.5 * max(0.0, obj.best - rec.best) if names_object else 0.0)
         return float(1.0 / (1.0 + np.exp(-(evidence - CARRIER_MIDPOINT) / CARRIER_SCALE)))
 
     def rank_carriers(self, target: str, carriers: Sequence[str],
@@ -110,10 +113,30 @@ class OfflineModel:
         chosen = [vocabulary[i] for i in order[:DEMAND_TOP] if sims[i] >= keep]
         return tuple(chosen or [vocabulary[order[0]]])
 
-    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None) -> str:
-        """ "a <colour> object": the dominant palette colour; pixels do not tell the category."""
-        color = dominant_color(rgb, mask)
-        return with_article(f"{color} object") if color else "an object"
+    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None,
+                       detections: object | None = None) -> str:
+        """With ``detections`` of the image: "a <colour> <label>" from the most confident one
+        (first on ties), its caption's colour word, else the dominant colour of its pixels
+        (of ``mask`` if given); the detector's label and colour errors pass through as they
+        are. Without detections: "a <colour> object" (pixels do not tell the category)."""
+        items = tuple(getattr(detections, "items", None) or ()) if detections is not None else ()
+        if not items:
+            color = dominant_color(rgb, mask)
+            return with_article(f"{color} object") if color else "an object"
+        index = max(range(len(items)), key=lambda k: (float(items[k].confidence), -k))
+        best = items[index]
+        colors = color_words(best.caption)
+        if colors:
+            color = colors[0]
+        else:
+            if mask is None:
+                label_image = getattr(detections, "label_image", None)
+                mask = None if label_image is None else np.asarray(label_image) == index
+                if mask is not None and not mask.any():
+                    mask = None
+            color = dominant_color(rgb, mask)
+        label = normalize(best.label) or "object"
+        return with_article(f"{color} {label}" if color else label)
 
     def same_object(self, description_a: str, description_b: str,
                     hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None) -> float:

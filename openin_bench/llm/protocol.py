@@ -53,8 +53,14 @@ class LanguageModel(Protocol):
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:
         """Kind, categories (from ``vocabulary`` if given), colour and carrier of an instruction."""
 
-    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None) -> str:
-        """A short description of the (masked) object in an sRGB uint8 image, e.g. "a blue clock"."""
+    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None,
+                       detections: object | None = None) -> str:
+        """A short description of the (masked) object in an sRGB uint8 image, e.g. "a blue clock".
+
+        ``detections``: optionally the front end's detections of this same image (a
+        ``DetectionsLike``: ``label_image`` and ``items`` with caption, label, confidence);
+        a backend may use them (the offline stand-in does) or look at the pixels only.
+        """
 
     def same_object(self, description_a: str, description_b: str,
                     hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None) -> float:

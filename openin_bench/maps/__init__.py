@@ -3,7 +3,9 @@
 Owns the 3D instance map fused from RGB-D frames and their detections (``instances``: Open3D
 point clouds, ConceptGraphs-style association) and the paper's Carrier-Relationship Scene
 Graph on top of it (``crsg``: building / room / carrier / carried layers, JSON, PLY and a
-top-down picture). Inputs are structural (``SurveyLike``, ``FrameLike``): the env's ``Survey``
+top-down picture), the query interface all offline maps answer (``query``: ``Query``,
+``QueryAnswer``, ``build_map`` over ``MAP_NAMES``; the CRSG's query) and the two comparison
+maps (``conceptgraphs``: conceptgraphs-like, ``vlmap``: vlmap-like). Inputs are structural (``SurveyLike``, ``FrameLike``): the env's ``Survey``
 fits without this package importing ``openin_bench.env``.
 """
 
@@ -26,16 +28,38 @@ from openin_bench.maps.crsg import (
     load_crsg,
     save_crsg,
 )
+from openin_bench.maps.query import (
+    MAP_NAMES,
+    CRSGMap,
+    CRSGQueryParams,
+    Query,
+    QueryableMap,
+    QueryAnswer,
+    build_map,
+    query_text,
+)
+from openin_bench.maps.conceptgraphs import ConceptGraphsLike
+from openin_bench.maps.vlmap import VLMapLike, VLMapParams
 
 __all__ = [
     "CRSG",
+    "CRSGMap",
     "CRSGParams",
+    "CRSGQueryParams",
+    "ConceptGraphsLike",
     "FrameLike",
     "FusionParams",
     "Instance",
+    "MAP_NAMES",
+    "Query",
+    "QueryAnswer",
+    "QueryableMap",
     "RoomNode",
     "SurveyLike",
+    "VLMapLike",
+    "VLMapParams",
     "build_crsg",
+    "build_map",
     "crsg_from_json",
     "crsg_from_survey",
     "crsg_to_json",
@@ -43,5 +67,6 @@ __all__ = [
     "fuse_instances",
     "fuse_survey",
     "load_crsg",
+    "query_text",
     "save_crsg",
 ]

@@ -2,7 +2,13 @@
 
 from __future__ import annotations
 
-from pydantic import ValidationError
+from pathlib import Path
+from typing import TypeVar
+
+import yaml
+from pydantic import BaseModel, ValidationError
+
+Model = TypeVar("Model", bound=BaseModel)
 
 
 def first_error(error: ValidationError, skip: int = 0) -> str:
@@ -10,3 +16,17 @@ def first_error(error: ValidationError, skip: int = 0) -> str:
     first = error.errors()[0]
     where = ".".join(str(p) for p in first["loc"][skip:]) or "(top level)"
     return f"field {where}: {first['msg']}"
+
+
+def load_yaml_model(path: Path, model: type[Model], error: type[Exception]) -> Model:
+    """The YAML file at ``path`` validated as ``model``; every failure is one ``error`` naming the file."""
+    try:
+        data = yaml.safe_load(path.read_text())
+    except OSError as e:
+        raise error(f"{path}: cannot read ({e.strerror})") from None
+    except yaml.YAMLError as e:
+        raise error(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
+    try:
+        return model.model_validate(data)
+    except ValidationError as e:
+        raise error(f"{path}: {first_error(e)}") from None

@@ -5,12 +5,11 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
-import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..scenes.relocate import RelocationParams
 from ..types import CameraConfig
-from ..validation import first_error
+from ..validation import load_yaml_model
 
 TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
 SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
@@ -92,14 +91,5 @@ def suite_path(name_or_path: str) -> Path:
 
 
 def load_suite(name_or_path: str) -> SuiteConfig:
-    path = suite_path(name_or_path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except OSError as e:
-        raise SuiteError(f"{path}: cannot read ({e.strerror})") from None
-    except yaml.YAMLError as e:
-        raise SuiteError(f"{path}: not valid YAML ({str(e).splitlines()[0]})") from None
-    try:
-        return SuiteConfig.model_validate(data)
-    except ValidationError as e:
-        raise SuiteError(f"{path}: {first_error(e)}") from None
+    """The validated suite (one-line ``SuiteError`` naming the file and field otherwise)."""
+    return load_yaml_model(suite_path(name_or_path), SuiteConfig, SuiteError)

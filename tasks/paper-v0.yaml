@@ -1,7 +1,7 @@
 # Mirrors the paper's long-sequence experiment (Table II): scenes 2-5 with 7 / 5 / 6 / 5
 # sequences of 4-5 goals, same-category distractors, objects relocated before navigation.
 name: paper-v0
-version: 1  # 1: object-centric goal images, detector noise v2, per-home floors, opaque episode tokens
+version: 1  # 1: object-centric goal images, detector noise v2, per-home floors, opaque episode tokens, any-angle SPL geodesic
 seed: 2024
 scenes:
   - {scene: scene_2, sequences: 7}

@@ -1,6 +1,6 @@
 # Small enough for CI: 2 scenes, 2 sequences each, 3 goals, 160x120.
 name: smoke-v0
-version: 1  # 1: object-centric goal images, detector noise v2, per-home floors, opaque episode tokens
+version: 1  # 1: object-centric goal images, detector noise v2, per-home floors, opaque episode tokens, any-angle SPL geodesic
 seed: 7
 scenes:
   - {scene: scene_1, sequences: 2}

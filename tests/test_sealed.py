@@ -48,3 +48,15 @@ def test_a_failing_sealed_agent_raises_with_its_traceback():
             SealedAgent(process)
     finally:
         process.close()
+
+
+def test_a_sealed_suite_run_equals_the_normal_one(tmp_path):
+    from openin_bench.runner.results import load_run
+    from openin_bench.runner.run import run_suite
+
+    agent = [AgentConfig("random-fast", "random", {"stop_prob": 0.2})]
+    normal = run_suite("smoke-v0", agent, tmp_path / "normal", workers=1)
+    sealed = run_suite("smoke-v0", agent, tmp_path / "sealed", workers=1, sealed=True)
+    assert normal.failed == sealed.failed == 0 and sealed.sealed_ms_per_step > 0 and normal.sealed_ms_per_step is None
+    (a,), (b,) = load_run(tmp_path / "normal"), load_run(tmp_path / "sealed")
+    assert a.records == b.records and len(a.records) == 4

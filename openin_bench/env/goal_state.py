@@ -25,10 +25,10 @@ class GoalState:
     spec: Goal
     grid: NavGrid
     region: np.ndarray  # the goal region (DESIGN.md section 4)
-    field: np.ndarray  # geodesic metres to the region
+    field: np.ndarray  # 8-connected Dijkstra metres to the region (distance_to_goal)
     distractor_region: np.ndarray  # the same around same-category non-targets
     start: Pose2D
-    shortest_length: float
+    shortest_length: float  # any-angle geodesic from start to the region (SPL's l)
     steps: int = 0
     path_length: float = 0.0
     seen: bool = False
@@ -72,15 +72,17 @@ class GoalState:
 
 def start_goal(spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, pose: Pose2D,
                success_distance: float) -> GoalState:
-    """Regions and the geodesic field of a goal that starts at ``pose``."""
+    """Regions, the Dijkstra field (distance_to_goal) and the any-angle shortest length (SPL) of a goal."""
     targets = [o for o in objects if o.id in spec.target_ids]
     categories = {o.category for o in targets}
     distractors = [o for o in objects if o.category in categories and o.id not in spec.target_ids]
     region = grid.goal_region([footprint(o) for o in targets], success_distance)
+    # distance_to_goal keeps the Dijkstra field: one solve answers every step in O(1), where the
+    # any-angle value costs a path search per query. SPL's l is the any-angle geodesic (DESIGN.md 4).
     field_ = grid.distance_field(region)
-    shortest = grid.geodesic_distance(pose.x, pose.y, field_)
-    if not math.isfinite(shortest):
+    if not math.isfinite(grid.geodesic_distance(pose.x, pose.y, field_)):
         raise RuntimeError(f"goal {spec.index} ({spec.instruction!r}) is unreachable from the start pose")
+    shortest = grid.any_angle_distance(pose.x, pose.y, region, field_)
     return GoalState(spec=spec, grid=grid, region=region, field=field_,
                      distractor_region=grid.goal_region([footprint(o) for o in distractors], success_distance)
                      if distractors else np.zeros_like(region),

@@ -46,7 +46,8 @@ class LocalPool:
 
     def _start(self):
         inbox = _ctx.Queue()
-        proc = _ctx.Process(target=_worker_main, args=(self.suite_ref, inbox, self.results), daemon=True)
+        # not daemonic: a worker may start a sealed agent's process; it exits when the parent goes
+        proc = _ctx.Process(target=_worker_main, args=(self.suite_ref, inbox, self.results), daemon=False)
         proc.start()
         return proc, inbox
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import ast
 import math
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -20,73 +19,10 @@ from openin_bench.maps.instances import (
     overlap_fraction,
     voxel_down,
 )
-from openin_bench.nav.pointcloud import pixel_offsets
 from openin_bench.perception.detector import Detection, Detections
 from openin_bench.perception.sbert import get_encoder
+from synthetic_frames import CAMERA, Box, Frame, Survey, render
 from openin_bench.types import CameraConfig, Pose2D
-
-CAMERA = CameraConfig(width=160, height=120)
-
-
-@dataclass(frozen=True, eq=False)
-class Frame:
-    pose: Pose2D
-    rgb: np.ndarray
-    depth: np.ndarray
-    detections: Detections
-
-
-@dataclass(frozen=True)
-class Survey:
-    scene_id: str
-    camera: CameraConfig
-    frames: tuple
-    floor_plan: tuple
-
-
-@dataclass(frozen=True)
-class Box:
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-    caption: str
-    label: str
-    color: tuple[int, int, int]
-
-
-def render(pose: Pose2D, boxes: list[Box], camera: CameraConfig = CAMERA, confidence: float = 0.8) -> Frame:
-    """Ray-cast axis-aligned boxes with the pinhole model of nav.pointcloud (z-depth, pitch 0);
-    floor and walls are not drawn (depth 0 = no hit). One detection per visible box."""
-    right, up = pixel_offsets(camera)
-    r, u = np.meshgrid(right, up)  # (H, W)
-    cy, sy = math.cos(pose.yaw), math.sin(pose.yaw)
-    # ray = forward + r * right_vec + u * up_vec, forward coefficient 1: the hit's t is the z-depth
-    d = np.stack([cy + r * sy, sy - r * cy, u], axis=-1)
-    origin = np.array([pose.x, pose.y, camera.mount_height])
-    depth = np.zeros(r.shape, np.float32)
-    which = np.full(r.shape, -1, np.int64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k, box in enumerate(boxes):
-            t0 = (np.array(box.lo) - origin) / d
-            t1 = (np.array(box.hi) - origin) / d
-            tmin = np.nanmax(np.minimum(t0, t1), axis=-1)
-            tmax = np.nanmin(np.maximum(t0, t1), axis=-1)
-            hit = (tmax >= tmin) & (tmin > 0)
-            closer = hit & ((which < 0) | (tmin < depth))
-            depth[closer] = tmin[closer]
-            which[closer] = k
-    rgb = np.full(r.shape + (3,), 200, np.uint8)
-    items, label_image = [], np.full(r.shape, -1, np.int16)
-    for k, box in enumerate(boxes):
-        mask = which == k
-        if not mask.any():
-            continue
-        rgb[mask] = box.color
-        ys, xs = np.nonzero(mask)
-        label_image[mask] = len(items)
-        items.append(Detection(box.caption, box.label, confidence,
-                               (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1), int(mask.sum())))
-    return Frame(pose, rgb, depth, Detections(label_image, tuple(items)))
-
 
 def cup(x: float, y: float, caption: str = "a red ceramic cup") -> Box:
     return Box((x - 0.06, y - 0.06, 0.75), (x + 0.06, y + 0.06, 0.87), caption, "cup", (200, 30, 30))

@@ -5,7 +5,6 @@ LLM), then the real scene_1 survey at 160x120 against its ground truth."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numpy as np
 import pytest
@@ -15,79 +14,11 @@ from openin_bench.maps.conceptgraphs import ConceptGraphsLike
 from openin_bench.maps.instances import fuse_survey
 from openin_bench.maps.query import MAP_NAMES, CRSGMap, Query, QueryableMap, build_map
 from openin_bench.maps.vlmap import VLMapLike
-from openin_bench.nav.pointcloud import pixel_offsets
 from openin_bench.perception.detector import Detection, Detections
 from openin_bench.perception.sbert import get_encoder
-from openin_bench.types import CameraConfig, Pose2D
+from synthetic_frames import CAMERA, Box, PlanRoom, Survey, render
+from openin_bench.types import Pose2D
 
-CAMERA = CameraConfig(width=160, height=120)
-
-
-@dataclass(frozen=True, eq=False)
-class Frame:
-    pose: Pose2D
-    rgb: np.ndarray
-    depth: np.ndarray
-    detections: Detections
-
-
-@dataclass(frozen=True)
-class PlanRoom:
-    name: str
-    type: str
-    bounds: tuple[float, float, float, float]
-
-
-@dataclass(frozen=True)
-class Survey:
-    scene_id: str
-    camera: CameraConfig
-    frames: tuple
-    floor_plan: tuple
-
-
-@dataclass(frozen=True)
-class Box:
-    lo: tuple[float, float, float]
-    hi: tuple[float, float, float]
-    caption: str
-    label: str
-    color: tuple[int, int, int]
-
-    @property
-    def center(self) -> np.ndarray:
-        return 0.5 * (np.array(self.lo) + np.array(self.hi))
-
-
-def render(pose: Pose2D, boxes: list[Box]) -> Frame:
-    """Ray-cast axis-aligned boxes (z-depth, pitch 0; no floor or walls), one detection per
-    visible box (as tests/test_maps_instances.py does)."""
-    right, up = pixel_offsets(CAMERA)
-    r, u = np.meshgrid(right, up)
-    cy, sy = math.cos(pose.yaw), math.sin(pose.yaw)
-    d = np.stack([cy + r * sy, sy - r * cy, u], axis=-1)
-    origin = np.array([pose.x, pose.y, CAMERA.mount_height])
-    depth = np.zeros(r.shape, np.float32)
-    which = np.full(r.shape, -1, np.int64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        for k, box in enumerate(boxes):
-            t0, t1 = (np.array(box.lo) - origin) / d, (np.array(box.hi) - origin) / d
-            tmin, tmax = np.nanmax(np.minimum(t0, t1), axis=-1), np.nanmin(np.maximum(t0, t1), axis=-1)
-            closer = (tmax >= tmin) & (tmin > 0) & ((which < 0) | (tmin < depth))
-            depth[closer] = tmin[closer]
-            which[closer] = k
-    rgb = np.full(r.shape + (3,), 128, np.uint8)
-    items, label_image = [], np.full(r.shape, -1, np.int16)
-    for k, box in enumerate(boxes):
-        mask = which == k
-        if not mask.any():
-            continue
-        rgb[mask] = box.color
-        ys, xs = np.nonzero(mask)
-        label_image[mask] = len(items)
-        items.append(Detection(box.caption, box.label, 0.8,
-                               (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1), int(mask.sum())))
-    return Frame(pose, rgb, depth, Detections(label_image, tuple(items)))
 
 
 TABLE = Box((1.0, 1.0, 0.0), (2.2, 1.8, 0.75), "a brown wooden dining table", "dining table", (120, 80, 40))
@@ -107,7 +38,7 @@ PLAN = (PlanRoom("kitchen", "kitchen", (-1.0, -1.0, 5.0, 2.5)), PlanRoom("living
 
 
 def make_survey(boxes: list[Box]) -> Survey:
-    return Survey("hand", CAMERA, tuple(render(p, boxes) for p in POSES), PLAN)
+    return Survey("hand", CAMERA, tuple(render(p, boxes, background=128) for p in POSES), PLAN)
 
 
 def near(position, box: Box, tolerance: float = 0.25) -> bool:

@@ -56,10 +56,10 @@ def detection_key(obs) -> list:
     return [(d["caption"], d["label"], float(d["confidence"]), tuple(d["box"])) for d in obs["detections"]]
 
 
-def test_oracle_scores_sr_1_and_spl_098_on_smoke(env):
+def test_oracle_scores_sr_1_and_spl_095_on_smoke(env):
     records = [run_episode(env, OracleAgent(), ep, seed=0) for ep in env.episodes.values()]
     assert success_rate(records) == 1.0
-    assert mean_spl(records) >= 0.98
+    assert mean_spl(records) >= 0.95  # DESIGN.md section 4, against the any-angle l
 
 
 def test_random_agent_is_near_zero(env):

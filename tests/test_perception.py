@@ -51,14 +51,14 @@ def test_sbert_cache_does_not_reencode(encoder, monkeypatch):
         return real(texts, **kw)
 
     monkeypatch.setattr(encoder.model, "encode", counting)
-    texts = ["a green plant on a shelf", "a red book", "a green plant on a shelf"]
+    texts = ["a teal kettle by a window", "an ochre scarf", "a teal kettle by a window"]
     first = encoder.encode(texts)
-    assert calls == [["a green plant on a shelf", "a red book"]]  # misses only, deduplicated, one batch
-    second = encoder.encode(["a red book", "a green plant on a shelf"])
+    assert calls == [["a teal kettle by a window", "an ochre scarf"]]  # misses only, deduplicated, one batch
+    second = encoder.encode(["an ochre scarf", "a teal kettle by a window"])
     assert len(calls) == 1
     np.testing.assert_array_equal(second, first[[1, 0]])
-    encoder.encode(["a red book", "a white vase"])
-    assert calls[1] == ["a white vase"]
+    encoder.encode(["an ochre scarf", "a lilac umbrella"])
+    assert calls[1] == ["a lilac umbrella"]
     assert encoder.encode([]).shape == (0, 384)
 
 

@@ -50,13 +50,18 @@ def test_a_failing_sealed_agent_raises_with_its_traceback():
         process.close()
 
 
-def test_a_sealed_suite_run_equals_the_normal_one(tmp_path):
+def test_a_sealed_suite_run_equals_the_normal_one(worker, tmp_path):
+    """Through the local executor (its workers start the sealed processes) against in-process jobs."""
+    from openin_bench.codec import decode
     from openin_bench.runner.results import load_run
     from openin_bench.runner.run import run_suite
+    from openin_bench.types import EpisodeRecord
 
-    agent = [AgentConfig("random-fast", "random", {"stop_prob": 0.2})]
-    normal = run_suite("smoke-v0", agent, tmp_path / "normal", workers=1)
-    sealed = run_suite("smoke-v0", agent, tmp_path / "sealed", workers=1, sealed=True)
-    assert normal.failed == sealed.failed == 0 and sealed.sealed_ms_per_step > 0 and normal.sealed_ms_per_step is None
-    (a,), (b,) = load_run(tmp_path / "normal"), load_run(tmp_path / "sealed")
-    assert a.records == b.records and len(a.records) == 4
+    agent = AgentConfig("random-fast", "random", {"stop_prob": 0.2})
+    sealed = run_suite("smoke-v0", [agent], tmp_path / "sealed", workers=1, sealed=True)
+    assert sealed.failed == 0 and sealed.sealed_ms_per_step > 0
+    suite = load_suite("smoke-v0")
+    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), [agent], 0)
+    normal = sorted((decode(EpisodeRecord, worker.run(j)["record"]) for j in jobs), key=lambda r: r.episode_id)
+    (run,) = load_run(tmp_path / "sealed")
+    assert run.records == normal and len(normal) == 4

@@ -192,7 +192,6 @@ def bench_leaks_cmd(scenes: str = typer.Option("scene_1", help="comma-separated 
         typer.echo(f"{p.name:48s} {p.measure:9s} {p.value:6.3f} {p.chance:7.3f} {p.samples:6d}")
 
 
-from .crsg_cli import register as _register_crsg  # noqa: E402
 # ---------------------------------------------------------------- query (offline-map query benchmark, Table I)
 
 query_app = typer.Typer(no_args_is_help=True, help="The offline-map query benchmark (paper Table I).")
@@ -242,6 +241,7 @@ def query_run(query_set: str = typer.Argument(..., help="query set name (query-v
                f"{', queries.png' if figure else ''})")
 
 
+from .crsg_cli import register as _register_crsg  # noqa: E402
 from .runner.commands import register as _register_runner  # noqa: E402
 
 _register_runner(app, run_app, user_errors)

@@ -24,7 +24,6 @@ from ..scenes.catalog import SMALL_OBJECTS
 from ..types import CameraConfig, Scene
 from .episodes import scene_by_id
 from .survey import Survey, cached_survey
-from .world import World
 
 MATCH_MARGIN_M = 0.05
 NOISELESS = DetectorNoise(object_bias_sigma=0.0, view_bias_sigma=0.0, frame_sigma=0.0, miss_prob=0.0,
@@ -123,7 +122,7 @@ def build_for_scene(scene: Scene, camera: CameraConfig, noise: DetectorNoise, ll
                     ) -> tuple[CRSG, Survey, float, float]:
     """(CRSG, survey, survey seconds, build seconds) of a committed or generated scene."""
     t0 = time.perf_counter()
-    survey = cached_survey(World.build(scene, camera), noise)
+    survey = cached_survey(scene, camera, noise)
     t1 = time.perf_counter()
     crsg = crsg_from_survey(survey, llm, encoder)
     return crsg, survey, t1 - t0, time.perf_counter() - t1

@@ -22,7 +22,7 @@ import numpy as np
 from ..codec import decode, encode
 from ..perception.detector import NOISE_VERSION, Detection, DetectorNoise, Detections, detect
 from ..scenes.io import scene_to_json
-from ..types import CameraConfig, Pose2D, Rect
+from ..types import CameraConfig, Pose2D, Rect, Scene
 from .front_end import front_end
 from .tokens import opaque
 from .world import World
@@ -104,8 +104,8 @@ def cache_dir() -> Path:
     return Path(os.environ.get("OPENIN_CACHE", Path.home() / ".cache" / "openin-bench"))
 
 
-def survey_key(world: World, noise: DetectorNoise) -> str:
-    blob = json.dumps([SURVEY_FORMAT, NOISE_VERSION, scene_to_json(world.scene), encode(world.renderer.camera), encode(noise)])
+def survey_key(scene: Scene, camera: CameraConfig, noise: DetectorNoise) -> str:
+    blob = json.dumps([SURVEY_FORMAT, NOISE_VERSION, scene_to_json(scene), encode(camera), encode(noise)])
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
@@ -135,22 +135,25 @@ def load_survey(path: Path) -> Survey:
     return Survey(opaque(meta["scene_id"]), decode(CameraConfig, meta["camera"]), frames, plan)
 
 
-def cached_survey(world: World, noise: DetectorNoise, restore: tuple | None = None) -> Survey:
-    """The survey of ``world``'s scene: from the disk cache, or collected and cached.
+def cached_survey(scene: Scene, camera: CameraConfig, noise: DetectorNoise, world: World | None = None,
+                  restore: tuple | None = None) -> Survey:
+    """The survey of ``scene``: from the disk cache, or collected with ``world`` (built for it
+    alone when not given: a warm cache builds no renderer) and cached.
 
     Collecting moves the renderer's objects to the survey placement; ``restore`` (objects)
     puts them back afterwards.
     """
-    path = cache_dir() / "survey" / f"{world.scene.id}-{survey_key(world, noise)}.npz"
+    path = cache_dir() / "survey" / f"{scene.id}-{survey_key(scene, camera, noise)}.npz"
     if path.exists():
         return load_survey(path)
+    world = world or World.build(scene, camera)
     survey = collect_survey(world, noise)
     if restore is not None:
         world.renderer.set_objects(restore)
-    save_survey(survey, path, world.scene.id)
+    save_survey(survey, path, scene.id)
     return survey
 
 
 def survey_for(env) -> Survey:
     """The survey of the env's current scene (cached); the episode's placement is kept."""
-    return cached_survey(env.w, env.noise, restore=env.episode.objects)
+    return cached_survey(env.w.scene, env.camera, env.noise, world=env.w, restore=env.episode.objects)

@@ -22,11 +22,10 @@ import time
 import zlib
 from dataclasses import dataclass, replace
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
-from ..env.survey import Survey, cache_dir, collect_survey, load_survey, save_survey, survey_key
+from ..env.survey import cached_survey
 from ..fsutil import write_atomic
 from ..perception.detector import Detections, DetectorNoise, FrontEnd, detect
 from ..types import CameraConfig, Scene
@@ -72,21 +71,6 @@ def noise_of(config: QueryBenchConfig) -> DetectorNoise:
         return replace(DetectorNoise(), **config.detector.params)
     except TypeError as e:
         raise QueryError(f"field detector.params: {e}") from None
-
-
-def scene_survey(scene: Scene, camera: CameraConfig, noise: DetectorNoise) -> Survey:
-    """The survey of ``scene``, from the env's disk cache (same key as ``env.survey.survey_for``)
-    or collected (a renderer built for it alone) and cached."""
-    key = survey_key(SimpleNamespace(scene=scene, renderer=SimpleNamespace(camera=camera)), noise)
-    path = cache_dir() / "survey" / f"{scene.id}-{key}.npz"
-    if path.exists():
-        return load_survey(path)
-    from ..env.world import World
-
-    world = World.build(scene, camera)
-    survey = collect_survey(world, noise)
-    save_survey(survey, path, scene.id)
-    return survey
 
 
 class QueryImages:
@@ -181,6 +165,7 @@ def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm
     queries = load_queries(config, queries_path(config, yaml_path))
     names = parse_maps(maps) if isinstance(maps, str) else parse_maps(",".join(maps))  # before anything is built
     from ..llm import make_language_model
+    from ..maps.instances import fuse_survey
     from ..maps.query import build_map
     from ..perception.sbert import get_encoder
 
@@ -206,14 +191,17 @@ def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm
                 continue
             progress.update(task, description=f"{config.name} {scene_id}: survey")
             t = time.perf_counter()
-            survey = scene_survey(scene, camera, noise)
+            survey = cached_survey(scene, camera, noise)
             survey_s += time.perf_counter() - t
             gt = gt_instances(scene)
             asked = {q.id: make_query(q, scene, images) for q in mine}
+            instances = None  # fused once per scene, shared by the crsg and conceptgraphs-like maps
             for m in names:
                 progress.update(task, description=f"{config.name} {scene_id}: build {m}")
                 t = time.perf_counter()
-                qmap = build_map(m, survey, llm, encoder)
+                if instances is None and m != "vlmap-like":
+                    instances = fuse_survey(survey, encoder)
+                qmap = build_map(m, survey, llm, encoder, instances=instances)
                 timings[m]["build_s"] += time.perf_counter() - t
                 progress.update(task, description=f"{config.name} {scene_id}: {m}")
                 for q in mine:

@@ -45,6 +45,7 @@ class OpenINNavEnv(gym.Env):
         self.noise = replace(DetectorNoise(), **self.suite.detector.params)
         self.render_mode = render_mode
         self._episodes: dict[str, Episode] | None = None
+        self._no_goal_detections = Detections(np.full((self.camera.height, self.camera.width), -1, np.int16), ())
         self._world: World | None = None
         h, w = self.camera.height, self.camera.width
         self.action_space = spaces.Discrete(len(ACTIONS))
@@ -139,12 +140,13 @@ class OpenINNavEnv(gym.Env):
         self.goal: GoalState = start_goal(spec, self.episode.objects, self.w.grid, self.pose,
                                           self.suite.success_distance)
         self.goal.observe(self._frame)
-        self._goal_image: tuple[object, Detections] | None = None
+        self._goal_image: tuple[Frame, Detections] | None = None
         if spec.image_target_id:
             key = (self.episode.id, spec.image_target_id)
-            if key not in self.w.goal_frames:
-                self.w.goal_frames[key] = render_goal_image(self.w, self.episode.objects, *key)
-            self._goal_image = (self.w.goal_frames[key], self._goal_detections(self.w.goal_frames[key]))
+            if key not in self.w.goal_images:  # once per image goal and worker, not per agent run
+                frame = render_goal_image(self.w, self.episode.objects, *key)
+                self.w.goal_images[key] = (frame, self._goal_detections(frame))
+            self._goal_image = self.w.goal_images[key]
 
     def _info(self, collided: bool, ended: bool, success: bool, stop: bool = False) -> dict:
         return {"episode_id": self.episode.id, "goal_index": self.goal.spec.index,
@@ -163,7 +165,7 @@ class OpenINNavEnv(gym.Env):
         frame: Frame = self._frame
         detections = detect(frame, self._front, self._noise_rng, self.noise)
         spec = self.goal.spec
-        goal_frame, goal_dets = self._goal_image or (None, Detections(np.full(frame.depth.shape, -1, np.int16), ()))
+        goal_frame, goal_dets = self._goal_image or (None, self._no_goal_detections)
         return {
             "rgb": frame.rgb,
             "depth": frame.depth,

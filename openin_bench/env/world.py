@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from ..nav.navgrid import NavGrid
+from ..perception.detector import Detections
 from ..sim import SceneRenderer
 from ..sim.studio import ObjectStudio
 from ..types import CameraConfig, Frame, Scene
@@ -19,8 +20,9 @@ class World:
     scene: Scene
     grid: NavGrid
     renderer: SceneRenderer
-    # image goals per (episode id, target id): every agent run on an episode sees the same view
-    goal_frames: dict[tuple[str, str], Frame] = field(default_factory=dict)
+    # image goals per (episode id, target id): the studio frame and its detections, the same for
+    # every agent run on an episode (the detections depend on the env's noise, fixed per env)
+    goal_images: dict[tuple[str, str], tuple[Frame, Detections]] = field(default_factory=dict)
     _studio: ObjectStudio | None = None
 
     @classmethod

@@ -212,6 +212,61 @@ def test_frontier_of_an_explored_square_is_its_rim():
     assert f.size == 17 + 17 + 18  # top, bottom and open right side
 
 
+def room_with_a_pocket() -> OccupancyMap:
+    """A walled 4 x 4 m room (10 x 10 m map, 5 cm cells), explored but for a 0.5 x 0.5 m pocket
+    behind furniture in one corner; its east wall has a 1 m door onto the unknown rest of the map."""
+    occ = OccupancyMap(CAM, Pose2D(5.0, 5.0, 0.0), size=10.0)
+    occ.explored[:] = False
+    occ.obstacle[30:111, 30] = occ.obstacle[30:111, 110] = True  # west, east walls
+    occ.obstacle[30, 30:111] = occ.obstacle[110, 30:111] = True  # south, north walls
+    occ.explored[31:110, 31:110] = True
+    occ.obstacle[60:80, 110] = False  # the door
+    occ.obstacle[91:94, 91:110] = True  # furniture along the north-east corner ...
+    occ.obstacle[94:110, 91:94] = True
+    occ.explored[94:104, 94:104] = False  # ... hides a 10 x 10 cell (0.25 m^2) pocket behind it
+    return occ
+
+
+def test_small_unknown_pockets_are_no_frontier_with_the_area_option():
+    occ = room_with_a_pocket()
+    plain = find_frontiers(occ)
+    assert len(plain) == 2  # the pocket's rim and the door
+    door = [f for f in plain if f.cells[:, 1].max() >= 109]
+    assert len(door) == 1
+    (f,) = find_frontiers(occ, min_unknown_area=1.5)
+    assert set(map(tuple, f.cells)) == set(map(tuple, door[0].cells))  # the door survives: the map beyond it
+    # the pocket counts once it is big enough: a 2 m^2 region behind the furniture
+    occ.obstacle[94:110, 91:94] = False
+    occ.obstacle[91:94, 91:110] = False
+    occ.obstacle[91:94, 70:110] = True
+    occ.obstacle[94:110, 70:73] = True
+    occ.explored[94:110, 73:110] = False  # 16 x 37 cells = 1.48 m^2: still below 1.5
+    assert len(find_frontiers(occ, min_unknown_area=1.5)) == 1
+    occ.explored[94:110, 72] = False
+    occ.obstacle[94:110, 72] = False
+    occ.explored[94:110, 71] = True  # one more column: 16 x 38 cells = 1.52 m^2, a gap in the wall at 71
+    occ.obstacle[94:110, 71] = False
+    assert len(find_frontiers(occ, min_unknown_area=1.5)) == 2
+    assert len(find_frontiers(occ, min_unknown_area=1.6)) == 1
+
+
+def test_explored_dilation_closes_one_cell_gaps_along_walls():
+    occ = OccupancyMap(CAM, Pose2D(5.0, 5.0, 0.0), size=10.0)
+    occ.explored[:] = False
+    occ.obstacle[30:111, 30] = occ.obstacle[30:111, 110] = True
+    occ.obstacle[30, 30:111] = occ.obstacle[110, 30:111] = True
+    occ.explored[32:109, 32:109] = True  # rays stopped one cell short of every wall: a 1-cell unknown gap
+    assert find_frontiers(occ)  # the gap rims the whole room as frontier
+    assert find_frontiers(occ, explored_dilation_m=0.1) == []
+    assert find_frontiers(occ, min_unknown_area=1.0) == []  # the gap is a small region too (312 cells, 0.78 m^2)
+    mask = frontier_mask(occ, explored_dilation_m=0.1)
+    assert not mask.any()
+    # the dilation never covers obstacles, and a real opening still gives a frontier
+    occ.obstacle[60:80, 110] = False
+    (f,) = find_frontiers(occ, explored_dilation_m=0.1, min_unknown_area=1.5)
+    assert f.cells[:, 1].min() >= 107 and not occ.obstacle[f.cells[:, 0], f.cells[:, 1]].any()
+
+
 # ---- path following ------------------------------------------------------------------------------
 
 

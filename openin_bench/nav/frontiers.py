@@ -2,6 +2,21 @@
 
 Unknown means neither explored nor obstacle, so free cells along a seen wall are no frontier.
 Frontier cells are clustered 8-connected; tiny clusters (sensor speckle) are dropped.
+
+Two keyword options of ``find_frontiers`` follow VLFM's frontier filtering (bdaiinstitute/vlfm,
+``vlfm/mapping/obstacle_map.py`` ``ObstacleMap._get_frontiers``, which calls
+naokiyokoyama/frontier_exploration ``frontier_detection.py`` ``detect_frontier_waypoints``):
+
+- ``explored_dilation_m``: the explored area is dilated first (VLFM: a 5 x 5 px kernel at 20 px/m,
+  i.e. 0.1 m, "to prevent small gaps between the explored area and the unnavigable area from
+  being detected as frontiers"); the dilation does not cover obstacle cells;
+- ``min_unknown_area``: unknown regions (4-connected, inside the map) smaller than this many
+  m^2 count as explored, so no frontier borders them (``filter_out_small_unexplored``, which
+  paints unexplored contours of area below ``area_thresh`` into the explored mask; VLFM's
+  ``obstacle_map_area_threshold`` is 1.5 m^2). A frontier survives only where the unknown
+  region behind it is at least ``min_unknown_area``: pockets behind furniture are dropped.
+
+Both default to 0 (off): the behaviour of the plain frontier mask.
 """
 
 from __future__ import annotations
@@ -29,15 +44,45 @@ class Frontier:
         return len(self.cells)
 
 
-def frontier_mask(occupancy: OccupancyMap) -> np.ndarray:
-    """Explored free cells with a 4-neighbour that is unknown."""
-    unknown = ~occupancy.explored & ~occupancy.obstacle
-    return occupancy.free & ndimage.binary_dilation(unknown, structure=_FOUR)
+def frontier_mask(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
+                  explored_dilation_m: float = 0.0) -> np.ndarray:
+    """Explored free cells with a 4-neighbour that is unknown (options as in ``find_frontiers``)."""
+    explored = filtered_explored(occupancy, min_unknown_area=min_unknown_area, explored_dilation_m=explored_dilation_m)
+    unknown = ~explored & ~occupancy.obstacle
+    return explored & ~occupancy.obstacle & ndimage.binary_dilation(unknown, structure=_FOUR)
 
 
-def find_frontiers(occupancy: OccupancyMap, min_size: int = 5) -> list[Frontier]:
-    """Frontier clusters of at least ``min_size`` cells, largest first."""
-    labels, n = ndimage.label(frontier_mask(occupancy), structure=_EIGHT)
+def filtered_explored(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
+                      explored_dilation_m: float = 0.0) -> np.ndarray:
+    """The explored mask frontiers are extracted from: dilated by ``explored_dilation_m`` (a
+    disk, not into obstacles), then with every 4-connected unknown region (neither explored nor
+    obstacle) of less than ``min_unknown_area`` m^2 filled in."""
+    explored = occupancy.explored
+    r = int(round(explored_dilation_m / occupancy.resolution))
+    if r > 0:
+        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+        explored = ndimage.binary_dilation(explored, structure=np.hypot(dy, dx) <= r) & ~occupancy.obstacle
+    if min_unknown_area > 0:
+        unknown = ~explored & ~occupancy.obstacle
+        labels, n = ndimage.label(unknown, structure=_FOUR)
+        if n:
+            area = np.bincount(labels.ravel(), minlength=n + 1) * occupancy.resolution ** 2
+            small = area < min_unknown_area
+            small[0] = False  # label 0: explored or obstacle
+            explored = explored | small[labels]
+    return explored
+
+
+def find_frontiers(occupancy: OccupancyMap, min_size: int = 5, *, min_unknown_area: float = 0.0,
+                   explored_dilation_m: float = 0.0) -> list[Frontier]:
+    """Frontier clusters of at least ``min_size`` cells, largest first.
+
+    ``explored_dilation_m`` dilates the explored area first; ``min_unknown_area`` (m^2) drops
+    frontiers unless the unknown region behind them is at least that large (see the module
+    docstring: VLFM's ``ObstacleMap._get_frontiers``). Both 0: the plain frontier mask.
+    """
+    mask = frontier_mask(occupancy, min_unknown_area=min_unknown_area, explored_dilation_m=explored_dilation_m)
+    labels, n = ndimage.label(mask, structure=_EIGHT)
     if n == 0:
         return []
     iy, ix = np.nonzero(labels)

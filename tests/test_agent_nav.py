@@ -15,7 +15,7 @@ from scipy import ndimage
 from openin_bench.agents.base import TURN_LEFT, TURN_RIGHT
 from openin_bench.env.rollout import make_env
 from openin_bench.nav.follower import REACHED, UNREACHABLE, PathFollower
-from openin_bench.nav.frontiers import approach_point, find_frontiers, frontier_mask, reachable_area
+from openin_bench.nav.frontiers import approach_point, filtered_explored, find_frontiers, frontier_mask, reachable_area
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -261,6 +261,10 @@ def test_explored_dilation_closes_one_cell_gaps_along_walls():
     assert find_frontiers(occ, min_unknown_area=1.0) == []  # the gap is a small region too (312 cells, 0.78 m^2)
     mask = frontier_mask(occ, explored_dilation_m=0.1)
     assert not mask.any()
+    # the dilation never crosses a wall: explored up to a 1-cell wall, nothing leaks to its far side
+    occ.explored[31:110, 31:110] = True
+    assert find_frontiers(occ, explored_dilation_m=0.1) == []
+    assert not filtered_explored(occ, explored_dilation_m=0.1)[29, 31:110].any()
     # the dilation never covers obstacles, and a real opening still gives a frontier
     occ.obstacle[60:80, 110] = False
     (f,) = find_frontiers(occ, explored_dilation_m=0.1, min_unknown_area=1.5)

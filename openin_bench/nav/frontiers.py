@@ -9,7 +9,8 @@ naokiyokoyama/frontier_exploration ``frontier_detection.py`` ``detect_frontier_w
 
 - ``explored_dilation_m``: the explored area is dilated first (VLFM: a 5 x 5 px kernel at 20 px/m,
   i.e. 0.1 m, "to prevent small gaps between the explored area and the unnavigable area from
-  being detected as frontiers"); the dilation does not cover obstacle cells;
+  being detected as frontiers"; VLFM then drops the non-navigable cells, so it cannot reach past
+  a wall): here grown one cell at a time around obstacle cells, never into or across them;
 - ``min_unknown_area``: unknown regions (4-connected, inside the map) smaller than this many
   m^2 count as explored, so no frontier borders them (``filter_out_small_unexplored``, which
   paints unexplored contours of area below ``area_thresh`` into the explored mask; VLFM's
@@ -54,14 +55,13 @@ def frontier_mask(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
 
 def filtered_explored(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
                       explored_dilation_m: float = 0.0) -> np.ndarray:
-    """The explored mask frontiers are extracted from: dilated by ``explored_dilation_m`` (a
-    disk, not into obstacles), then with every 4-connected unknown region (neither explored nor
+    """The explored mask frontiers are extracted from: dilated by ``explored_dilation_m`` (4-connected
+    steps of one cell that never enter, or cross, an obstacle cell), then with every 4-connected unknown region (neither explored nor
     obstacle) of less than ``min_unknown_area`` m^2 filled in."""
     explored = occupancy.explored
     r = int(round(explored_dilation_m / occupancy.resolution))
-    if r > 0:
-        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
-        explored = ndimage.binary_dilation(explored, structure=np.hypot(dy, dx) <= r) & ~occupancy.obstacle
+    if r > 0:  # grown cell by cell around obstacles, so it never jumps a thin wall
+        explored = ndimage.binary_dilation(explored, structure=_FOUR, iterations=r, mask=~occupancy.obstacle)
     if min_unknown_area > 0:
         unknown = ~explored & ~occupancy.obstacle
         labels, n = ndimage.label(unknown, structure=_FOUR)

@@ -1,37 +1,86 @@
 """VLFM-like baseline (Yokoyama et al., "VLFM: Vision-Language Frontier Maps", ICRA 2024).
 
-Adapted to this benchmark's simulated perception (DESIGN.md sections 6 and 8):
+Follows the released code, bdaiinstitute/vlfm (files cited per point), adapted to this
+benchmark's simulated perception (DESIGN.md sections 6 and 8):
 
 - **Category only, text only.** VLFM navigates to a semantic category named in text. Each goal's
   instruction is parsed by the offline language model to categories ("the yellow bottle" ->
   "bottle"; a demand -> the categories that serve it); colour and carrier are dropped. An
-  image-only goal gives no text, hence no category: the agent just explores (value 0 everywhere,
-  nearest frontier first) until no frontier is left or the step budget runs out.
-- **No memory between goals.** Every goal starts from an empty occupancy map and value map,
-  with a 360 deg spin (12 turns of 30 deg).
-- **Value map.** VLFM scores every frame by BLIP-2's image-text cosine to "Seems like there is a
-  <target> ahead."; our stand-in for it is the frame's scalar value
-  ``max_d conf_d * cos_SBERT(caption_d, "a <category>")`` over the frame's detections (max over
-  the goal's categories), with the real SBERT. The value is written into a 2D map over the
-  visible cone (the camera's HFOV, out to each image column's depth ray, inside the explored
-  area) with per-cell confidence ``cos^2(theta / (HFOV/2) * pi/2)``, theta the cell's bearing
-  off the optical axis, remapped to ``[0.25, 1]`` as VLFM does (its ``_min_confidence`` 0.25).
-  Fusion is VLFM's confidence-weighted average: new cells whose confidence is below VLFM's
-  ``_decision_threshold`` 0.35 and below the stored confidence are ignored; otherwise
+  image-only goal gives no text, hence no category: the agent just explores (value 0 everywhere)
+  until no frontier is left or the step budget runs out.
+- **No memory between goals.** Every goal starts from an empty occupancy map, value map and
+  object map, with a 360 deg spin of 12 turns of 30 deg (``vlfm/policy/habitat_policies.py``
+  ``HabitatMixin._initialize``; ``BaseObjectNavPolicy._reset`` clears the maps per episode).
+- **Value signal (the stand-in).** VLFM scores a whole frame by BLIP-2's image-text matching of
+  the RGB against "Seems like there is a <target> ahead." (``itm_policy.py``
+  ``BaseITMPolicy._update_value_map``, ``VLFMConfig.text_prompt``): scene context, not object
+  identity. We have no pixels a text model can read, so our stand-in scores what the frame
+  shows, by its detections' labels only (no confidence, no caption colour, nothing
+  privileged): each label gets the language model's co-location prior
+  ``rank_carriers(category, [label])`` (offline model: Housekeep votes, SBERT fallback), a goal
+  category's own label 1; the frame's value is a soft max of the label scores weighted by
+  their pixel-area share of the detected pixels (``frame_value``: temperature 0.1, so a
+  small shelf in view outweighs a large near toilet for "book"). Max over the goal's
+  categories; cached per (category, label).
+- **Value map.** The value is written into a 2D map over the visible cone (the camera's HFOV,
+  out to each image column's depth ray, inside the explored area) with per-cell confidence
+  ``cos^2(theta / (HFOV/2) * pi/2)``, theta the cell's bearing off the optical axis, remapped to
+  ``[0.25, 1]`` (``vlfm/mapping/value_map.py`` ``ValueMap._get_confidence_mask``,
+  ``_min_confidence`` 0.25). Fusion is VLFM's confidence-weighted average
+  (``ValueMap._fuse_new_data``, ``use_max_confidence=False``): new cells whose confidence is
+  below ``_decision_threshold`` 0.35 and below the stored one are ignored; otherwise
   ``v = (c1 v1 + c2 v2) / (c1 + c2)`` and ``c = (c1^2 + c2^2) / (c1 + c2)``.
-- **Frontiers.** From the agent's ``OccupancyMap``; each frontier is scored by the maximum
-  value-map value within 0.5 m of its midpoint (its cell nearest the centroid). The current
-  frontier is kept unless another one beats its score by ``hysteresis`` (ties: the nearer).
-  Frontiers are re-scored every ``replan_every`` steps, or when the current one is reached,
-  unreachable or gone. No frontier left: STOP.
-- **Target.** Category-level detection only: a detection whose label is one of the goal's
-  categories with confidence >= ``detect_threshold`` (0.4: VLFM's Grounding-DINO threshold for
-  non-COCO classes). Its goal point is the median of its mask's back-projected depth pixels; the
-  agent drives there with the ``PathFollower`` (right away, as VLFM does) and STOPs within
-  ``stop_radius`` (0.8 m) once the object has been seen in ``confirm_frames`` (2) frames within
-  0.5 m of each other: our stand-in for VLFM's object point-cloud map, which keeps one-frame
-  false positives of the simulated detector from ending the goal. A target it cannot reach, or
-  reaches without confirmation, is ignored from then on.
+- **Frontiers as VLFM keeps them.** From the agent's ``OccupancyMap`` with VLFM's filtering
+  (``vlfm/mapping/obstacle_map.py`` ``ObstacleMap._get_frontiers``): the explored area dilated
+  by 0.1 m (its 5 x 5 px kernel at 20 px/m) and frontiers dropped unless the unknown region
+  behind them is at least 1.5 m^2 (``VLFMConfig.obstacle_map_area_threshold``, applied by
+  frontier_exploration's ``filter_out_small_unexplored``): ``find_frontiers(...,
+  min_unknown_area=1.5, explored_dilation_m=0.1)``. Each frontier's point is its cell nearest
+  its centroid (VLFM: the contour midpoint, ``get_frontier_midpoint``), its value the maximum
+  value-map value within 0.5 m (``ITMPolicyV2._sort_frontiers_by_value`` ->
+  ``ValueMap.sort_waypoints(frontiers, 0.5)``).
+- **Frontier choice, every step** (``itm_policy.py`` ``BaseITMPolicy._get_best_frontier``,
+  ``choose_frontier`` here): the frontiers are re-scored every step; the last frontier pursued
+  (the same point, or the nearest within 0.5 m) is kept while its value + 0.01 exceeds the
+  value it had when last chosen; otherwise the best one whose (robot position, frontier, top
+  two values) state was not chosen before (the loop guard, ``policy/utils/acyclic_enforcer.py``
+  ``AcyclicEnforcer``; positions quantised here to 0.1 m, values to 0.01), else the nearest.
+  Two departures, both from what the code means rather than what it does: VLFM's
+  ``StateAction`` defines ``__hash__`` but no ``__eq__``, so its set lookup never finds a
+  repeat and the guard never fires; and its all-cyclic fallback, commented "choosing the
+  closest one", takes the ``max`` distance. We compare states by value and take the nearest.
+- **No Stop while frontiers remain.** VLFM stops when there is no frontier
+  (``BaseITMPolicy._explore``). A point-goal policy drives VLFM to its frontier; our planner
+  can reach a frontier's approach point without the frontier vanishing, or find it
+  unreachable: such a frontier is given up for the goal and the choice is made again among
+  the others, as many times as there are frontiers. Only when every remaining frontier has
+  been given up does the agent spin once more in place (new views may open or close
+  frontiers), and it STOPs after that spin if none is usable.
+- **Detection.** Category-level: a detection whose label is one of the goal's categories,
+  with confidence >= ``detect_threshold`` 0.4 (VLFM: ``coco_threshold`` 0.8 for YOLOv7 on COCO
+  classes, ``non_coco_threshold`` 0.4 for Grounding-DINO, ``BaseObjectNavPolicy._get_object_detections``;
+  our one detector gets one threshold). Calibrated on our detector's confidence model, not on
+  any test episode: over 1,080 scene_1 frames (the survey's poses plus 600 random navigable
+  poses, 160x120, detector noise v2; ground truth read by the calibration script only), the
+  small-object detections' confidences have median 0.60 when the label is right and 0.40-0.44
+  when it is a confusion or a phantom. 0.4 sits at the false ones' median: it keeps 78% of
+  the right ones per frame and drops half of the phantoms, while a higher cut buys almost no
+  precision (0.906 at 0.4, 0.914 at 0.5, 0.911 at 0.6) for much recall (0.63 at 0.5, 0.21 at
+  0.8): a moderate cut on its detector's scale, as 0.4 is on Grounding-DINO's.
+- **Object map and stop.** Every accepted detection's mask is back-projected to points
+  (VLFM ``vlfm/mapping/object_point_cloud_map.py`` ``ObjectPointCloudMap.update_map``; our
+  masks are clean, so no DBSCAN); a detection whose nearest point is under 1 m from the camera
+  is ignored ("Object is too close to trust as a valid object"). The goal is the target
+  points' point nearest the robot (``_get_closest_point``), updated as in ``get_best_object``
+  (kept if it moved < 0.1 m, or < 0.5 m while the robot is over 2 m away). The agent drives
+  there right away and STOPs within ``stop_radius`` 0.9 m (``VLFMConfig.pointnav_stop_radius``;
+  ``BaseObjectNavPolicy._pointnav``), inside the env's success region (navigable cells within
+  1.0 m of the target's footprint); when no plan gets that close it accepts 1.0 m. Detections
+  are grouped into objects by centroid (0.5 m); the object seen in most frames is the target,
+  and it must have been seen in ``confirm_frames`` (2) frames (close frames, under 1 m, count
+  as sightings but add no points) before the agent stops at it: our stand-in for VLFM's
+  ``update_explored`` suppression of ephemeral false positives. A target it cannot reach, or
+  reaches unconfirmed, is ignored from then on.
 
 Uses only observations and the agent-side tools in ``openin_bench.nav`` (never the GT grid).
 """
@@ -47,13 +96,84 @@ from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
-from ..perception.sbert import get_encoder
-from .base import STOP, TURN_LEFT, EpisodeStart
+from .base import STOP, TURN_LEFT
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
-SPIN_TURNS = 12  # 360 deg in 30 deg turns
-FRONTIER_RADIUS_M = 0.5  # frontier score = max value within this of its midpoint
+SPIN_TURNS = 12  # 360 deg in 30 deg turns (HabitatMixin._initialize)
+FRONTIER_RADIUS_M = 0.5  # frontier value = max value within this of its point (ValueMap.sort_waypoints)
+KEEP_MARGIN = 0.01  # BaseITMPolicy._get_best_frontier: keep the last frontier while value + 0.01 > last value
+SAME_FRONTIER_M = 0.5  # ... the last frontier is the one within this of its point (closest_point_within_threshold)
+MIN_UNKNOWN_AREA_M2 = 1.5  # VLFMConfig.obstacle_map_area_threshold
+EXPLORED_DILATION_M = 0.1  # ObstacleMap._get_frontiers: a 5 x 5 px dilation at 20 px/m
+DETECT_THRESHOLD = 0.4  # calibrated on our detector (module docstring); VLFM non_coco_threshold 0.4
+STOP_RADIUS_M = 0.9  # VLFMConfig.pointnav_stop_radius
+MIN_DETECTION_DISTANCE_M = 1.0  # ObjectPointCloudMap.update_map: closer objects are not trusted
+VALUE_TEMPERATURE = 0.1  # soft max of the label scores in a frame's value
+GUARD_POSITION_M, GUARD_VALUE = 0.1, 0.01  # loop-guard state quantisation
+FRONTIER_PATIENCE = 150  # steps on one frontier before it is given up (stuck)
+
+
+def pool_frame_value(scores, areas, temperature: float = VALUE_TEMPERATURE) -> float:
+    """A frame's value from its detections' label scores and pixel areas: the scores averaged
+    with weights ``area share * exp(score / temperature)``, a soft max that a small but
+    telling region can carry against large unrelated ones. 0 with no detection."""
+    scores = np.asarray(scores, dtype=np.float64)
+    areas = np.asarray(areas, dtype=np.float64)
+    if scores.size == 0 or areas.sum() <= 0:
+        return 0.0
+    w = areas / areas.sum() * np.exp((scores - scores.max()) / temperature)
+    return float(np.clip((w * scores).sum() / w.sum(), 0.0, 1.0))
+
+
+class LoopGuard:
+    """VLFM's ``AcyclicEnforcer`` (``vlfm/policy/utils/acyclic_enforcer.py``): the (robot
+    position, frontier, top two values) states chosen so far; choosing one again is a loop.
+    States compare by value here, positions quantised to ``GUARD_POSITION_M`` and values to
+    ``GUARD_VALUE`` (VLFM hashes the raw floats and, lacking ``__eq__``, never matches)."""
+
+    def __init__(self) -> None:
+        self.history: set[tuple] = set()
+
+    @staticmethod
+    def _key(robot_xy, frontier_xy, top_two) -> tuple:
+        q = lambda v, s: int(round(float(v) / s))  # noqa: E731
+        return (q(robot_xy[0], GUARD_POSITION_M), q(robot_xy[1], GUARD_POSITION_M),
+                q(frontier_xy[0], GUARD_POSITION_M), q(frontier_xy[1], GUARD_POSITION_M),
+                tuple(q(v, GUARD_VALUE) for v in top_two))
+
+    def is_cyclic(self, robot_xy, frontier_xy, top_two) -> bool:
+        return self._key(robot_xy, frontier_xy, top_two) in self.history
+
+    def add(self, robot_xy, frontier_xy, top_two) -> None:
+        self.history.add(self._key(robot_xy, frontier_xy, top_two))
+
+
+def choose_frontier(points, values, robot_xy, last_point, last_value: float, guard: LoopGuard,
+                    keep_margin: float = KEEP_MARGIN) -> int:
+    """Index of the frontier to pursue, by VLFM's ``BaseITMPolicy._get_best_frontier``.
+
+    Keep the last frontier (the same point, else the nearest within ``SAME_FRONTIER_M`` of
+    ``last_point``) if its value + ``keep_margin`` > ``last_value``; otherwise the best valued
+    (ties: nearer) whose state the ``guard`` has not seen; if all are cyclic, the nearest.
+    The choice is recorded in the guard.
+    """
+    points = [tuple(map(float, p)) for p in points]
+    dist = [math.hypot(p[0] - robot_xy[0], p[1] - robot_xy[1]) for p in points]
+    order = sorted(range(len(points)), key=lambda i: (-values[i], dist[i]))
+    top_two = tuple(float(values[i]) for i in order[:2])
+    chosen = None
+    if last_point is not None:
+        gaps = [math.hypot(p[0] - last_point[0], p[1] - last_point[1]) for p in points]
+        same = min(range(len(points)), key=lambda i: gaps[i]) if points else None
+        if same is not None and gaps[same] <= SAME_FRONTIER_M and values[same] + keep_margin > last_value:
+            chosen = same
+    if chosen is None:
+        chosen = next((i for i in order if not guard.is_cyclic(robot_xy, points[i], top_two)), None)
+    if chosen is None:
+        chosen = min(range(len(points)), key=lambda i: dist[i])
+    guard.add(robot_xy, points[chosen], top_two)
+    return chosen
 
 
 def cone_confidence(theta, hfov: float) -> np.ndarray:
@@ -89,6 +209,8 @@ def fuse(value: np.ndarray, confidence: np.ndarray, new_value, new_confidence: n
     return v, c
 
 
+
+
 class VLFMAgent:
     """VLFM-like frontier exploration on a value map; category-level detection, no memory
     between goals (see the module docstring for the adaptation to simulated perception)."""
@@ -97,25 +219,29 @@ class VLFMAgent:
     privileged = False
     uses_survey = False
 
-    def __init__(self, detect_threshold: float = 0.4, stop_radius: float = 0.8, hysteresis: float = 0.05,
-                 replan_every: int = 5, max_range: float = 6.0, confirm_frames: int = 2,
+    def __init__(self, detect_threshold: float = DETECT_THRESHOLD, stop_radius: float = STOP_RADIUS_M,
+                 min_detection_distance: float = MIN_DETECTION_DISTANCE_M, keep_margin: float = KEEP_MARGIN,
+                 min_unknown_area: float = MIN_UNKNOWN_AREA_M2, explored_dilation: float = EXPLORED_DILATION_M,
+                 value_temperature: float = VALUE_TEMPERATURE, max_range: float = 6.0, confirm_frames: int = 2,
                  llm: dict | None = None):
-        self.confirm_frames = int(confirm_frames)
         self.detect_threshold = float(detect_threshold)
         self.stop_radius = float(stop_radius)
-        self.hysteresis = float(hysteresis)
-        self.replan_every = int(replan_every)
+        self.min_detection_distance = float(min_detection_distance)
+        self.keep_margin = float(keep_margin)
+        self.min_unknown_area = float(min_unknown_area)
+        self.explored_dilation = float(explored_dilation)
+        self.value_temperature = float(value_temperature)
         self.max_range = float(max_range)
+        self.confirm_frames = int(confirm_frames)
         self.llm_config = llm
         self._llm = None
-        self._encoder = None
+        self._priors: dict[tuple[str, str], float] = {}  # (category, label) -> co-location prior
 
     # ---- protocol ------------------------------------------------------------------------------
 
-    def reset(self, start: EpisodeStart) -> None:
+    def reset(self, start) -> None:
         if self._llm is None:
             self._llm = make_language_model(self.llm_config)
-            self._encoder = get_encoder()
         self.camera = start.camera
         self.hfov = math.radians(self.camera.hfov_deg)
         self.goal_index = -1
@@ -124,7 +250,9 @@ class VLFMAgent:
     def act(self, observation: dict) -> int:
         pose = as_pose(observation["pose"])
         if int(observation["goal_index"]) != self.goal_index:
-            self._start_goal(observation, pose)
+            self.goal_index = int(observation["goal_index"])
+            text = str(observation.get("instruction") or "").strip()
+            self._init_goal(pose, tuple(self._llm.parse_instruction(text).categories) if text else ())
         self.steps += 1
         self.occ.update(observation["depth"], pose)
         self._update_value_map(observation, pose)
@@ -140,27 +268,27 @@ class VLFMAgent:
 
     # ---- per goal ------------------------------------------------------------------------------
 
-    def _start_goal(self, observation: dict, pose) -> None:
-        """Forget everything: new maps, the instruction's categories, a fresh spin."""
-        self.goal_index = int(observation["goal_index"])
-        text = str(observation.get("instruction") or "").strip()
-        self.categories: tuple[str, ...] = tuple(self._llm.parse_instruction(text).categories) if text else ()
-        self.prompts = self._encoder.encode([f"a {c}" for c in self.categories]) if self.categories else None
-        self._sims: dict[str, float] = {}  # caption -> max SBERT cosine to the prompts
+    def _init_goal(self, pose, categories: tuple[str, ...]) -> None:
+        """Forget everything: new maps, the goal's categories, a fresh spin."""
+        self.categories = tuple(categories)
         self.occ = OccupancyMap(self.camera, pose, max_range=self.max_range)
         self.follower = PathFollower(self.occ)
         self.value = np.zeros(self.occ.shape, np.float32)
         self.confidence = np.zeros(self.occ.shape, np.float32)
         self.spin_left = SPIN_TURNS
-        self.target: tuple[float, float] | None = None
+        self.rescue_spin_left = SPIN_TURNS  # one more spin once every frontier has been given up
+        # object map: per object [centroid (x, y), (n, 2) points, frames seen]
+        self.objects: list[list] = []
+        self.target: int | None = None  # index into self.objects
+        self.target_point: tuple[float, float] | None = None
         self.bad_targets: list[tuple[float, float]] = []
-        self.candidates: list[list] = []  # [x, y, frames seen] of target detections
+        # frontier choice (BaseITMPolicy._last_frontier, _last_value, _acyclic_enforcer)
+        self.guard = LoopGuard()
+        self.last_frontier: tuple[float, float] | None = None
+        self.last_value = -math.inf
         self.frontier_goal: tuple[float, float] | None = None  # approach point being driven to
-        self.frontier_mid: tuple[float, float] | None = None
-        self.frontier_score = 0.0
         self.frontier_steps = 0
         self.bad_frontiers: list[tuple[float, float]] = []
-        self._since_select = 0
         self._window_cache()
 
     def _window_cache(self) -> None:
@@ -177,24 +305,31 @@ class VLFMAgent:
 
     # ---- value map -------------------------------------------------------------------------------
 
-    def frame_value(self, detections) -> float:
-        """Our stand-in for BLIP-2's image-text cosine: max over detections of confidence times
-        SBERT cosine(caption, "a <category>") (max over categories); 0 with no category."""
-        if self.prompts is None or not detections:
+    def label_score(self, label: str) -> float:
+        """A detected label's score for the goal: 1 for a goal category, else the language
+        model's co-location prior ``rank_carriers(category, [label])``, max over categories."""
+        if label in self.categories:
+            return 1.0
+        misses = [c for c in self.categories if (c, label) not in self._priors]
+        for c in misses:
+            self._priors[(c, label)] = float(np.clip(self._llm.rank_carriers(c, [label])[0], 0.0, 1.0))
+        return max((self._priors[(c, label)] for c in self.categories), default=0.0)
+
+    def frame_value(self, detections, label_image: np.ndarray) -> float:
+        """Our stand-in for BLIP-2's whole-frame image-text match: the soft max
+        (``pool_frame_value``) of the detections' label scores (``label_score``) weighted by
+        their pixel areas in ``label_image``. Labels only: no confidence, no caption; 0 with no
+        goal category or no detection."""
+        if not self.categories or not detections:
             return 0.0
-        captions = [d["caption"] for d in detections]
-        misses = [c for c in dict.fromkeys(captions) if c not in self._sims]
-        if misses:
-            for caption, sim in zip(misses, (self._encoder.encode(misses) @ self.prompts.T).max(axis=1)):
-                self._sims[caption] = float(sim)
-        sims = np.array([self._sims[c] for c in captions])
-        conf = np.array([float(d["confidence"]) for d in detections])
-        return float(max(0.0, (np.clip(sims, 0.0, 1.0) * conf).max()))
+        areas = np.bincount(label_image.ravel().astype(np.int64) + 1, minlength=len(detections) + 1)[1:]
+        scores = [self.label_score(d["label"]) for d in detections]
+        return pool_frame_value(scores, areas[:len(detections)], self.value_temperature)
 
     def _update_value_map(self, observation: dict, pose) -> None:
         """Fuse this frame's scalar value over the visible cone (cropped to the cone's box)."""
         depth = observation["depth"]
-        value = self.frame_value(observation["detections"])
+        value = self.frame_value(observation["detections"], observation["detection_labels"])
         right, _ = pixel_offsets(self.camera)
         col_range = np.minimum(depth.max(axis=0), self.max_range) * np.hypot(1.0, right)
         reach = float(col_range.max()) + self.occ.resolution
@@ -240,97 +375,119 @@ class VLFMAgent:
     # ---- target ----------------------------------------------------------------------------------
 
     def _look_for_target(self, observation: dict, pose) -> None:
+        """Add every accepted target detection to the object map (ObjectPointCloudMap.update_map)."""
         if not self.categories:
             return
-        best = None
+        camera_xyz = np.array([pose.x, pose.y, self.camera.mount_height])
         for i, d in enumerate(observation["detections"]):
-            if d["label"] in self.categories and float(d["confidence"]) >= self.detect_threshold:
-                if best is None or float(d["confidence"]) > best[1]:
-                    best = (i, float(d["confidence"]))
-        if best is None:
-            return
-        mask = observation["detection_labels"] == best[0]
-        pts = backproject(observation["depth"], pose, self.camera, mask=mask)
-        if len(pts) == 0:
-            return
-        point = (float(np.median(pts[:, 0])), float(np.median(pts[:, 1])))
-        if any(math.hypot(point[0] - bx, point[1] - by) < 0.5 for bx, by in self.bad_targets):
-            return
-        near = [c for c in self.candidates if math.hypot(point[0] - c[0], point[1] - c[1]) < 0.5]
-        if near:  # the same object again: keep its first point (no replanning on jitter), count it
-            near[0][2] += 1
-        else:
-            self.candidates.append([point[0], point[1], 1])
-        best_candidate = max(self.candidates, key=lambda c: c[2])
-        if self.target is None or best_candidate[2] > self._target_hits():
-            self.target = (best_candidate[0], best_candidate[1])
+            if d["label"] not in self.categories or float(d["confidence"]) < self.detect_threshold:
+                continue
+            pts = backproject(observation["depth"], pose, self.camera, mask=observation["detection_labels"] == i)
+            if len(pts) == 0:
+                continue
+            centroid = (float(np.median(pts[:, 0])), float(np.median(pts[:, 1])))
+            if any(math.hypot(centroid[0] - bx, centroid[1] - by) < 0.5 for bx, by in self.bad_targets):
+                continue
+            near = next((k for k, o in enumerate(self.objects)
+                         if math.hypot(centroid[0] - o[0][0], centroid[1] - o[0][1]) < 0.5), None)
+            too_close = float(np.linalg.norm(pts - camera_xyz, axis=1).min()) < self.min_detection_distance
+            if too_close:  # not trusted: no points; a sighting of an object already mapped
+                if near is not None:
+                    self.objects[near][2] += 1
+                continue
+            xy = pts[:: max(1, len(pts) // 200), :2]
+            if near is None:
+                self.objects.append([centroid, xy, 1])
+            else:
+                self.objects[near][1] = np.vstack([self.objects[near][1], xy])
+                self.objects[near][2] += 1
+        if self.objects:
+            best = max(range(len(self.objects)), key=lambda k: self.objects[k][2])
+            if self.target is None or self.objects[best][2] > self.objects[self.target][2]:
+                self.target = best
+            self._update_target_point(pose)
 
-    def _target_hits(self) -> int:
-        return next((c[2] for c in self.candidates if (c[0], c[1]) == self.target), 0)
+    def _update_target_point(self, pose) -> None:
+        """The target's points' point nearest the robot, kept as in ObjectPointCloudMap.get_best_object."""
+        xy = self.objects[self.target][1]
+        nearest = xy[np.argmin(np.hypot(xy[:, 0] - pose.x, xy[:, 1] - pose.y))]
+        nearest = (float(nearest[0]), float(nearest[1]))
+        if self.target_point is not None:
+            delta = math.hypot(nearest[0] - self.target_point[0], nearest[1] - self.target_point[1])
+            if delta < 0.1 or (delta < 0.5 and math.hypot(nearest[0] - pose.x, nearest[1] - pose.y) > 2.0):
+                return
+        self.target_point = nearest
 
     def _go_to_target(self, pose) -> int | None:
-        """Drive to the target; STOP near it once it has been seen in ``confirm_frames`` frames."""
-        for radius in (self.stop_radius, self.stop_radius + 0.15):
-            step = self.follower.step(pose, self.target, radius=radius)
+        """Drive to the target point; STOP within ``stop_radius`` once the object has been seen in
+        ``confirm_frames`` frames (1.0 m when no plan gets within ``stop_radius``)."""
+        self._update_target_point(pose)
+        for radius in (self.stop_radius, max(self.stop_radius, 1.0)):
+            step = self.follower.step(pose, self.target_point, radius=radius)
             if step.status == REACHED:
-                if self._target_hits() >= self.confirm_frames:
+                if self.objects[self.target][2] >= self.confirm_frames:
                     return STOP
                 break  # here, and never seen again: a false positive
             if step.status == MOVING:
                 return step.action
-        self.bad_targets.append(self.target)
-        self.candidates = [c for c in self.candidates if (c[0], c[1]) != self.target]
-        self.target = None
+        self.bad_targets.append(self.objects[self.target][0])
+        del self.objects[self.target]
+        self.target = self.target_point = None
+        if self.objects:
+            self.target = max(range(len(self.objects)), key=lambda k: self.objects[k][2])
+            self._update_target_point(pose)
         return None
 
     # ---- frontiers -------------------------------------------------------------------------------
 
-    def _select_frontier(self, pose) -> bool:
-        """Score the frontiers on the value map and pick one (with hysteresis); False if none."""
-        self._since_select = 0
-        frontiers = find_frontiers(self.occ)
-        candidates = []
+    def frontier_points(self):
+        """The frontiers VLFM keeps, each with its point (the cell nearest its centroid)."""
+        frontiers = find_frontiers(self.occ, min_unknown_area=self.min_unknown_area,
+                                   explored_dilation_m=self.explored_dilation)
+        out = []
         for f in frontiers:
             cells_xy = np.stack(self.occ.cell_to_world(f.cells[:, 0], f.cells[:, 1]), axis=1)
-            mid = tuple(float(v) for v in cells_xy[np.argmin(np.hypot(*(cells_xy - f.centroid).T))])
-            if any(math.hypot(mid[0] - bx, mid[1] - by) < 0.5 for bx, by in self.bad_frontiers):
-                continue
-            score = self.value_near(*mid)
-            near_current = (self.frontier_mid is not None
-                            and math.hypot(mid[0] - self.frontier_mid[0], mid[1] - self.frontier_mid[1]) < 1.0)
-            candidates.append((score, math.hypot(mid[0] - pose.x, mid[1] - pose.y), mid, f, near_current))
-        if not candidates:
-            return False
-        candidates.sort(key=lambda c: (-c[0], c[1]))
-        current = next((c for c in candidates if c[4]), None)
-        if current is not None and candidates[0][0] <= current[0] + self.hysteresis:
-            candidates.remove(current)
-            candidates.insert(0, current)
-        reachable = reachable_area(self.occ, (pose.x, pose.y))
-        for score, _, mid, f, is_current in candidates:
-            if is_current and self.frontier_goal is not None:
-                self.frontier_mid, self.frontier_score = mid, score
-                return True
-            goal = approach_point(self.occ, f, reachable)
-            if goal is None:
-                self.bad_frontiers.append(mid)
-                continue
-            self.frontier_goal, self.frontier_mid, self.frontier_score = goal, mid, score
-            self.frontier_steps = 0
-            return True
-        return False
+            out.append((f, tuple(float(v) for v in cells_xy[np.argmin(np.hypot(*(cells_xy - f.centroid).T))])))
+        return out
+
+    def _give_up_frontier(self, point) -> None:
+        self.bad_frontiers.append(point)
+        self.last_frontier, self.last_value, self.frontier_goal = None, -math.inf, None
 
     def _explore(self, pose) -> int:
-        for _ in range(3):
-            if self.frontier_goal is None or self._since_select >= self.replan_every:
-                if not self._select_frontier(pose):
-                    return STOP
-            self._since_select += 1
-            self.frontier_steps += 1
-            step = self.follower.step(pose, self.frontier_goal, radius=0.25)
-            if step.status == MOVING and self.frontier_steps <= 150:
-                return step.action
-            # reached, unreachable or stuck: never this frontier again
-            self.bad_frontiers.append(self.frontier_mid)
-            self.frontier_goal = self.frontier_mid = None
+        """Re-score the frontiers and pursue the chosen one (BaseITMPolicy._explore); a frontier
+        reached, unreachable or stuck on is given up and the choice made again among the rest."""
+        frontiers = self.frontier_points()
+        if not frontiers:
+            return STOP  # "No frontiers found during exploration, stopping."
+        usable = [(f, p) for f, p in frontiers
+                  if not any(math.hypot(p[0] - bx, p[1] - by) < 0.5 for bx, by in self.bad_frontiers)]
+        values = [self.value_near(*p) for _, p in usable]
+        robot = (pose.x, pose.y)
+        reachable = None
+        while usable:
+            i = choose_frontier([p for _, p in usable], values, robot, self.last_frontier, self.last_value,
+                                self.guard, self.keep_margin)
+            f, point = usable[i]
+            kept = self.last_frontier is not None and math.hypot(point[0] - self.last_frontier[0],
+                                                                 point[1] - self.last_frontier[1]) <= SAME_FRONTIER_M
+            if not kept:
+                self.frontier_goal, self.frontier_steps = None, 0
+            self.last_frontier, self.last_value = point, values[i]
+            if self.frontier_goal is None or math.hypot(self.frontier_goal[0] - point[0],
+                                                        self.frontier_goal[1] - point[1]) > 1.5:
+                if reachable is None:
+                    reachable = reachable_area(self.occ, robot)
+                self.frontier_goal = approach_point(self.occ, f, reachable)
+            if self.frontier_goal is not None:
+                self.frontier_steps += 1
+                step = self.follower.step(pose, self.frontier_goal, radius=0.25)
+                if step.status == MOVING and self.frontier_steps <= FRONTIER_PATIENCE:
+                    self.rescue_spin_left = SPIN_TURNS
+                    return step.action
+            self._give_up_frontier(point)  # reached, unreachable or stuck: never this frontier again
+            del usable[i], values[i]
+        if self.rescue_spin_left > 0:  # frontiers remain, all given up: look around once more
+            self.rescue_spin_left -= 1
+            return TURN_LEFT
         return STOP

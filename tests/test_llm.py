@@ -355,3 +355,30 @@ def test_offline_same_object(offline):
     red[:] = (200, 30, 30)
     hb, hr = rgb_histogram(blue), rgb_histogram(red)
     assert offline.same_object("a cup", "a cup", hb, hb) > offline.same_object("a cup", "a cup", hb, hr)
+
+
+def test_score_frontiers_asks_once_for_all_areas_openfmnav_style(server, client, tmp_path):
+    server.queue.append((200, '{"scores": [0.5, 0.9]}'))
+    assert client.score_frontiers("book", [[], ["shelf", "sofa", "lamp"]]) == [0.5, 0.9]
+    (req,) = server.requests
+    text = user_text(req)
+    assert 'Goal: "book"' in text
+    assert "Description 0: The area contains nothing." in text
+    assert "Description 1: The area contains shelf, sofa, and lamp." in text
+    assert "0.4 to 0.6" in text and "score is 1" in text
+    assert client.score_frontiers("book", []) == [] and len(server.requests) == 1
+    server.queue.append((200, '{"scores": [0.5]}'))  # one score for two areas: retried, then reported
+    with pytest.raises(LLMReplyError, match="score_frontiers"):
+        client.score_frontiers("cup", [["sink"], ["bed"]])
+    replay = make_language_model({"backend": "replay", "model": "test-model", "cache": str(tmp_path / "llm.sqlite")})
+    assert replay.score_frontiers("book", [[], ["shelf", "sofa", "lamp"]]) == [0.5, 0.9]
+    with pytest.raises(CacheMissError, match="score_frontiers"):
+        replay.score_frontiers("book", [["bed"]])
+
+
+def test_offline_scores_frontier_areas(offline):
+    empty, toilet, shelf, target, mixed = offline.score_frontiers(
+        "book", [[], ["toilet"], ["shelf"], ["sofa", "book"], ["toilet", "shelf"]])
+    assert empty == 0.5 and target == 1.0
+    assert toilet < empty < shelf and mixed == shelf  # the most telling label of the area
+    assert offline.score_frontiers("cup", []) == []

@@ -86,6 +86,16 @@ def _optional_word(method: str, reply: dict, key: str) -> str | None:
     return value.strip().lower() or None
 
 
+def _listing(labels: Sequence[str]) -> str:
+    """"a, b, and c" as OpenFMNav's object_query_constructor joins names; "nothing" for none."""
+    names = [str(label).replace("_", " ") for label in labels]
+    if not names:
+        return "nothing"
+    if len(names) <= 2:
+        return " and ".join(names)
+    return ", ".join(names[:-1]) + ", and " + names[-1]
+
+
 class ChatModel:
     """``LanguageModel`` over chat messages; a subclass decides what a cache miss does (``_miss``)."""
 
@@ -131,6 +141,29 @@ class ChatModel:
             return [_probability("rank_carriers", {"score": s}, "score") for s in scores]
 
         return self._ask("rank_carriers", user, parse)
+
+    def score_frontiers(self, target: str, areas: Sequence[Sequence[str]]) -> list[float]:
+        """OpenFMNav's frontier-scoring rules (``vl_prompt/prompt/scoring.py``: SYSTEM_PROMPT) and
+        area descriptions (``vl_prompt/p_manager.py``: object_query_constructor; "This area
+        contains nothing." for an empty one, ``main.py``), asked for a JSON list instead of its
+        free-text "Answer: [...]"."""
+        if not areas:
+            return []
+        descriptions = [f"- Description {i}: The area contains {_listing(area)}." for i, area in enumerate(areas)]
+        user = (f"Goal: {json.dumps(target)}\nAreas around the frontiers of the explored map:\n"
+                + "\n".join(descriptions) + "\nFor each area, how likely is the goal to be in it? Imagine what kind of "
+                "room the area is in (a bedroom, a living room, a bathroom, ...) and use household commonsense. If "
+                "the goal is already in the description, the score is 1. If an area contains nothing, the goal may "
+                "still be there: give it 0.4 to 0.6, higher when the other areas are not likely to contain the goal. "
+                'Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] per area, in the given order.')
+
+        def parse(reply: dict) -> list[float]:
+            scores = reply.get("scores")
+            if not isinstance(scores, list) or len(scores) != len(areas):
+                raise LLMReplyError(f"score_frontiers: 'scores' must be a list of {len(areas)} numbers, got {scores!r}")
+            return [_probability("score_frontiers", {"score": s}, "score") for s in scores]
+
+        return self._ask("score_frontiers", user, parse)
 
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:
         allowed = None if vocabulary is None else [v.lower() for v in vocabulary]

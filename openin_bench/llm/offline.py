@@ -26,6 +26,7 @@ OTHER_ROOM_WEIGHT = 0.8  # the paper's omega_r: a moved object usually stays in 
 CATEGORY_SIMILARITY = 0.75  # a word this close to a category names it ("cellphone" -> phone)
 DEMAND_RATIO, DEMAND_FLOOR, DEMAND_TOP = 0.5, 0.2, 3
 COLOR_CONFLICT_FACTOR = 0.5  # descriptions naming different colours are rarely one object
+NEUTRAL_AREA_SCORE = 0.5  # an area with nothing mapped in it (OpenFMNav's prompt: 0.4 to 0.6)
 
 # What each object is for, written for this model (not the episode generator's demand table).
 USES = {
@@ -82,6 +83,24 @@ class OfflineModel:
             if target_room is not None and room is not None and room != target_room:
                 score *= OTHER_ROOM_WEIGHT
             scores.append(float(score))
+        return scores
+
+    def score_frontiers(self, target: str, areas: Sequence[Sequence[str]]) -> list[float]:
+        """OpenFMNav's scoring rules (``vl_prompt/prompt/scoring.py``) with Housekeep commonsense:
+        an area holding the target's label scores 1, an empty area ``NEUTRAL_AREA_SCORE`` (the
+        prompt's "give a score of 0.4 to 0.6"), any other area the best ``rank_carriers``
+        likelihood of ``target`` over its labels (the most telling thing in it)."""
+        bare_target = bare_label(target)
+        labels = sorted({label for area in areas for label in area if bare_label(label) != bare_target})
+        likelihood = dict(zip(labels, self.rank_carriers(target, labels))) if labels else {}
+        scores = []
+        for area in areas:
+            if not area:
+                scores.append(NEUTRAL_AREA_SCORE)
+            elif any(bare_label(label) == bare_target for label in area):
+                scores.append(1.0)
+            else:
+                scores.append(max(likelihood[label] for label in area))
         return scores
 
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:

@@ -50,6 +50,14 @@ class LanguageModel(Protocol):
         name: the paper's same-room principle.
         """
 
+    def score_frontiers(self, target: str, areas: Sequence[Sequence[str]]) -> list[float]:
+        """Per entry of ``areas`` (the labels mapped around one frontier; possibly none), the
+        likelihood in [0, 1] that ``target`` lies in that area. One question for all the areas,
+        as OpenFMNav asks it (its ``main.py`` lists one "Description i: The area contains ..."
+        per frontier in a single query; ``vl_prompt/prompt/scoring.py``): an area containing
+        the target scores 1, an area containing nothing a neutral 0.4 to 0.6.
+        """
+
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:
         """Kind, categories (from ``vocabulary`` if given), colour and carrier of an instruction."""
 

@@ -223,6 +223,23 @@ def test_phantom_confidence_is_cut_like_any_detection():
     assert min(confidences) >= CLEAN.min_confidence
 
 
+def test_false_positive_confidence_has_a_tail_above_every_threshold():
+    """The reference setting of the detector's docstring: phantoms reach 0.55 and 0.7 at the
+    documented rates, overlapping a real object of about the same size at the same depth."""
+    frame = _frame([("f1", (0, 140, 320, 240), 3.5), ("o1", (150, 125, 157, 139), 3.5)], background_depth=8.0)
+    phantom, cup = [], []
+    for seed in range(400):
+        noise = dataclasses.replace(DetectorNoise(), seed=seed, phantom_prob=1.0)
+        dets, sources = detect_with_sources(frame, _front([SQUARE]), np.random.default_rng(seed), noise)
+        phantom += [d.confidence for d, s in zip(dets.items, sources) if s is None]
+        cup += [d.confidence for d, s in zip(dets.items, sources) if s == "o1"]
+    phantom, cup = np.array(phantom), np.array(cup)
+    assert len(phantom) == 400 and len(cup) == 389
+    rates = [float((phantom >= tau).mean()) for tau in (0.4, 0.55, 0.7)]
+    assert rates == pytest.approx([0.87, 0.645, 0.28], abs=0.03)
+    assert [float((cup >= tau).mean()) for tau in (0.4, 0.55, 0.7)] == pytest.approx([0.84, 0.55, 0.22], abs=0.03)
+
+
 def test_caption_grammar_is_the_same_for_every_kind():
     det = _single("o1", (100, 80, 160, 160), 1.0, 3, CLEAN).items
     assert [(d.caption, d.label) for d in det] == [("a black ceramic cup", "cup")]

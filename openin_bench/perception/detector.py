@@ -19,6 +19,34 @@ The noise behaves like a real detector's, so that it cannot be inverted:
   confidence model and ``min_confidence`` cut, persistent per (carrier, view bin);
 - confusions go only into labels that exist in the homes, colour confusions only into colours
   the object's category comes in; every caption is "<colour> <material> <label>".
+
+False positives overlap every agent threshold, as a real open-vocabulary detector's do (a
+tail above 0.55 and above 0.7), because a phantom's confidence is the same logit model as a
+real detection's (visibility of its metric silhouette at its depth, plus biases drawn with the
+same spread). Measured (noise version 2) on the scene_1 survey tour (``survey_poses``, 211
+frames, the scene's own placement), detector seeds 0-4 each with ``default_rng(seed)`` for the
+frame jitter, sources from ``detect_with_sources``; share of reported detections with
+confidence >= 0.4 / 0.55 / 0.7:
+
+===========================  =======  ====================  ====================
+kind                         camera   n                     >= 0.4 / 0.55 / 0.7
+===========================  =======  ====================  ====================
+phantoms (false positives)   320x240  133 (0.13 per frame)  0.68 / 0.52 / 0.37
+small objects, right label   320x240  1059                  0.81 / 0.67 / 0.48
+small objects, wrong label   320x240  125                   0.68 / 0.51 / 0.33
+furniture                    320x240  2791                  0.87 / 0.80 / 0.71
+phantoms (false positives)   160x120  56 (0.05 per frame)   0.84 / 0.55 / 0.25
+small objects, right label   160x120  628                   0.78 / 0.57 / 0.36
+small objects, wrong label   160x120  68                    0.59 / 0.53 / 0.32
+===========================  =======  ====================  ====================
+
+so raising tau from 0.4 to 0.55 or 0.7 removes false positives and true detections at
+similar rates; no threshold is free of false positives. (Version 1 drew them uniform on
+(0.1, 0.45): only a 0.4 threshold ever saw one.) A hand-seeded reference setting pins this in
+``tests/test_perception.py``: a coffee table filling the lower frame at 3.5 m, a 7 x 14 px
+cup on it and ``phantom_prob=1`` with a 0.12 x 0.3 m silhouette, detector seeds 0-399: of
+400 phantoms 0.87 / 0.645 / 0.28 reach 0.4 / 0.55 / 0.7, of 389 cup detections
+0.84 / 0.55 / 0.22.
 """
 
 from __future__ import annotations

@@ -60,7 +60,7 @@ benchmark's simulated perception (DESIGN.md sections 6 and 8):
   with confidence >= ``detect_threshold`` 0.4 (VLFM: ``coco_threshold`` 0.8 for YOLOv7 on COCO
   classes, ``non_coco_threshold`` 0.4 for Grounding-DINO, ``BaseObjectNavPolicy._get_object_detections``;
   our one detector gets one threshold). Calibrated on our detector's confidence model, not on
-  any test episode: over 1,080 scene_1 frames (the survey's poses plus 600 random navigable
+  any test episode: over 811 scene_1 frames (the 211 survey poses plus 600 random navigable
   poses, 160x120, detector noise v2; ground truth read by the calibration script only), the
   small-object detections' confidences have median 0.60 when the label is right and 0.40-0.44
   when it is a confusion or a phantom. 0.4 sits at the false ones' median: it keeps 78% of

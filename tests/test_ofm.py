@@ -131,3 +131,152 @@ def test_three_baseline_configs():
         assert data == {"agent": "ofm", "params": {"threshold": float(tau)}}
         agent = AgentConfig(f"ofm-{tau}", data["agent"], data["params"]).build()
         assert isinstance(agent, OFMAgent) and agent.threshold == float(tau)
+
+
+# ---------------------------------------------------------------- OpenFMNav's frontier and goal rules
+
+from openin_bench.agents.ofm import AREA_HALF_M, REASK_EVERY, _Channel  # noqa: E402
+from openin_bench.llm.protocol import ParsedInstruction  # noqa: E402
+from openin_bench.nav.mapping import OccupancyMap  # noqa: E402
+
+ROBOT = (15.0, 15.0, 0.0)  # the map's centre: cell (300, 300), cell (iy, ix) at y = iy * 0.05, x = ix * 0.05
+
+
+def box_map(rows: tuple[int, int], cols: tuple[int, int]) -> OccupancyMap:
+    """An OccupancyMap (600 x 600 cells of 5 cm) whose explored free space is the box of cells
+    rows x cols (inclusive), walled all round."""
+    occ = OccupancyMap(CameraConfig(32, 24), np.array(ROBOT, np.float32))
+    occ.explored[:] = False
+    (r0, r1), (c0, c1) = rows, cols
+    occ.obstacle[r0 - 1:r1 + 2, c0 - 1:c1 + 2] = True
+    occ.obstacle[r0:r1 + 1, c0:c1 + 1] = False
+    occ.explored[r0 - 1:r1 + 2, c0 - 1:c1 + 2] = True
+    return occ
+
+
+def open_wall(occ: OccupancyMap, rows, cols) -> None:
+    """Wall cells that become unknown (an opening: a frontier along it)."""
+    occ.obstacle[rows, cols] = False
+    occ.explored[rows, cols] = False
+
+
+def grid_agent(occ: OccupancyMap, llm, instruction: str = "Find a book.") -> OFMAgent:
+    agent = OFMAgent(threshold=0.55, llm=llm)
+    agent.reset(start(occ.camera))
+    agent.occ = occ
+    agent._begin_goal(0, instruction)
+    return agent
+
+
+def put(agent: OFMAgent, label: str, cells, step: int = 1, color: str | None = None, times: int = 1) -> None:
+    """``times`` detections of ``label`` (caption colour ``color``) hitting the (iy, ix) ``cells``."""
+    flat = np.array([iy * agent.occ.shape[1] + ix for iy, ix in cells])
+    for _ in range(times):
+        agent.semantic.setdefault(label, _Channel()).add(flat, np.ones(len(flat), int), step, color)
+
+
+def corridor(agent_llm) -> tuple[OFMAgent, OccupancyMap]:
+    """A 6 m corridor (rows 290-309, cols 240-359) open at both ends and through a gap in its
+    top wall (cols 294-305): three frontiers, each > 6 m from the others' labels."""
+    occ = box_map((290, 309), (240, 359))
+    open_wall(occ, slice(290, 310), 239)
+    open_wall(occ, slice(290, 310), 360)
+    open_wall(occ, 310, slice(294, 306))
+    return grid_agent(occ, agent_llm), occ
+
+
+class CountingLLM:
+    """parse_instruction -> "book"; score_frontiers counted, every area 0.5."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def parse_instruction(self, text, vocabulary=None):
+        return ParsedInstruction("semantic", ("book",))
+
+    def score_frontiers(self, target, areas):
+        self.calls += 1
+        return [0.5] * len(areas)
+
+
+def test_offline_frontier_scores_neutral_prior_for_an_empty_area(llm):
+    empty, unrelated, likely, has_target = llm.score_frontiers("book", [[], ["toilet"], ["shelf", "toilet"], ["book"]])
+    assert empty == pytest.approx(0.5, abs=0.1)
+    assert unrelated < empty < likely and has_target == 1.0
+
+
+def test_empty_area_ranks_between_an_unrelated_label_and_a_likely_carrier(llm):
+    agent, occ = corridor(llm)
+    pose = np.array([275 * 0.05, 300 * 0.05, 0.0])
+    put(agent, "toilet", [(300, 232), (301, 232)])  # beyond the left end: only its +-3 m box
+    put(agent, "shelf", [(300, 368), (301, 368)])  # beyond the right end
+    candidates = agent.frontier_candidates(pose)
+    assert len(candidates) == 3
+    by_side = {("left" if f.centroid[0] < 12.5 else "right" if f.centroid[0] > 17.5 else "gap"): k
+               for k, (f, _) in enumerate(candidates)}
+    areas = [agent.labels_in_area(f) for f, _ in candidates]
+    assert areas[by_side["left"]] == {"toilet"} and areas[by_side["right"]] == {"shelf"} and not areas[by_side["gap"]]
+    scores = agent.score_candidates([f for f, _ in candidates])
+    assert scores[by_side["gap"]] == pytest.approx(0.5, abs=0.1)
+    assert scores[by_side["left"]] < scores[by_side["gap"]] < scores[by_side["right"]]
+    assert agent._frontier_target(pose) == candidates[by_side["right"]][1]
+    assert AREA_HALF_M == 3.0
+
+
+def test_top_four_frontiers_by_size_within_half_to_five_metres():
+    occ = box_map((240, 370), (240, 360))  # walls 3-3.5 m from the robot at (300, 300)
+    for c0, width in ((245, 6), (262, 10), (282, 14), (306, 18), (334, 22)):  # gaps in the top wall
+        open_wall(occ, 371, slice(c0, c0 + width))
+    # a 2 m wide corridor off the right wall, open 5.75 m away: the largest frontier, out of range
+    occ.obstacle[279:322, 361:421] = True
+    occ.obstacle[280:321, 361:421] = False
+    occ.explored[279:322, 361:422] = True
+    occ.explored[280:321, 421] = False  # its end faces unknown space
+    # an unexplored 6 x 6 patch 0.3 m from the robot: 24 frontier cells, too near
+    occ.explored[305:311, 300:306] = False
+    occ.obstacle[305:311, 300:306] = False
+    agent = grid_agent(occ, CountingLLM())
+    sizes = [f.size for f, _ in agent.frontier_candidates(np.array([15.0, 15.0, 0.0]))]
+    assert sizes == [22, 18, 14, 10]
+    from openin_bench.nav.frontiers import find_frontiers
+    all_sizes = sorted((f.size for f in find_frontiers(occ)), reverse=True)
+    assert all_sizes[0] > 30 and 24 in all_sizes and 6 in all_sizes  # present: out of range, too small
+
+
+def test_llm_is_asked_again_every_25_steps():
+    counting = CountingLLM()
+    agent, _ = corridor(counting)
+    pose = np.array([275 * 0.05, 300 * 0.05, 0.0])
+    points = set()
+    for step in range(1, 76):  # the robot stays put: the chosen frontier is never reached
+        agent.steps = step
+        points.add(agent._frontier_target(pose))
+        assert counting.calls == 1 + (step - 1) // REASK_EVERY
+    assert counting.calls == 3 and REASK_EVERY == 25 and None not in points
+
+
+def test_goal_is_the_largest_target_component_not_the_first_mapped(llm):
+    occ = box_map((250, 350), (250, 350))
+    agent = grid_agent(occ, CountingLLM(), "Find a book.")
+    put(agent, "book", [(260 + i, 260 + j) for i in range(3) for j in range(3)], step=1)  # 9 cells, first
+    put(agent, "book", [(320 + i, 330 + j) for i in range(6) for j in range(6)], step=40)  # 36 cells, later
+    first, second = agent.goal_clusters()
+    assert first == pytest.approx(occ.cell_to_world(322.5, 332.5), abs=0.01)
+    assert second == pytest.approx(occ.cell_to_world(261, 261), abs=0.01)
+
+
+def test_goal_colour_is_the_majority_of_the_clusters_captions():
+    class RedCup(CountingLLM):
+        def parse_instruction(self, text, vocabulary=None):
+            return ParsedInstruction("instance", ("cup",), "red")
+
+    occ = box_map((250, 350), (250, 350))
+    agent = grid_agent(occ, RedCup(), "Find the red cup.")
+    distractor = [(260 + i, 260 + j) for i in range(6) for j in range(6)]
+    put(agent, "cup", distractor, step=1, color="blue", times=5)
+    put(agent, "cup", distractor[:10], step=2, color="red")  # one confused caption
+    assert agent.goal_clusters() == []  # a blue cup, though once called red
+    target = [(320 + i, 330 + j) for i in range(3) for j in range(3)]
+    put(agent, "cup", target, step=30, color="red", times=2)
+    put(agent, "cup", target, step=31, color="orange")
+    assert agent.goal_clusters() == [pytest.approx(occ.cell_to_world(321, 331), abs=0.01)]

@@ -2,56 +2,85 @@
 
 OpenFMNav prompts an LLM to turn the instruction into object categories, runs open-set
 detection (Grounding-DINO + SAM) on every frame, writes each detection whose confidence
-exceeds a threshold into a semantic grid with one channel per label, goes to the first mapped
-cell of the target label, and otherwise lets the LLM choose among frontiers described by the
-objects around them. Here the detector is the benchmark's simulated one (``perception.detector``)
-and the LLM the configured ``LanguageModel`` (offline by default), so the adaptation is:
+exceeds a threshold into a semantic grid with one channel per label, goes to the largest
+mapped component of the target label, and otherwise lets the LLM score the largest nearby
+frontiers described by the objects around them. Here the detector is the benchmark's simulated
+one (``perception.detector``) and the LLM the configured ``LanguageModel`` (offline by
+default). Citations are to github.com/yxKryptonite/OpenFMNav (files and functions at HEAD).
 
 - **Instruction**: ``parse_instruction(text)`` -> target categories (a demand gives several,
   any of them counts). Text only: an image-only goal has no text, so the agent only explores.
   OpenFMNav works at category level; for an instance goal naming a colour ("the red book") a
-  mapped cell counts as the target only if a detection of the target label whose *caption*
-  contained that colour put it there (the captioner is the only colour evidence it has). The
-  named carrier ("on the sofa") is ignored, as OpenFMNav's category-level search does.
+  mapped cluster counts as the target only if most of the captions of the detections that
+  mapped it name that colour (the captioner is the only colour evidence it has; a majority,
+  so one confused caption cannot make a distractor the target for good). The named carrier
+  ("on the sofa") is ignored, as OpenFMNav's category-level search does.
 - **Semantic map**: an agent-side ``OccupancyMap`` plus, per detection label, a sparse channel
-  (cell -> count, first step seen, caption colours) at the map's 5 cm cells. A detection enters
-  only if its confidence >= ``threshold`` (tau: 0.4, 0.55 official, 0.7): its mask's depth
-  pixels are back-projected (``pointcloud.backproject``) into its label's channel. Memory is
-  kept across the goals of an episode, cleared at episode reset.
-- **Goal**: target cells are clustered (8-connected after closing 2-cell gaps); the cluster
-  mapped earliest (ties: lowest cell index, so deterministic) gives the goal point (its
-  count-weighted centroid). The robot drives there with ``PathFollower`` to within
-  ``GOAL_RADIUS_M`` and stops; a goal it cannot reach is dropped and the next cluster tried.
-- **Exploration**: a 360 deg look-around at each goal's start, then frontiers
-  (``frontiers.find_frontiers``), each scored by the LLM from the labels mapped within
-  ``NEAR_M`` of its bounding box: max of ``rank_carriers(target, [label])`` over those labels
-  and the target categories (cached per (target, label)). Scores are compared at 0.1
-  resolution, then the nearest frontier (straight-line distance to its approach point) wins.
-  The chosen frontier is kept until reached, unreachable or gone. No frontier left: stop.
+  (cell -> count, the detections that hit it) at the map's 5 cm cells (OpenFMNav:
+  ``arguments.py`` ``--map_resolution 5``). A detection enters only if its confidence >=
+  ``threshold`` (tau: 0.4, 0.55 official = OpenFMNav's ``--text_threshold`` default in
+  ``arguments.py``, passed to ``GSAM`` in ``agents/sem_exp.py`` and applied to the phrase
+  logits in ``Grounded_SAM/grounded_sam_demo.py: get_grounding_output``; 0.7): its mask's
+  depth pixels are back-projected (``pointcloud.backproject``) into its label's channel.
+  Memory is kept across the goals of an episode, cleared at episode reset.
+- **Goal**: the target's mapped cells are clustered 8-connected (after closing 2-cell gaps: our
+  back-projection is strided, OpenFMNav's projected point cloud is dense) and the LARGEST
+  cluster (most cells; ties: lowest cell index) whose caption colours agree is the goal, as
+  ``main.py: find_big_connect`` (largest ``skimage.measure.label(connectivity=2)`` region of
+  the target channel) does; its count-weighted centroid is the goal point. The robot drives
+  there with ``PathFollower`` to within ``GOAL_RADIUS_M`` and stops; a goal it cannot reach is
+  dropped and the next largest cluster tried.
+- **Exploration**: a 360 deg look-around at each goal's start, then frontiers as
+  ``main.py: remove_small_points`` selects them: clusters of more than 4 cells
+  (``find_frontiers(min_size=5)``) whose geodesic distance from the robot lies within
+  ``FRONTIER_MIN_M``-``FRONTIER_MAX_M`` (0.5-5 m: ``dist > 50 and dist < 500`` cm of the FMM
+  distance; here the 8-connected geodesic over the optimistic navigable map, to the frontier's
+  approach point), ranked by size plus ``NEAR_BONUS_CELLS`` (8) if nearer than
+  ``NEAR_BONUS_M`` (3 m), the top ``TOP_FRONTIERS`` (4) kept. Each is described by the labels
+  mapped in the ``AREA_HALF_M`` (+-3 m) box around its centroid (``main.py:
+  get_frontier_boundaries`` with ``local_w / boundary_coeff`` = 480 / 4 cells of 5 cm) and the
+  LLM scores all of them in one question (``LanguageModel.score_frontiers``; ``main.py`` builds
+  one query with a "Description i" per frontier, ``agents/llm.py: LLM.choose_frontier``, prompt
+  ``vl_prompt/prompt/scoring.py``): the target in the area scores 1, an empty area a neutral
+  ~0.5 ("This area contains nothing." -> "a score of 0.4 to 0.6"). The highest score wins, the
+  first in rank order on ties (``vl_prompt/p_manager.py: extract_scores``, ``scores.index(max)``).
+  The question is asked again every ``REASK_EVERY`` (25) steps (``arguments.py``
+  ``--num_local_steps 25``: ``main.py`` re-plans at ``l_step == num_local_steps - 1``) and,
+  where OpenFMNav would idle until then, as soon as the chosen frontier is reached, found
+  unreachable or gone. Deviation: with no frontier in the 0.5-5 m band OpenFMNav samples a
+  random map point; here the band is dropped for that choice (top 4 of all reachable
+  frontiers). No frontier left at all: stop.
 """
 
 from __future__ import annotations
 
 import math
+from collections import Counter
 
 import numpy as np
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from ..llm.appearance import color_words
 from ..nav.follower import MOVING, REACHED, PathFollower
-from ..nav.frontiers import approach_point, find_frontiers, reachable_area
+from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject
 from .base import STOP, TURN_LEFT, EpisodeStart
 
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M
-NEAR_M = 1.5  # labels mapped this close to a frontier describe it to the LLM
 SEMANTIC_RANGE_M = 6.0  # detections' pixels farther than this are not mapped
 SEMANTIC_STRIDE = 2
 SPIN_TURNS = 12  # 12 x 30 deg: one full look-around at each goal's start
+FRONTIER_MIN_CELLS = 5  # main.py remove_small_points: props.area > threshold_point (4)
+FRONTIER_MIN_M, FRONTIER_MAX_M = 0.5, 5.0  # remove_small_points: dist > 50 and dist < 500 (cm)
+NEAR_BONUS_M, NEAR_BONUS_CELLS = 3.0, 8  # remove_small_points: cost = area + (8 if dist < 300 cm)
+TOP_FRONTIERS = 4  # remove_small_points: the loop breaks at i == 3
+AREA_HALF_M = 3.0  # get_frontier_boundaries: a (local_w / boundary_coeff) = 120-cell (6 m) box
+REASK_EVERY = 25  # arguments.py --num_local_steps: the global policy (and LLM) every 25 steps
 FRONTIER_CHECK_EVERY = 8  # steps between checks that the chosen frontier still exists
-SCORE_RESOLUTION = 0.1
 VISITED_M = 0.5  # a frontier whose approach point lies this close to a visited one is skipped
 
 
@@ -59,25 +88,61 @@ _FOUR = ndimage.generate_binary_structure(2, 1)
 
 
 class _Channel:
-    """One label's cells: flat cell index -> hit count, first step seen, caption colours."""
+    """One label's cells: flat cell index -> hit count, first step seen, ids of the detections
+    that hit it; per detection id its caption's colour (None: no colour word)."""
 
-    __slots__ = ("counts", "first", "colors")
+    __slots__ = ("counts", "first", "dets", "colors")
 
     def __init__(self) -> None:
         self.counts: dict[int, int] = {}
         self.first: dict[int, int] = {}
-        self.colors: dict[int, set[str]] = {}
+        self.dets: dict[int, list[int]] = {}
+        self.colors: list[str | None] = []
 
-    def add(self, cells: np.ndarray, hits: np.ndarray, step: int, colors: tuple[str, ...]) -> None:
+    def add(self, cells: np.ndarray, hits: np.ndarray, step: int, color: str | None) -> None:
+        det = len(self.colors)
+        self.colors.append(color)
         for c, n in zip(cells.tolist(), hits.tolist()):
             self.counts[c] = self.counts.get(c, 0) + n
             self.first.setdefault(c, step)
-            if colors:
-                self.colors.setdefault(c, set()).update(colors)
+            self.dets.setdefault(c, []).append(det)
+
+
+def majority_color_is(votes: Counter, color: str) -> bool:
+    """Whether ``color`` is the most frequent caption colour among ``votes`` (ties kept)."""
+    return votes.get(color, 0) > 0 and votes[color] >= max(votes.values())
+
+
+def geodesic_from(passable: np.ndarray, start: tuple[int, int], max_cells: float) -> np.ndarray:
+    """8-connected geodesic distance in cells from ``start`` over ``passable`` (inf beyond
+    ``max_cells`` or where unreachable), computed in the window that distance can reach."""
+    h, w = passable.shape
+    r = int(math.ceil(max_cells)) + 1
+    y0, x0 = max(start[0] - r, 0), max(start[1] - r, 0)
+    y1, x1 = min(start[0] + r + 1, h), min(start[1] + r + 1, w)
+    win = passable[y0:y1, x0:x1].copy()
+    sy, sx = start[0] - y0, start[1] - x0
+    win[sy, sx] = True
+    H, W = win.shape
+    idx = np.arange(win.size).reshape(win.shape)
+    rows, cols, weights = [], [], []
+    for dy, dx, cost in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2))):
+        a = (slice(0, H - dy), slice(max(0, -dx), W - max(0, dx)))  # cell (y, x) ...
+        b = (slice(dy, H), slice(max(0, dx), W - max(0, -dx)))  # ... and its neighbour (y + dy, x + dx)
+        both = win[a] & win[b]
+        rows.append(idx[a][both])
+        cols.append(idx[b][both])
+        weights.append(np.full(int(both.sum()), cost))
+    rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
+    graph = coo_matrix((weights, (rows, cols)), shape=(win.size, win.size)).tocsr()
+    dist = dijkstra(graph, directed=False, indices=int(idx[sy, sx]), limit=float(max_cells))
+    out = np.full(passable.shape, np.inf)
+    out[y0:y1, x0:x1] = dist.reshape(win.shape)
+    return out
 
 
 class OFMAgent:
-    """OpenFMNav-like: thresholded semantic grid, first target cell as goal, LLM-scored frontiers."""
+    """OpenFMNav-like: thresholded semantic grid, largest target component as goal, LLM-scored frontiers."""
 
     name = "ofm"
     privileged = False
@@ -88,8 +153,8 @@ class OFMAgent:
             raise ValueError(f"threshold must lie in [0, 1], got {threshold}")
         self.threshold = float(threshold)
         self._llm = llm
-        self._scores: dict[tuple[str, str], float] = {}  # (target, label) -> LLM likelihood
         self._parsed: dict[str, tuple[tuple[str, ...], str | None]] = {}
+        self.llm_questions = 0  # score_frontiers calls (one per target category per re-ask)
 
     @property
     def llm(self):
@@ -144,8 +209,9 @@ class OFMAgent:
             if not ok.any():
                 continue
             cells, hits = np.unique(iy[ok] * occ.shape[1] + ix[ok], return_counts=True)
-            label = str(det["label"])
-            self.semantic.setdefault(label, _Channel()).add(cells, hits, self.steps, tuple(color_words(str(det["caption"]))))
+            colors = color_words(str(det["caption"]))
+            self.semantic.setdefault(str(det["label"]), _Channel()).add(cells, hits, self.steps,
+                                                                       colors[0] if colors else None)
             entered += 1
         return entered
 
@@ -172,6 +238,7 @@ class OFMAgent:
         self._failed_goals: list[tuple[float, float]] = []
         self._frontier_point: tuple[float, float] | None = None
         self._frontier_since = 0
+        self._asked_at: int | None = None
         self._visited: list[tuple[float, float]] = []
 
     def _parse(self, instruction: str) -> tuple[tuple[str, ...], str | None]:
@@ -185,21 +252,21 @@ class OFMAgent:
         return self._parsed[text]
 
     def goal_clusters(self) -> list[tuple[float, float]]:
-        """World centroids of the target's mapped cell clusters, earliest mapped first."""
+        """World centroids of the target's mapped clusters, largest first (ties: lowest cell
+        index); for a colour goal only the clusters whose captions' majority colour it is."""
         occ = self.occ
-        cells, weight, first = [], [], []
+        cells, weight, owner = [], [], []
         for label in self.targets:
             ch = self.semantic.get(label)
             if ch is None:
                 continue
             for c, n in ch.counts.items():
-                if self.color is None or self.color in ch.colors.get(c, ()):
-                    cells.append(c)
-                    weight.append(n)
-                    first.append(ch.first[c])
+                cells.append(c)
+                weight.append(n)
+                owner.append(label)
         if not cells:
             return []
-        cells, weight, first = np.array(cells), np.array(weight, float), np.array(first)
+        cells, weight = np.array(cells), np.array(weight, float)
         iy, ix = np.divmod(cells, occ.shape[1])
         y0, x0 = iy.min() - 2, ix.min() - 2
         box = np.zeros((iy.max() - y0 + 3, ix.max() - x0 + 3), dtype=bool)
@@ -209,13 +276,26 @@ class OFMAgent:
         which = labels[iy - y0, ix - x0]
         clusters = []
         for j in range(1, n + 1):
-            sel = which == j
-            if not sel.any():
+            sel = np.flatnonzero(which == j)
+            if sel.size == 0:
                 continue
-            x, y = occ.cell_to_world((iy[sel] * weight[sel]).sum() / weight[sel].sum(),
-                                     (ix[sel] * weight[sel]).sum() / weight[sel].sum())
-            clusters.append(((int(first[sel].min()), int(cells[sel].min())), (float(x), float(y))))
+            if self.color is not None and not majority_color_is(self._cluster_votes(cells, owner, sel), self.color):
+                continue
+            w = weight[sel]
+            x, y = occ.cell_to_world((iy[sel] * w).sum() / w.sum(), (ix[sel] * w).sum() / w.sum())
+            clusters.append(((-len(sel), int(cells[sel].min())), (float(x), float(y))))
         return [p for _, p in sorted(clusters)]
+
+    def _cluster_votes(self, cells: np.ndarray, owner: list[str], sel: np.ndarray) -> Counter:
+        """Caption colours of the distinct detections that mapped the cells ``sel``."""
+        seen: dict[str, set[int]] = {}
+        for k in sel.tolist():
+            seen.setdefault(owner[k], set()).update(self.semantic[owner[k]].dets[int(cells[k])])
+        votes: Counter = Counter()
+        for label, dets in seen.items():
+            colors = self.semantic[label].colors
+            votes.update(colors[d] for d in dets if colors[d] is not None)
+        return votes
 
     def _pick_goal(self) -> tuple[float, float] | None:
         for p in self.goal_clusters():
@@ -252,26 +332,73 @@ class OFMAgent:
         return STOP
 
     def _frontier_target(self, pose) -> tuple[float, float] | None:
-        if self._frontier_point is not None:
+        """The chosen frontier's approach point; re-chosen (the LLM asked again) every
+        REASK_EVERY steps, or when none is chosen, or when the chosen one is gone."""
+        due = self._asked_at is None or self.steps - self._asked_at >= REASK_EVERY
+        if self._frontier_point is not None and not due:
             self._frontier_since += 1
             if self._frontier_since % FRONTIER_CHECK_EVERY or self._frontier_still_there():
                 return self._frontier_point
-            self._frontier_point = None
+        candidates = self.frontier_candidates(pose)
+        self._frontier_point, self._frontier_since = None, 0
+        if not candidates:
+            return None
+        scores = self.score_candidates([f for f, _ in candidates])
+        self._asked_at = self.steps
+        best = int(np.argmax(scores))  # the first of equal maxima: extract_scores' scores.index(max)
+        self._frontier_point = candidates[best][1]
+        return self._frontier_point
+
+    def frontier_candidates(self, pose) -> list[tuple[Frontier, tuple[float, float]]]:
+        """(frontier, approach point) of the top TOP_FRONTIERS frontiers by size (+ the near
+        bonus) within FRONTIER_MIN_M-FRONTIER_MAX_M geodesic metres; if none lies in that band,
+        the top ones of all reachable frontiers."""
+        pose = as_pose(pose)
         occ = self.occ
         reachable = reachable_area(occ, (pose.x, pose.y))
-        best = None
-        label_cells = self._label_cells() if self.targets else {}
-        for f in find_frontiers(occ):
+        ry, rx = occ.world_to_cell(pose.x, pose.y)
+        ry, rx = int(np.clip(ry, 0, occ.shape[0] - 1)), int(np.clip(rx, 0, occ.shape[1] - 1))
+        field = geodesic_from(occ.navigable(optimistic=True) | reachable, (ry, rx),
+                              (FRONTIER_MAX_M + 1.0) / occ.resolution)
+        inside, outside = [], []
+        for f in find_frontiers(occ, min_size=FRONTIER_MIN_CELLS):
             point = approach_point(occ, f, reachable)
             if point is None or any(math.hypot(point[0] - q[0], point[1] - q[1]) <= VISITED_M for q in self._visited):
                 continue
-            score = round(self._frontier_score(f.cells, label_cells) / SCORE_RESOLUTION)
-            key = (-score, math.hypot(point[0] - pose.x, point[1] - pose.y))
-            if best is None or key < best[0]:
-                best = (key, point)
-        self._frontier_point = best[1] if best else None
-        self._frontier_since = 0
-        return self._frontier_point
+            py, px = occ.world_to_cell(*point)
+            dist = float(field[py, px]) * occ.resolution
+            cost = f.size + (NEAR_BONUS_CELLS if dist < NEAR_BONUS_M else 0)
+            item = ((-cost, int(f.cells[0, 0]), int(f.cells[0, 1])), f, point)
+            (inside if FRONTIER_MIN_M < dist < FRONTIER_MAX_M else outside).append(item)
+        pool = inside or outside
+        return [(f, p) for _, f, p in sorted(pool, key=lambda t: t[0])[:TOP_FRONTIERS]]
+
+    def score_candidates(self, frontiers: list[Frontier]) -> list[float]:
+        """The LLM's score of each frontier's area (max over the target categories); 0 for all
+        when there is no text target (an image-only goal: rank order alone decides)."""
+        if not self.targets:
+            return [0.0] * len(frontiers)
+        areas = [sorted(self.labels_in_area(f)) for f in frontiers]
+        best = [0.0] * len(frontiers)
+        for target in self.targets:
+            self.llm_questions += 1
+            best = [max(b, float(s)) for b, s in zip(best, self.llm.score_frontiers(target, areas))]
+        return best
+
+    def labels_in_area(self, frontier: Frontier) -> set[str]:
+        """Labels with a mapped cell in the +-AREA_HALF_M box around the frontier's centroid."""
+        occ = self.occ
+        cy, cx = occ.world_to_cell(*frontier.centroid)
+        pad = math.ceil(AREA_HALF_M / occ.resolution)
+        w = occ.shape[1]
+        out = set()
+        for label, ch in self.semantic.items():
+            if not ch.counts:
+                continue
+            iy, ix = np.divmod(np.fromiter(ch.counts, dtype=np.int64, count=len(ch.counts)), w)
+            if ((np.abs(iy - cy) <= pad) & (np.abs(ix - cx) <= pad)).any():
+                out.add(label)
+        return out
 
     def _frontier_still_there(self) -> bool:
         """Whether a frontier cell remains within ~1 m of the chosen approach point."""
@@ -284,30 +411,3 @@ class OFMAgent:
         unknown = ~explored & ~obstacle
         mask = explored & ~obstacle & ndimage.binary_dilation(unknown, structure=_FOUR)
         return bool(mask[1:-1, 1:-1].any())
-
-    def _label_cells(self) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-        w = self.occ.shape[1]
-        return {label: np.divmod(np.fromiter(ch.counts, dtype=np.int64, count=len(ch.counts)), w)
-                for label, ch in self.semantic.items() if ch.counts}
-
-    def labels_near(self, cells: np.ndarray, label_cells=None) -> set[str]:
-        """Labels with a mapped cell within NEAR_M of the bounding box of ``cells`` ((k, 2) iy, ix)."""
-        label_cells = self._label_cells() if label_cells is None else label_cells
-        pad = math.ceil(NEAR_M / self.occ.resolution)
-        y0, x0 = cells.min(axis=0) - pad
-        y1, x1 = cells.max(axis=0) + pad
-        return {label for label, (iy, ix) in label_cells.items()
-                if ((iy >= y0) & (iy <= y1) & (ix >= x0) & (ix <= x1)).any()}
-
-    def _frontier_score(self, cells: np.ndarray, label_cells) -> float:
-        if not self.targets:
-            return 0.0
-        labels = sorted(self.labels_near(cells, label_cells) - set(self.targets))
-        best = 0.0
-        for target in self.targets:
-            missing = [lb for lb in labels if (target, lb) not in self._scores]
-            if missing:
-                for lb, s in zip(missing, self.llm.rank_carriers(target, missing)):
-                    self._scores[(target, lb)] = float(s)
-            best = max([best, *(self._scores[(target, lb)] for lb in labels)])
-        return best

@@ -15,6 +15,7 @@ from pathlib import Path
 import yaml
 
 from .ofm import OFMAgent
+from .openin.agent import OpenINAgent
 from .reference import OracleAgent, RandomAgent
 from .vlfm import VLFMAgent
 
@@ -22,6 +23,7 @@ BASELINES_DIR = Path(__file__).resolve().parents[2] / "baselines"
 
 _FACTORIES: dict[str, tuple[Callable[..., object], str]] = {
     "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, first target cell as goal, LLM-scored frontiers"),
+    "openin": (OpenINAgent, "OpenIN: CRSG from the survey, MDP over carriers and candidates (P_R, LLM carrier choice), target determination, CRSG adaptation"),
     "oracle": (OracleAgent, "privileged reference: fewest-move path of the action lattice on the ground truth, then stop"),
     "random": (RandomAgent, "reference lower bound: random turns and moves, random stops"),
     "vlfm": (VLFMAgent, "VLFM-like: value map of SBERT caption-category scores over the view cone, value-scored frontiers, category-level detection"),

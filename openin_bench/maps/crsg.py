@@ -351,15 +351,22 @@ def _rect_distance(x: float, y: float, rect: Rect) -> float:
     return float(np.hypot(max(x0 - x, 0.0, x - x1), max(y0 - y, 0.0, y - y1)))
 
 
+def room_index(floor_plan: Sequence[FloorPlanRoomLike], x: float, y: float) -> int | None:
+    """Index of the room containing (x, y) (first in plan order), else of the nearest room;
+    None for an empty plan."""
+    if not floor_plan:
+        return None
+    return int(np.argmin([_rect_distance(x, y, tuple(r.bounds)) for r in floor_plan]))  # 0 inside
+
+
 def room_layer(instances: Sequence[Instance], floor_plan: Sequence[FloorPlanRoomLike]) -> tuple[RoomNode, ...]:
-    """Rooms with their instances: the room containing the box centre (first in plan order),
-    else the nearest room; an empty plan gives no rooms."""
+    """Rooms with their instances: the room containing the box centre (``room_index``); an
+    empty plan gives no rooms."""
     members: list[list[int]] = [[] for _ in floor_plan]
-    if floor_plan:
-        for inst in instances:
-            cx, cy, _ = inst.center
-            dists = [_rect_distance(cx, cy, tuple(r.bounds)) for r in floor_plan]
-            members[int(np.argmin(dists))].append(inst.id)  # 0 inside: the first containing room
+    for inst in instances:
+        k = room_index(floor_plan, inst.center[0], inst.center[1])
+        if k is not None:
+            members[k].append(inst.id)
     return tuple(RoomNode(r.name, r.type, tuple(float(v) for v in r.bounds), tuple(m))  # type: ignore[arg-type]
                  for r, m in zip(floor_plan, members))
 

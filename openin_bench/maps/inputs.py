@@ -91,3 +91,40 @@ def survey_name(survey: object) -> str:
         if isinstance(value, str):
             return value
     return ""
+
+
+# ----------------------------------------------------------------------------- an agent's own frames
+
+
+class ObservedDetection:
+    """One entry of an observation's ``detections`` as a ``DetectionLike`` (area from the label image)."""
+
+    __slots__ = ("caption", "label", "confidence", "box", "area_px")
+
+    def __init__(self, entry: dict, area_px: int) -> None:
+        self.caption = str(entry["caption"])
+        self.label = str(entry["label"])
+        self.confidence = float(entry["confidence"])
+        self.box = tuple(int(v) for v in entry["box"])
+        self.area_px = int(area_px)
+
+
+class ObservedDetections:
+    """An observation's label image and detection list as a ``DetectionsLike``."""
+
+    def __init__(self, label_image: np.ndarray, entries: Sequence[dict]) -> None:
+        self.label_image = np.asarray(label_image)
+        areas = np.bincount((self.label_image[self.label_image >= 0]).ravel(), minlength=len(entries))
+        self.items = tuple(ObservedDetection(e, int(a)) for e, a in zip(entries, areas.tolist()))
+
+
+class ObservedFrame:
+    """An env observation (rgb, depth, pose, detections) as a ``FrameLike``: what lets the
+    agent's own frames go through the same instance fusion as the survey's."""
+
+    def __init__(self, observation: dict) -> None:
+        x, y, yaw = (float(v) for v in observation["pose"])
+        self.pose = Pose2D(x, y, yaw)
+        self.rgb = observation["rgb"]
+        self.depth = observation["depth"]
+        self.detections = ObservedDetections(observation["detection_labels"], observation["detections"])

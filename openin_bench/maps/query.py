@@ -112,11 +112,30 @@ def target_phrase(category: str, color: str | None = None) -> str:
 
 
 def color_agreement(instance: Instance, color: str) -> float:
-    """Fraction of the instance's caption observations (by count) that name ``color``."""
+    """Fraction of the instance's caption observations (by count) that name ``color`` (any
+    object with (caption, count) ``captions`` will do: the agent's live graph uses it too)."""
     total = sum(n for _, n in instance.captions)
     if total <= 0:
         return 0.0
     return sum(n for c, n in instance.captions if color in color_words(c)) / total
+
+
+def target_phrases(parsed: ParsedInstruction) -> list[str]:
+    """ "a <colour> <category>" per parsed category ("a <colour> object" when none is named)."""
+    return [target_phrase(c, parsed.color) for c in parsed.categories] or [target_phrase("object", parsed.color)]
+
+
+def match_scores(features: np.ndarray, objects: Sequence, parsed: ParsedInstruction, encoder: TextEncoder,
+                 color_weight: float) -> np.ndarray:
+    """Per object (rows of ``features``, its T_F): max over the parsed categories of
+    sim(T_F_i, T("a <colour> <category>")) (a demand's best category), plus ``color_weight`` x
+    colour agreement (``objects[i].captions``) if a colour is named."""
+    if len(objects) == 0:
+        return np.zeros(0, np.float32)
+    sims = (features @ encoder.encode(target_phrases(parsed)).T).max(axis=1)
+    if parsed.color:
+        sims = sims + color_weight * np.array([color_agreement(o, parsed.color) for o in objects])
+    return sims
 
 
 def _position(values: Sequence[float]) -> Vec3:
@@ -191,14 +210,9 @@ class CRSGMap:
         return self.llm.parse_instruction(text, self.vocabulary or None)
 
     def scores(self, parsed: ParsedInstruction) -> np.ndarray:
-        """Per candidate: max over the parsed categories of sim(T_F_i, T("a <colour> <category>"))
-        (a demand's best category), plus ``color_weight`` x colour agreement if a colour is named."""
-        phrases = [target_phrase(c, parsed.color) for c in parsed.categories] or [target_phrase("object", parsed.color)]
-        sims = (self._features @ self.encoder.encode(phrases).T).max(axis=1)
-        if parsed.color:
-            agree = np.array([color_agreement(self.crsg.instance(i), parsed.color) for i in self.candidates])
-            sims = sims + self.params.color_weight * agree
-        return sims
+        """``match_scores`` of the candidates."""
+        return match_scores(self._features, [self.crsg.instance(i) for i in self.candidates], parsed,
+                            self.encoder, self.params.color_weight)
 
     def carrier_match(self, object_id: int, carrier: str) -> float:
         """sim(T_F_j, SBERT(carrier words)) of the instance's carrier O_j; -1 if it has none."""

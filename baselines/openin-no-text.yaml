@@ -1,0 +1,3 @@
+# Table III (w/o text): target determination without sim_sbert.
+agent: openin
+params: {criteria: [vlm, rgb]}

@@ -1,0 +1,123 @@
+"""Path distances on an agent's ``OccupancyMap``: one Dijkstra from the robot, read anywhere.
+
+The OpenIN policy weighs candidates by their path distance d (Eq. candidate_priority) and
+picks view points by path length. One solve per decision serves both: an 8-connected Dijkstra
+(``scipy.sparse.csgraph``) over the map's optimistic navigable cells (unknown counts as
+free, as the ``PathFollower`` plans), pooled into ``coarse`` x ``coarse`` blocks (a block is
+navigable when any of its cells is) and cropped to the box around what was seen and the robot.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from .mapping import OccupancyMap
+
+_MOVES = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) > (0, 0))
+
+
+class DistanceField:
+    """Path metres from the robot to every navigable block; ``inf`` where it cannot go."""
+
+    def __init__(self, occupancy: OccupancyMap, robot_xy: tuple[float, float], coarse: int = 2, margin_m: float = 1.0):
+        self.map = occupancy
+        self.coarse = int(coarse)
+        self.cell = occupancy.resolution * self.coarse
+        seen = occupancy.explored | occupancy.obstacle
+        rows, cols = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
+        ry, rx = occupancy.world_to_cell(*robot_xy)
+        pad = math.ceil(margin_m / occupancy.resolution)
+        h, w = occupancy.shape
+        y0 = max(min(rows[0], ry) - pad, 0) // self.coarse * self.coarse
+        x0 = max(min(cols[0], rx) - pad, 0) // self.coarse * self.coarse
+        y1, x1 = min(max(rows[-1], ry) + pad + 1, h), min(max(cols[-1], rx) + pad + 1, w)
+        self.offset = (y0, x0)
+        nav = occupancy.navigable(optimistic=True)[y0:y1, x0:x1]
+        bh, bw = -(-nav.shape[0] // self.coarse), -(-nav.shape[1] // self.coarse)
+        padded = np.zeros((bh * self.coarse, bw * self.coarse), bool)
+        padded[:nav.shape[0], :nav.shape[1]] = nav
+        self.navigable = padded.reshape(bh, self.coarse, bw, self.coarse).any(axis=(1, 3))
+        start = self._block(*robot_xy)
+        if not (0 <= start[0] < bh and 0 <= start[1] < bw and self.navigable[start]):
+            start = self._nearest_navigable(start)
+        self.distance = self._solve(start)
+
+    def _block(self, x: float, y: float) -> tuple[int, int]:
+        iy, ix = self.map.world_to_cell(x, y)
+        return (int(iy) - self.offset[0]) // self.coarse, (int(ix) - self.offset[1]) // self.coarse
+
+    def _nearest_navigable(self, block: tuple[int, int]) -> tuple[int, int] | None:
+        if not self.navigable.any():
+            return None
+        by = min(max(block[0], 0), self.navigable.shape[0] - 1)
+        bx = min(max(block[1], 0), self.navigable.shape[1] - 1)
+        iy, ix = ndimage.distance_transform_edt(~self.navigable, return_distances=False, return_indices=True)[:, by, bx]
+        return int(iy), int(ix)
+
+    def _solve(self, start: tuple[int, int] | None) -> np.ndarray:
+        shape = self.navigable.shape
+        out = np.full(shape, np.inf)
+        if start is None:
+            return out
+        index = np.arange(self.navigable.size).reshape(shape)
+        rows, cols, costs = [], [], []
+        for dy, dx, cost in _MOVES:  # dy in {0, 1}: each undirected edge once, both directions added
+            src = (slice(0, shape[0] - dy), slice(max(-dx, 0), shape[1] - max(dx, 0)))
+            dst = (slice(dy, shape[0]), slice(max(dx, 0), shape[1] - max(-dx, 0)))
+            ok = self.navigable[src] & self.navigable[dst]
+            ia, ib = index[src][ok], index[dst][ok]
+            rows += [ia, ib]
+            cols += [ib, ia]
+            costs += [np.full(ia.size, cost * self.cell)] * 2
+        graph = coo_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
+                           shape=(self.navigable.size, self.navigable.size)).tocsr()
+        return dijkstra(graph, indices=int(index[start]), directed=True).reshape(shape)
+
+    def world_of_blocks(self, by: np.ndarray, bx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """World (x, y) of block centres."""
+        iy = self.offset[0] + by * self.coarse + (self.coarse - 1) / 2
+        ix = self.offset[1] + bx * self.coarse + (self.coarse - 1) / 2
+        return self.map.cell_to_world(iy, ix)
+
+    def at(self, x: float, y: float, snap_m: float = 0.6) -> float:
+        """Path metres to the navigable block nearest (x, y) within ``snap_m``, plus that gap; inf if none."""
+        k = math.ceil(snap_m / self.cell)
+        by, bx = self._block(x, y)
+        y0, y1 = max(by - k, 0), min(by + k + 1, self.navigable.shape[0])
+        x0, x1 = max(bx - k, 0), min(bx + k + 1, self.navigable.shape[1])
+        if y0 >= y1 or x0 >= x1:
+            return math.inf
+        gy, gx = np.mgrid[y0:y1, x0:x1]
+        wx, wy = self.world_of_blocks(gy, gx)
+        gap = np.hypot(wx - x, wy - y)
+        total = np.where(gap <= snap_m, self.distance[y0:y1, x0:x1] + gap, np.inf)
+        return float(total.min())
+
+    def best_within(self, distance_to_target: np.ndarray, lo: float, hi: float) -> tuple[float, float] | None:
+        """The reachable block nearest the robot (by path) among those whose ``distance_to_target``
+        (an array over the blocks) lies in [lo, hi]; its world centre, or None."""
+        ok = np.isfinite(self.distance) & (distance_to_target >= lo) & (distance_to_target <= hi)
+        if not ok.any():
+            return None
+        flat = np.where(ok, self.distance, np.inf)
+        by, bx = np.unravel_index(int(np.argmin(flat)), flat.shape)
+        x, y = self.world_of_blocks(np.array(by), np.array(bx))
+        return float(x), float(y)
+
+    def block_centres(self) -> tuple[np.ndarray, np.ndarray]:
+        """World (x, y) of every block's centre (arrays shaped like ``navigable``)."""
+        by, bx = np.mgrid[0:self.navigable.shape[0], 0:self.navigable.shape[1]]
+        return self.world_of_blocks(by, bx)
+
+    def view_point(self, box_min: tuple[float, ...], box_max: tuple[float, ...], lo: float, hi: float
+                   ) -> tuple[float, float] | None:
+        """The nearest reachable point whose x-y distance to the box (min, max corners) is in [lo, hi]."""
+        x, y = self.block_centres()
+        dx = np.maximum.reduce([box_min[0] - x, np.zeros_like(x), x - box_max[0]])
+        dy = np.maximum.reduce([box_min[1] - y, np.zeros_like(y), y - box_max[1]])
+        return self.best_within(np.hypot(dx, dy), lo, hi)

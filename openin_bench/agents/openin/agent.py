@@ -161,7 +161,8 @@ class OpenINAgent:
         self.state = policy.State(CR=frozenset(self.graph.carriers), CT=CT)
         self.task: policy.Action | None = None
         self.found: tuple[float, float] | None = None
-        self.last_decision: dict = {}
+        self.last_decision: dict = {}  # the action being carried out and its view point
+        self.last_ratings: dict[int, float] = {}  # P_R of the candidates at the last decision
         self.verdicts: list = []  # (object id, caption, Verdict) of every determination this goal
 
     def _goal_target(self, observation: dict) -> tuple[Target, ParsedInstruction]:
@@ -251,8 +252,9 @@ class OpenINAgent:
         """pi(S_t), with a view point for the chosen action; actions without one are dropped."""
         field = DistanceField(self.occ, (pose.x, pose.y))
         robot_room = self.graph.room_of_point(pose.x, pose.y)
+        self.last_ratings = {k: self._rating(ct, field, robot_room) for k, ct in self.state.CT.items()}
         for _ in range(len(self.state.CR) + len(self.state.CT) + 1):
-            action = policy.pi(self.state, lambda ct: self._rating(ct, field, robot_room),
+            action = policy.pi(self.state, lambda ct: self.last_ratings.get(ct.id, 0.0),
                                lambda CR: self._choose_carrier(CR, field))
             if action.kind == "stop":
                 return action

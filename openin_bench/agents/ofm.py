@@ -189,6 +189,12 @@ class OFMAgent:
             return TURN_LEFT
         return self._navigate(pose)
 
+    def state_picture(self, observation: dict) -> np.ndarray | None:
+        """The semantic grid, goal and frontier after acting on ``observation`` (``agents.pictures``)."""
+        from .pictures import draw_ofm
+
+        return draw_ofm(self, observation) if getattr(self, "goal_index", -1) >= 0 else None
+
     # ---------------------------------------------------------------- semantic map
 
     def integrate(self, observation: dict, pose) -> int:

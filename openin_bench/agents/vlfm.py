@@ -266,6 +266,12 @@ class VLFMAgent:
                 return action
         return self._explore(pose)
 
+    def state_picture(self, observation: dict) -> np.ndarray | None:
+        """The value map, frontiers and object map after acting on ``observation`` (``agents.pictures``)."""
+        from .pictures import draw_vlfm
+
+        return draw_vlfm(self, observation) if getattr(self, "goal_index", -1) >= 0 else None
+
     # ---- per goal ------------------------------------------------------------------------------
 
     def _init_goal(self, pose, categories: tuple[str, ...]) -> None:

@@ -135,12 +135,13 @@ def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("orac
     if episode_id not in env.episodes:
         raise SuiteError(f"unknown episode {episode_id!r} in {suite}; first ones: {', '.join(list(env.episodes)[:5])}")
     episode = env.episodes[episode_id]
+    built = agent_config.build()
     recorder = None
     if video is not None:
         from .viz.video import EpisodeVideo
 
-        recorder = EpisodeVideo(video)
-    record = run_episode(env, agent_config.build(), episode, seed, on_step=recorder)
+        recorder = EpisodeVideo(video, agent=built)
+    record = run_episode(env, built, episode, seed, on_step=recorder)
     if recorder is not None:
         recorder.close()
         typer.echo(f"video: {video}")

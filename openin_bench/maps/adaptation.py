@@ -79,7 +79,12 @@ class AdaptParams:
     a colour-confused view still matches its object, another kind does not) ..."""
 
     object_size_ratio: float = 3.0
-    """... and their larger horizontal sides differ by at most this factor (size)."""
+    """... and their larger horizontal sides, each floored at ``object_size_floor_m``, differ by
+    at most this factor (size) ..."""
+
+    object_size_floor_m: float = 0.1
+    """... (a partial view of a book from its edge is a few centimetres wide: on smoke-v0's
+    scene_1 such views failed an unfloored ratio and re-entered the graph as new objects)."""
 
     guard_m: float = 0.3
     """Partial-view guard: a recorded carried object whose box centre is farther than this from
@@ -91,8 +96,12 @@ class AdaptParams:
 
     update_range_m: float = 3.0
     """Only carriers whose seen points come this close to the robot are updated: beyond it the
-    detector's misses and colour confusions are frequent (``perception.detector``) and a
-    false removal costs a goal its prior."""
+    detector's misses and colour confusions are frequent (``perception.detector``) ..."""
+
+    remove_range_m: float = 2.0
+    """... and a recorded object is removed only when it is this close: small things fall below
+    the detector's visibility at a few metres even in plain view (on smoke-v0's scene_1 a book
+    on a bed 2.9 m away went undetected, and a false removal costs a goal its prior)."""
 
 
 class LiveObject:
@@ -348,11 +357,12 @@ class LiveCRSG:
                       features: dict[str, np.ndarray]) -> LiveObject | None:
         p = self.params
         lo, hi = obs.points.min(axis=0), obs.points.max(axis=0)
-        centre, extent = 0.5 * (lo + hi), max(float(max(hi[0] - lo[0], hi[1] - lo[1])), 0.02)
+        floor = p.object_size_floor_m
+        centre, extent = 0.5 * (lo + hi), max(float(max(hi[0] - lo[0], hi[1] - lo[1])), floor)
         best, best_key = None, None
         for r in recorded:
             gap = float(np.linalg.norm(np.array(r.center) - centre))
-            r_extent = max(max(r.size[0], r.size[1]), 0.02)
+            r_extent = max(max(r.size[0], r.size[1]), floor)
             sim = float(r.text_feature @ features[obs.caption])
             if gap > p.object_match_m or sim < p.object_min_sim or max(extent, r_extent) / min(extent, r_extent) > p.object_size_ratio:
                 continue
@@ -362,12 +372,13 @@ class LiveCRSG:
         return best
 
     def _in_view(self, point: Sequence[float], frame: FrameLike, camera: CameraConfig) -> bool:
-        """Whether ``point`` projects inside the image, unoccluded by the depth image, in range."""
+        """Whether ``point`` projects inside the image, unoccluded by the depth image, within
+        ``remove_range_m``."""
         pose = frame.pose
         dx, dy = point[0] - pose.x, point[1] - pose.y
         forward = math.cos(pose.yaw) * dx + math.sin(pose.yaw) * dy
         right = math.sin(pose.yaw) * dx - math.cos(pose.yaw) * dy
-        if forward <= 0.1 or math.hypot(dx, dy) > self.params.update_range_m:
+        if forward <= 0.1 or math.hypot(dx, dy) > self.params.remove_range_m:
             return False
         f = camera.focal_px
         u = int(math.floor(camera.width / 2 + f * right / forward))

@@ -27,7 +27,9 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
                       address: str = typer.Option(None, help="Ray cluster address (auto: join a running one)"),
                       out: Path = typer.Option(None, help="run directory (default results/runs/<suite>)"),
                       seed: int = typer.Option(0, min=0, help="run seed (episode seeds derive from it)"),
-                      sealed: bool = typer.Option(False, help="each agent in its own process, fed over a pipe")):
+                      sealed: bool = typer.Option(False, help="each agent in its own process, fed over a pipe"),
+                      pictures: int = typer.Option(1, min=0, help="episodes per scene whose agents' state "
+                                                                  "pictures are saved (one PNG per goal)")):
         """Run every agent on every episode of a suite; a rerun into the same --out resumes."""
         from ..agents.registry import resolve_agents
         from ..env.suite import load_suite
@@ -36,7 +38,7 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
         configs = resolve_agents(agents)
         out = out or RESULTS / "runs" / load_suite(suite).name
         s = run_suite(suite, configs, out, seed=seed, workers=workers, executor=executor, address=address,
-                      sealed=sealed)
+                      sealed=sealed, pictures=pictures)
         typer.echo(f"{out}: {s.total} jobs, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
         if s.sealed_ms_per_step is not None:
             typer.echo(f"sealed: {s.sealed_ms_per_step:.2f} ms per step for the pipe and pickling")

@@ -24,6 +24,7 @@ class Job:
     episode: Episode
     run_seed: int
     sealed: bool = False  # run the agent in its own process (``runner.sealed``); records are the same
+    pictures: bool = False  # save the agent's state picture per goal (``runner.pictures``); not in the id
 
     @property
     def seed(self) -> int:
@@ -42,8 +43,13 @@ def episode_seed(run_seed: int, jid: str) -> int:
 
 
 def make_jobs(suite: str, suite_version: int, episodes: Sequence[Episode], agents: Sequence[AgentConfig],
-              run_seed: int, sealed: bool = False) -> list[Job]:
-    """Every (agent, episode) pair, ordered by scene so neighbours share a built scene."""
+              run_seed: int, sealed: bool = False, pictures_per_scene: int = 0) -> list[Job]:
+    """Every (agent, episode) pair, ordered by scene so neighbours share a built scene; the first
+    ``pictures_per_scene`` episodes of each scene save the agents' state pictures."""
+    from .pictures import pictured_episodes
+
     ordered = sorted(episodes, key=lambda e: (e.scene_id, e.id))
-    return [Job(job_id(suite, suite_version, a.hash, e.id, run_seed), suite, suite_version, a, e, run_seed, sealed)
+    pictured = pictured_episodes(ordered, pictures_per_scene)
+    return [Job(job_id(suite, suite_version, a.hash, e.id, run_seed), suite, suite_version, a, e, run_seed, sealed,
+                e.id in pictured)
             for e in ordered for a in agents]

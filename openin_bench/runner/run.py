@@ -11,6 +11,7 @@ from rich.console import Console
 
 from ..agents.registry import AgentConfig
 from .jobs import Job, make_jobs
+from .pictures import DEFAULT_PER_SCENE, save_pictures
 from .progress import RunProgress
 from .provenance import provenance
 from .schedule import execute
@@ -30,9 +31,10 @@ class RunSummary:
 
 def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: int = 0, workers: int | None = None,
               executor: str = "local", address: str | None = None, console: Console | None = None,
-              sealed: bool = False) -> RunSummary:
+              sealed: bool = False, pictures: int = DEFAULT_PER_SCENE) -> RunSummary:
     """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
-    each unprivileged agent in a process of its own (``runner.sealed``)."""
+    each unprivileged agent in a process of its own (``runner.sealed``); the first ``pictures``
+    episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``)."""
     from ..env.episodes import load_episodes
     from ..env.suite import load_suite
 
@@ -42,12 +44,13 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
         raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
     agents = list({a.hash: a for a in agents}.values())
-    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed)
+    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
     store = ResultStore(out)
     console = console or Console(stderr=True)
     with store.writer() as writer:
         previous = store.read_config()
         config = _config(store, suite, agents, seed, executor, workers, address)
+        config["pictures_per_scene"] = pictures
         store.write_config(config)
         finished = store.finished()
         if finished and previous and previous.get("git_sha") != config["git_sha"]:
@@ -62,6 +65,12 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
             try:
                 with RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar:
                     for job, result in execute(todo, pool):
+                        pngs, picture_error = result.pop("pictures", None), result.pop("picture_error", None)
+                        if pngs:  # before the line: a job whose line is written has its pictures
+                            save_pictures(out, job.agent.label, job.episode.id, pngs)
+                        if picture_error:
+                            console.print(f"warning: no state picture from {job.agent.label} on {job.episode.id}: "
+                                          f"{picture_error}")
                         writer.append(_line(job, result, meta))
                         bad = result["status"] != "ok"
                         sealed_steps += result.get("sealed", {}).get("steps", 0)

@@ -45,11 +45,14 @@ def _serve(config: AgentConfig, conn) -> None:
         try:
             if verb == "build":
                 agent = config.build()
-                reply = (agent.name, bool(agent.privileged), bool(getattr(agent, "uses_survey", False)))
+                reply = (agent.name, bool(agent.privileged), bool(getattr(agent, "uses_survey", False)),
+                         callable(getattr(agent, "state_picture", None)))
             elif verb == "reset":
                 reply = agent.reset(payload)
             elif verb == "prepare":
                 reply = agent.prepare(payload)
+            elif verb == "picture":
+                reply = agent.state_picture(payload)
             else:
                 t0 = time.perf_counter()
                 action = int(agent.act(payload))
@@ -93,7 +96,7 @@ class SealedAgent:
 
     def __init__(self, process: SealedProcess):
         self._process = process
-        self.name, self.privileged, self.uses_survey = process.call("build")
+        self.name, self.privileged, self.uses_survey, self.offers_picture = process.call("build")
         self.steps = 0
         self.ipc_s = 0.0
 
@@ -102,6 +105,10 @@ class SealedAgent:
 
     def prepare(self, survey) -> None:
         self._process.call("prepare", survey)
+
+    def state_picture(self, observation: dict):
+        """The sealed agent's picture of its state (None when it offers none)."""
+        return self._process.call("picture", observation) if self.offers_picture else None
 
     def act(self, observation: dict) -> int:
         t0 = time.perf_counter()

@@ -50,8 +50,17 @@ class Worker:
 
             agent = self._sealed_agent(job) if job.sealed and not job.agent.privileged else job.agent.build()
             out["privileged"] = bool(getattr(agent, "privileged", False))
-            out["record"] = encode(run_episode(self.env, agent, job.episode, job.seed))
+            pictures = None
+            if job.pictures and callable(getattr(agent, "state_picture", None)):
+                from .pictures import GoalPictures
+
+                pictures = GoalPictures(agent)
+            out["record"] = encode(run_episode(self.env, agent, job.episode, job.seed, on_step=pictures))
             out["status"] = "ok"
+            if pictures is not None and pictures.pngs:
+                out["pictures"] = pictures.pngs  # written by the parent (run.py), never into the line
+            if pictures is not None and pictures.error:
+                out["picture_error"] = pictures.error
             if hasattr(agent, "ipc_s"):
                 out["sealed"] = {"steps": agent.steps, "ipc_s": round(agent.ipc_s, 4)}
         except Exception:

@@ -5,12 +5,14 @@ from __future__ import annotations
 
 import html
 import math
+import shutil
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle
 
 from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
+from ..runner.pictures import PICTURES, saved_pictures
 from ..runner.results import AgentRun, load_run
 from .plots import save_plots
 from .topdown import draw_path, draw_robot, draw_scene, scene_figure
@@ -30,6 +32,7 @@ th{background:#f0f0f3;font-weight:600} td:first-child,th:first-child{text-align:
 .wide{overflow-x:auto}
 .episode{background:#fff;padding:12px 16px;margin:16px 0;box-shadow:0 1px 3px #0001}
 .maps{display:flex;flex-wrap:wrap;gap:10px} .maps figure{margin:0} .maps img{width:400px;max-width:100%}
+.maps figure.state img{width:auto;height:300px;max-width:100%}
 figcaption{font-size:12px;color:#444;text-align:center} .ok{color:#1a7f37} .no{color:#c62828}
 .swatch{display:inline-block;width:12px;height:12px;border-radius:2px;vertical-align:middle;margin-right:4px}
 """
@@ -56,7 +59,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
              "<h2>By instruction type, modality and goal index</h2>", _table("breakdown", rows, BREAKDOWN),
              "<h2>Plots</h2><div class=plots>",
              *(f"<img alt='{m}' src='{_rel(p, out)}'>" for m, p in plots.items()), "</div>",
-             _episodes(runs, out, assets / "maps", max_episodes)]
+             _episodes(runs, out, assets / "maps", max_episodes, run_dir)]
     page = (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench: {html.escape(suite)}"
             f"</title><style>{CSS}</style></head><body>{''.join(parts)}<script>{CHECK_IMAGES}</script></body></html>")
     out.write_text(page)
@@ -88,7 +91,8 @@ def _table(table_id: str, rows: list[dict], metrics: tuple[str, ...]) -> str:
             f"</table></div>")
 
 
-def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int | None) -> str:
+def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int | None,
+              run_dir: Path | None = None) -> str:
     from ..env.episodes import load_episodes, scene_by_id
     from ..env.suite import load_suite
 
@@ -102,7 +106,9 @@ def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int
     ids = sorted(i for i in by_episode if i in episodes)
     shown = ids if max_episodes is None else ids[:max_episodes]
     parts = [f"<h2>Episodes</h2><p class=meta>Maps for {len(shown)} of {len(ids)} episodes. Each goal's trajectory "
-             f"in its colour (circle: start, cross: stop); ringed objects are that goal's targets.</p>"]
+             f"in its colour (circle: start, cross: stop); ringed objects are that goal's targets. Beside "
+             f"a map, where the run saved them, the agent's own picture of its state at the end of each goal."
+             f"</p>"]
     for eid in shown:
         episode, records = episodes[eid], by_episode[eid]
         scene = scene_by_id(episode.scene_id)
@@ -113,9 +119,25 @@ def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int
             ok = sum(g.success for g in record.goals)
             figures.append(f"<figure><img alt='{html.escape(label)}' src='{_rel(path, out)}'><figcaption>"
                            f"{html.escape(label)}: {ok}/{len(record.goals)} goals</figcaption></figure>")
+            if run_dir is not None:
+                figures += _pictures(run_dir, label, eid, out, maps_dir.parent / "pictures")
         parts.append(f"<div class=episode id='{html.escape(eid)}'><h3>{html.escape(eid)}</h3>"
                      f"{_goal_table(episode, records)}<div class=maps>{''.join(figures)}</div></div>")
     return "".join(parts)
+
+
+def _pictures(run_dir: Path, label: str, eid: str, out: Path, pictures_dir: Path) -> list[str]:
+    """The agent's saved state pictures of an episode (``runner.pictures``), copied beside the page."""
+    figures = []
+    for index, src in saved_pictures(run_dir, label, eid).items():
+        dst = pictures_dir / src.relative_to(Path(run_dir) / PICTURES)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(src, dst)
+        color = GOAL_COLORS[index % len(GOAL_COLORS)]
+        figures.append(f"<figure class=state><img alt='{html.escape(label)} state after goal {index + 1}' "
+                       f"src='{_rel(dst, out)}'><figcaption><span class=swatch style='background:{color}'></span>"
+                       f"{html.escape(label)}: its state at the end of goal {index + 1}</figcaption></figure>")
+    return figures
 
 
 def _goal_table(episode, records: dict) -> str:

@@ -98,6 +98,13 @@ class AdaptParams:
     """Only carriers whose seen points come this close to the robot are updated: beyond it the
     detector's misses and colour confusions are frequent (``perception.detector``) ..."""
 
+    min_visible_px: float = 50.0
+    """... and when its box would cover at least this many pixels in the frame (its larger
+    horizontal side by its height, at its depth: a lower bound for a flat thing seen from
+    above): on smoke-v0's scene_1 at 160x120 a book lying on a bed 1.9 m away (about 15 px)
+    went undetected in plain view, while a 12 cm cup at 1.4 m (about 70 px) is seen; the
+    detector's area term (``perception.detector``) gives 50 px 55 % of full confidence ..."""
+
     remove_range_m: float = 2.0
     """... and a recorded object is removed only when it is this close: small things fall below
     the detector's visibility at a few metres even in plain view (on smoke-v0's scene_1 a book
@@ -349,7 +356,7 @@ class LiveCRSG:
             if r.id in taken:
                 continue
             near_seen = float(nearest_distances(np.array([r.center], np.float32), seen_cloud)[0]) <= p.guard_m
-            if near_seen and self._in_view(r.center, frame, camera):
+            if near_seen and self._in_view(r, frame, camera):
                 del self.objects[r.id]
                 evidence.removed.append(r.id)
 
@@ -371,10 +378,10 @@ class LiveCRSG:
                 best, best_key = r, key
         return best
 
-    def _in_view(self, point: Sequence[float], frame: FrameLike, camera: CameraConfig) -> bool:
-        """Whether ``point`` projects inside the image, unoccluded by the depth image, within
-        ``remove_range_m``."""
-        pose = frame.pose
+    def _in_view(self, obj: LiveObject, frame: FrameLike, camera: CameraConfig) -> bool:
+        """Whether the object's centre projects inside the image, unoccluded by the depth image,
+        within ``remove_range_m``, large enough to be detected (``min_visible_px``)."""
+        pose, point, size = frame.pose, obj.center, obj.size
         dx, dy = point[0] - pose.x, point[1] - pose.y
         forward = math.cos(pose.yaw) * dx + math.sin(pose.yaw) * dy
         right = math.sin(pose.yaw) * dx - math.cos(pose.yaw) * dy
@@ -384,6 +391,8 @@ class LiveCRSG:
         u = int(math.floor(camera.width / 2 + f * right / forward))
         v = int(math.floor(camera.height / 2 - f * (point[2] - camera.mount_height) / forward))
         if not (0 <= u < camera.width and 0 <= v < camera.height):
+            return False
+        if (max(size[0], size[1]) * f / forward) * (max(size[2], 0.02) * f / forward) < self.params.min_visible_px:
             return False
         depth = float(np.asarray(frame.depth)[v, u])
         return depth <= 0 or depth >= forward - self.params.occlusion_slack_m

@@ -242,6 +242,12 @@ class OpenINAgent:
         evidence = self._observe(observation)  # the look
         return self._finish_task(evidence)
 
+    def state_picture(self, observation: dict) -> np.ndarray | None:
+        """The CRSG over the floor plan with CR_t, CT_t, the action's target and P_R (``picture``)."""
+        from .picture import draw_openin
+
+        return draw_openin(self, observation["pose"])
+
     def _task_obsolete(self) -> bool:
         t = self.task
         if t.kind == "explore":

@@ -499,8 +499,8 @@ def test_carrier_beyond_update_range_is_not_updated():
     ev = g.adapt(frame, observations, FEATURES, CAMERA)
     assert set(ev.carriers) == {0} and ev.carriers[0].distance == pytest.approx(3.5, abs=0.05)
     assert ev.removed == [] and g.carried_by(0) == [2]
-    # a wider update range removes the cup from the same frame
-    assert live_graph(params=AdaptParams(update_range_m=5.0, remove_range_m=5.0)).adapt(frame, observations, FEATURES, CAMERA).removed == [2]
+    # wider ranges (and a smaller visibility floor: the cup covers ~9 px at 3.8 m) remove it from the same frame
+    assert live_graph(params=AdaptParams(update_range_m=5.0, remove_range_m=5.0, min_visible_px=5.0)).adapt(frame, observations, FEATURES, CAMERA).removed == [2]
 
 
 def test_partial_view_guard_keeps_a_recorded_object_far_from_the_carrier_points_seen():

@@ -512,6 +512,6 @@ def test_partial_view_guard_keeps_a_recorded_object_far_from_the_carrier_points_
     ev = g.adapt(frame, [obs(seen, "a brown wooden table", "table")], FEATURES, CAMERA)
     assert set(ev.carriers) == {0} and ev.removed == [] and g.carried_by(0) == [2]
     # in view and unoccluded: a guard wider than its 0.63 m gap to the seen points removes it
-    g = live_graph((BOOK_ON_A,), AdaptParams(guard_m=1.0))
+    g = live_graph((BOOK_ON_A,), AdaptParams(guard_m=1.0, min_visible_px=5.0))  # the flat book at grazing view: ~48 px
     ev = g.adapt(frame, [obs(seen, "a brown wooden table", "table")], FEATURES, CAMERA)
     assert ev.removed == [2] and g.carried_by(0) == []

@@ -100,8 +100,8 @@ class AdaptParams:
 
     min_visible_px: float = 50.0
     """... and when its box would cover at least this many pixels in the frame (its larger
-    horizontal side by its height, at its depth: a lower bound for a flat thing seen from
-    above): on smoke-v0's scene_1 at 160x120 a book lying on a bed 1.9 m away (about 15 px)
+    horizontal side by its height or its foreshortened top, whichever is taller, at its depth):
+    on smoke-v0's scene_1 at 160x120 a book lying on a bed 1.9 m away (about 15 px)
     went undetected in plain view, while a 12 cm cup at 1.4 m (about 70 px) is seen; the
     detector's area term (``perception.detector``) gives 50 px 55 % of full confidence ..."""
 
@@ -392,7 +392,9 @@ class LiveCRSG:
         v = int(math.floor(camera.height / 2 - f * (point[2] - camera.mount_height) / forward))
         if not (0 <= u < camera.width and 0 <= v < camera.height):
             return False
-        if (max(size[0], size[1]) * f / forward) * (max(size[2], 0.02) * f / forward) < self.params.min_visible_px:
+        down = max(camera.mount_height - point[2], 0.0) / math.hypot(dx, dy)  # the top seen foreshortened
+        tall = max(size[2], min(size[0], size[1]) * down)
+        if (max(size[0], size[1]) * f / forward) * (tall * f / forward) < self.params.min_visible_px:
             return False
         depth = float(np.asarray(frame.depth)[v, u])
         return depth <= 0 or depth >= forward - self.params.occlusion_slack_m

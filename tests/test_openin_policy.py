@@ -183,7 +183,7 @@ def graph_object(i: int, carrier: int, ss: float, depth: float = 1.2, center=(1.
 
 
 def observe_with(agent: OpenINAgent, objects: dict, carriers: dict, seen: set, CR: set, CT: dict | None = None):
-    evidence = FrameEvidence(carriers={c: SimpleNamespace(distance=d) for c, d in carriers.items()},
+    evidence = FrameEvidence(carriers={c: SimpleNamespace(distance=d, coverage=1.0) for c, d in carriers.items()},
                              seen={o: (None, None) for o in seen})
     agent.graph = FakeGraph(objects, evidence)
     agent.encoder = SimpleNamespace(encode=never)  # no captions in this frame: nothing to encode

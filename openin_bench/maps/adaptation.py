@@ -105,6 +105,12 @@ class AdaptParams:
     went undetected in plain view, while a 12 cm cup at 1.4 m (about 70 px) is seen; the
     detector's area term (``perception.detector``) gives 50 px 55 % of full confidence ..."""
 
+    misses_to_remove: int = 2
+    """... after this many processed frames that should have shown it and did not (since it was
+    last seen): the detector's confidence jitters per frame and its misses persist per view
+    bin, so one frame's miss is weak evidence (on smoke-v0 a clock seen on a side table was
+    dropped by the next frame's miss, and the goal failed) ..."""
+
     remove_range_m: float = 2.0
     """... and a recorded object is removed only when it is this close: small things fall below
     the detector's visibility at a few metres even in plain view (on smoke-v0's scene_1 a book
@@ -124,6 +130,7 @@ class LiveObject:
         self.depth = float(depth)
         self.histogram = histogram
         self.from_survey = from_survey
+        self.misses = 0  # frames that should have shown it since it was last seen
         self._set_points(points)
 
     def _set_points(self, points: np.ndarray) -> None:
@@ -163,6 +170,7 @@ class LiveObject:
         """Seen again: one more caption vote, the latest points, depth and histogram."""
         self._captions[obs.caption] += 1
         self.feature_sum = self.feature_sum + feature
+        self.misses = 0
         self.depth = float(obs.depth)
         if histogram is not None:
             self.histogram = histogram
@@ -357,8 +365,10 @@ class LiveCRSG:
                 continue
             near_seen = float(nearest_distances(np.array([r.center], np.float32), seen_cloud)[0]) <= p.guard_m
             if near_seen and self._in_view(r, frame, camera):
-                del self.objects[r.id]
-                evidence.removed.append(r.id)
+                r.misses += 1
+                if r.misses >= p.misses_to_remove:
+                    del self.objects[r.id]
+                    evidence.removed.append(r.id)
 
     def _match_object(self, obs: Observation, recorded: Sequence[LiveObject],
                       features: dict[str, np.ndarray]) -> LiveObject | None:

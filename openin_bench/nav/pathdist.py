@@ -98,13 +98,14 @@ class DistanceField:
         total = np.where(gap <= snap_m, self.distance[y0:y1, x0:x1] + gap, np.inf)
         return float(total.min())
 
-    def best_within(self, distance_to_target: np.ndarray, lo: float, hi: float) -> tuple[float, float] | None:
-        """The reachable block nearest the robot (by path) among those whose ``distance_to_target``
-        (an array over the blocks) lies in [lo, hi]; its world centre, or None."""
+    def best_within(self, distance_to_target: np.ndarray, lo: float, hi: float, extra_cost: np.ndarray | float = 0.0
+                    ) -> tuple[float, float] | None:
+        """The reachable block with the least path length plus ``extra_cost`` (an array over the
+        blocks, or 0) among those whose ``distance_to_target`` lies in [lo, hi]; its world centre, or None."""
         ok = np.isfinite(self.distance) & (distance_to_target >= lo) & (distance_to_target <= hi)
         if not ok.any():
             return None
-        flat = np.where(ok, self.distance, np.inf)
+        flat = np.where(ok, self.distance + extra_cost, np.inf)
         by, bx = np.unravel_index(int(np.argmin(flat)), flat.shape)
         x, y = self.world_of_blocks(np.array(by), np.array(bx))
         return float(x), float(y)
@@ -114,10 +115,12 @@ class DistanceField:
         by, bx = np.mgrid[0:self.navigable.shape[0], 0:self.navigable.shape[1]]
         return self.world_of_blocks(by, bx)
 
-    def view_point(self, box_min: tuple[float, ...], box_max: tuple[float, ...], lo: float, hi: float
-                   ) -> tuple[float, float] | None:
-        """The nearest reachable point whose x-y distance to the box (min, max corners) is in [lo, hi]."""
+    def view_point(self, box_min: tuple[float, ...], box_max: tuple[float, ...], lo: float, hi: float,
+                   centre_weight: float = 0.0) -> tuple[float, float] | None:
+        """The reachable point whose x-y distance to the box (min, max corners) is in [lo, hi],
+        nearest by path length plus ``centre_weight`` times its distance to the box centre."""
         x, y = self.block_centres()
         dx = np.maximum.reduce([box_min[0] - x, np.zeros_like(x), x - box_max[0]])
         dy = np.maximum.reduce([box_min[1] - y, np.zeros_like(y), y - box_max[1]])
-        return self.best_within(np.hypot(dx, dy), lo, hi)
+        centre = np.hypot(x - 0.5 * (box_min[0] + box_max[0]), y - 0.5 * (box_min[1] + box_max[1]))
+        return self.best_within(np.hypot(dx, dy), lo, hi, centre_weight * centre if centre_weight else 0.0)

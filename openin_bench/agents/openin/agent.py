@@ -50,6 +50,8 @@ STRATEGIES = ("openin", "llm", "random")
 REACH_M = 0.8  # view points of a candidate and the final approach: within this of its centre ...
 REACH_RETRY_M = 0.95  # ... or, when no navigable point is that close, this (the goal region reaches 1.0 m)
 MIN_VIEW_M = 0.35  # a view point keeps at least this from the object's box (the robot's radius 0.18 m + margin)
+CENTRAL_VIEW_WEIGHT = 2.0  # Explore's view point: path metres traded per metre off the carrier's centre
+MIN_COVERAGE = 0.5  # a carrier is observed (CR_observed) when the frame's points span this share of its box
 FACE_TOLERANCE_RAD = math.radians(15)  # facing an object: its bearing within this of the heading
 TASK_STEP_LIMIT = 150  # a macro action not done after this many steps is given up
 NAMED_CARRIER_SIM = 0.8  # a carrier whose label is this close (SBERT) to the named one is the named kind
@@ -208,7 +210,7 @@ class OpenINAgent:
         features = dict(zip(*_encoded(self.encoder, [o.caption for o in observations])))
         evidence = self.graph.adapt(frame, observations, features, self.camera)
         CR_observed = {c for c, view in evidence.carriers.items()
-                       if view.distance <= self.r and c in self.state.CR
+                       if view.distance <= self.r and view.coverage >= MIN_COVERAGE and c in self.state.CR
                        and all(self.ss(o) <= self.sigma_1 for o in self.graph.carried_by(c))}
         CT_new = {} if self.strategy != "openin" else {
             o: self._candidate(o) for o in evidence.seen
@@ -266,7 +268,7 @@ class OpenINAgent:
                 return action
             if action.kind == "explore":
                 inst = self.graph.carriers[action.target]
-                view = field.view_point(inst.box_min, inst.box_max, MIN_VIEW_M, self.r)
+                view = field.view_point(inst.box_min, inst.box_max, MIN_VIEW_M, self.r, CENTRAL_VIEW_WEIGHT)
                 face = inst.center
             else:
                 o = self.graph.objects[action.target]

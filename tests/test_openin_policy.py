@@ -6,6 +6,7 @@ frames from the synthetic box renderer. No SAPIEN, no SBERT, no LLM."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -376,6 +377,9 @@ def instance(i: int, box: Box, feature: np.ndarray) -> Instance:
         n_views=4, mean_confidence=0.8, mean_depth=1.5, frames=(0, 1, 2, 3))
 
 
+ONE_MISS = AdaptParams(misses_to_remove=1)
+
+
 def live_graph(carried=(CUP_ON_A,), params: AdaptParams = AdaptParams()) -> LiveCRSG:
     """Carriers 0 (table A) and 1 (table B); carried objects 2, 3, ... on table A."""
     instances = [instance(0, TABLE_A, E_TABLE), instance(1, TABLE_B, E_TABLE)]
@@ -465,7 +469,9 @@ def test_after_relocating_one_object_and_looking_at_old_and_new_carriers_the_gra
     # the cup was moved from table A to table B; the agent looks at A from 1 m, then at B
     frame, observations = look(LOOK_A, [TABLE_A, TABLE_B, CUP_ON_B])
     assert [o.label for o in observations] == ["table"]  # B and the cup are outside this view
-    ev = g.adapt(frame, observations, FEATURES, CAMERA)
+    ev = g.adapt(frame, observations, FEATURES, CAMERA)  # one frame without it: kept (misses_to_remove 2)
+    assert set(ev.carriers) == {0} and ev.removed == [] and g.objects[2].misses == 1
+    ev = g.adapt(frame, observations, FEATURES, CAMERA)  # a second one: removed
     assert set(ev.carriers) == {0} and ev.removed == [2] and ev.added == []
     assert 2 not in g.objects and g.carried_by(0) == []
     frame, observations = look(LOOK_B, [TABLE_A, TABLE_B, CUP_ON_B])
@@ -489,7 +495,16 @@ def test_occluded_recorded_object_is_kept():
     assert g.carried_by(0) == [2, 3] and g.objects[3].caption == "a grey cereal box"
     # the same view without the box shows the table top behind where the cup was: removed
     frame, observations = look(LOOK_A, [TABLE_A])
-    assert live_graph().adapt(frame, observations, FEATURES, CAMERA).removed == [2]
+    assert live_graph(params=ONE_MISS).adapt(frame, observations, FEATURES, CAMERA).removed == [2]
+
+
+def test_a_recorded_object_seen_again_between_misses_is_kept():
+    g = live_graph()
+    empty, empty_obs = look(LOOK_A, [TABLE_A])
+    seen, seen_obs = look(LOOK_A, [TABLE_A, CUP_ON_A])
+    for frame, observations in ((empty, empty_obs), (seen, seen_obs), (empty, empty_obs)):
+        assert g.adapt(frame, observations, FEATURES, CAMERA).removed == []
+    assert g.objects[2].misses == 1
 
 
 def test_carrier_beyond_update_range_is_not_updated():
@@ -500,7 +515,7 @@ def test_carrier_beyond_update_range_is_not_updated():
     assert set(ev.carriers) == {0} and ev.carriers[0].distance == pytest.approx(3.5, abs=0.05)
     assert ev.removed == [] and g.carried_by(0) == [2]
     # wider ranges (and a smaller visibility floor: the cup covers ~9 px at 3.8 m) remove it from the same frame
-    assert live_graph(params=AdaptParams(update_range_m=5.0, remove_range_m=5.0, min_visible_px=5.0)).adapt(frame, observations, FEATURES, CAMERA).removed == [2]
+    assert live_graph(params=replace(ONE_MISS, update_range_m=5.0, remove_range_m=5.0, min_visible_px=5.0)).adapt(frame, observations, FEATURES, CAMERA).removed == [2]
 
 
 def test_partial_view_guard_keeps_a_recorded_object_far_from_the_carrier_points_seen():
@@ -512,6 +527,6 @@ def test_partial_view_guard_keeps_a_recorded_object_far_from_the_carrier_points_
     ev = g.adapt(frame, [obs(seen, "a brown wooden table", "table")], FEATURES, CAMERA)
     assert set(ev.carriers) == {0} and ev.removed == [] and g.carried_by(0) == [2]
     # in view and unoccluded: a guard wider than its 0.63 m gap to the seen points removes it
-    g = live_graph((BOOK_ON_A,), AdaptParams(guard_m=1.0, min_visible_px=5.0))  # the flat book at grazing view: ~48 px
+    g = live_graph((BOOK_ON_A,), replace(ONE_MISS, guard_m=1.0, min_visible_px=5.0))  # the flat book at grazing view: ~48 px
     ev = g.adapt(frame, [obs(seen, "a brown wooden table", "table")], FEATURES, CAMERA)
     assert ev.removed == [2] and g.carried_by(0) == []

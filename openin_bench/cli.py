@@ -178,6 +178,17 @@ def bench_env_cmd(suite: str = "smoke-v0", width: int = 320, height: int = 240, 
     typer.echo(" ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in result.items()))
 
 
+@bench_app.command("agent")
+@user_errors
+def bench_agent_cmd(agent: str = typer.Argument(..., help="baseline label or registered agent name"),
+                    suite: str = "smoke-v0", episodes: int = typer.Option(1, min=1)):
+    """An agent's act() cost per step beside the env step (render included) on a suite's first episodes."""
+    from .runner.bench_agent import bench_agent
+
+    result = bench_agent(agent, suite, episodes)
+    typer.echo(" ".join(f"{k}={v:.3f}" if isinstance(v, float) else f"{k}={v}" for k, v in result.items()))
+
+
 @bench_app.command("leaks")
 @user_errors
 def bench_leaks_cmd(scenes: str = typer.Option("scene_1", help="comma-separated committed scenes"),

@@ -333,3 +333,16 @@ def test_follower_drives_around_furniture_in_the_real_env(env):
     assert step.status == REACHED and collisions <= 2
     assert math.hypot(obs["pose"][0] - target[0], obs["pose"][1] - target[1]) <= 0.3
     assert grid.is_navigable(float(obs["pose"][0]), float(obs["pose"][1]))
+
+
+def test_incremental_clearance_equals_a_fresh_distance_transform():
+    rng = np.random.default_rng(3)
+    occ = OccupancyMap(CameraConfig(width=160, height=120), Pose2D(0.0, 0.0, 0.0), size=6.0)
+    occ.navigable(optimistic=True)  # builds the clearance once; later obstacles update it in place
+    for _ in range(5):
+        iy, ix = rng.integers(0, occ.shape[0], 40), rng.integers(0, occ.shape[1], 40)
+        occ._add_obstacles(iy, ix)
+        incremental = occ.navigable(optimistic=True).copy()
+        occ._cache.clear()
+        assert np.array_equal(incremental, occ.navigable(optimistic=True))
+    assert not incremental.all() and incremental.any()

@@ -32,10 +32,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from openin_bench.maps.crsg import CRSG, CRSGParams, carry_evidence, room_index
 from openin_bench.maps.inputs import FloorPlanRoomLike, FrameLike
-from openin_bench.maps.instances import Instance, Observation, as_cloud, nearest_distances, overlap_fraction
+from openin_bench.maps.instances import Instance, Observation, nearest_distances, overlap_fraction
 from openin_bench.perception.histogram import rgb_histogram
 from openin_bench.types import CameraConfig, Pose2D
 
@@ -231,7 +232,7 @@ class LiveCRSG:
         self.objects: dict[int, LiveObject] = {
             o: LiveObject.from_instance(crsg.instance(o), c) for o, c in crsg.carried}
         self._ids = itertools.count(max((i.id for i in crsg.instances), default=-1) + 1)
-        self._clouds = {c: as_cloud(inst.points) for c, inst in self.carriers.items()}
+        self._trees = {c: cKDTree(inst.points) for c, inst in self.carriers.items()}  # queried every frame
         self._centers = {c: np.array(inst.center) for c, inst in self.carriers.items()}
 
     # ---- queries -----------------------------------------------------------------------------
@@ -311,7 +312,7 @@ class LiveCRSG:
             sim = float(inst.text_feature @ features[obs.caption])
             if sim < p.carrier_min_sim:
                 continue
-            share = overlap_fraction(obs.points, self._clouds[c], p.overlap_m)
+            share = overlap_fraction(obs.points, self._trees[c], p.overlap_m)
             if share < p.carrier_overlap:
                 continue
             key = (share + sim, -c)
@@ -332,7 +333,7 @@ class LiveCRSG:
         blob = _Blob(obs.points)
         best = None
         for c in carriers:
-            ev = carry_evidence(self.carriers[c], blob, self.crsg_params, self._clouds[c])  # type: ignore[arg-type]
+            ev = carry_evidence(self.carriers[c], blob, self.crsg_params, self._trees[c])  # type: ignore[arg-type]
             if ev.carried and (best is None or (ev.contact_distance, c) < best):
                 best = (ev.contact_distance, c)
         return None if best is None else best[1]
@@ -359,11 +360,11 @@ class LiveCRSG:
                 evidence.seen[new.id] = (obs, hist)
         if not update:
             return
-        seen_cloud = as_cloud(view.points)
+        seen_tree = cKDTree(view.points)
         for r in recorded:
             if r.id in taken:
                 continue
-            near_seen = float(nearest_distances(np.array([r.center], np.float32), seen_cloud)[0]) <= p.guard_m
+            near_seen = float(nearest_distances(np.array([r.center], np.float32), seen_tree)[0]) <= p.guard_m
             if near_seen and self._in_view(r, frame, camera):
                 r.misses += 1
                 if r.misses >= p.misses_to_remove:

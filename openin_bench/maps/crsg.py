@@ -30,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 import open3d as o3d
+from scipy.spatial import cKDTree
 
 from openin_bench.llm.protocol import LanguageModel
 from openin_bench.maps.inputs import FloorPlanRoomLike, SurveyLike, survey_name
@@ -302,7 +303,7 @@ def support_height(carrier: Instance, obj: Instance, params: CRSGParams = CRSGPa
 
 
 def carry_evidence(carrier: Instance, obj: Instance, params: CRSGParams = CRSGParams(),
-                   carrier_cloud: o3d.geometry.PointCloud | None = None) -> CarryEvidence:
+                   carrier_cloud: o3d.geometry.PointCloud | cKDTree | None = None) -> CarryEvidence:
     """h(O_j, O_i) with its measurements: dimensions, closest distance, x-y overlap, z support."""
     osz = obj.size
     ratio = _xy_area(obj.box_min, obj.box_max) / max(_xy_area(carrier.box_min, carrier.box_max), 1e-9)

@@ -41,6 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
+from scipy.spatial import cKDTree
 
 from openin_bench.maps.inputs import FrameLike, SurveyLike
 from openin_bench.nav.pointcloud import backproject
@@ -268,8 +269,11 @@ def largest_cluster(points: np.ndarray, eps: float, min_points: int) -> np.ndarr
     return points[labels == best]
 
 
-def nearest_distances(query: np.ndarray, target: np.ndarray | o3d.geometry.PointCloud) -> np.ndarray:
-    """Per query point, the distance to the nearest target point (Open3D KD-tree)."""
+def nearest_distances(query: np.ndarray, target: np.ndarray | o3d.geometry.PointCloud | cKDTree) -> np.ndarray:
+    """Per query point, the distance to the nearest target point (Open3D KD-tree; a prebuilt
+    SciPy ``cKDTree`` of the target is queried as it is, for targets queried many times)."""
+    if isinstance(target, cKDTree):
+        return target.query(np.asarray(query, np.float64).reshape(-1, 3))[0] if len(query) else np.zeros(0)
     target_cloud = target if isinstance(target, o3d.geometry.PointCloud) else as_cloud(target)
     if len(query) == 0:
         return np.zeros(0)
@@ -410,7 +414,7 @@ def _boxes_near(lo: np.ndarray, hi: np.ndarray, los: np.ndarray, his: np.ndarray
     return np.all((los <= hi + pad) & (his >= lo - pad), axis=1)
 
 
-def overlap_fraction(query: np.ndarray, target: np.ndarray | o3d.geometry.PointCloud, distance: float) -> float:
+def overlap_fraction(query: np.ndarray, target: np.ndarray | o3d.geometry.PointCloud | cKDTree, distance: float) -> float:
     """Fraction of ``query`` points with a ``target`` point within ``distance`` (KD-tree)."""
     if len(query) == 0:
         return 0.0

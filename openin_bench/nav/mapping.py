@@ -45,7 +45,7 @@ class OccupancyMap:
                        math.floor(start.y / resolution - n / 2) * resolution)
         self.explored = np.zeros((n, n), dtype=bool)
         self.obstacle = np.zeros((n, n), dtype=bool)
-        self._cache: dict[bool, np.ndarray] = {}
+        self._cache: dict[bool | str, np.ndarray] = {}  # "clear": obstacle clearance; True / False: navigable
         self.mark_footprint(start)
 
     @property
@@ -85,7 +85,7 @@ class OccupancyMap:
         iy, ix = cy + dy[disk], cx + dx[disk]
         ok = self.inside(iy, ix)
         self.explored[iy[ok], ix[ok]] = True
-        self._cache.clear()
+        self._drop_explored_cache()
 
     def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> None:
         """Fuse one level (pitch 0) depth frame taken at ``pose``."""
@@ -95,9 +95,43 @@ class OccupancyMap:
         pts = pts[(pts[:, 2] >= lo) & (pts[:, 2] <= hi)]
         iy, ix = self.world_to_cell(pts[:, 0], pts[:, 1])
         ok = self.inside(iy, ix)
-        self.obstacle[iy[ok], ix[ok]] = True
+        self._add_obstacles(iy[ok], ix[ok])
         self._cast_columns(depth, pose)
         self.mark_footprint(pose)
+
+    def _add_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
+        """Mark obstacle cells; the cached clearance is updated in place around the new ones (a
+        cell stops being clear when a new obstacle lies within ``robot_radius``: the same cells
+        the distance transform of ``navigable`` would drop), the rest of the cache is dropped."""
+        new = ~self.obstacle[iy, ix]
+        if not new.any():
+            return
+        iy, ix = iy[new], ix[new]
+        self.obstacle[iy, ix] = True
+        clear = self._cache.get("clear")
+        self._cache = {} if clear is None else {"clear": clear}
+        if clear is None:
+            return
+        r = math.ceil(self.robot_radius / self.resolution)
+        h, w = self.shape
+        y0, y1 = max(int(iy.min()) - r, 0), min(int(iy.max()) + r + 1, h)
+        x0, x1 = max(int(ix.min()) - r, 0), min(int(ix.max()) + r + 1, w)
+        seeds = np.zeros((y1 - y0, x1 - x0), bool)
+        seeds[iy - y0, ix - x0] = True
+        clear[y0:y1, x0:x1] &= ~ndimage.binary_dilation(seeds, structure=self._disk())
+
+    def _disk(self) -> np.ndarray:
+        r = math.ceil(self.robot_radius / self.resolution)
+        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+        return np.hypot(dy, dx) * self.resolution <= self.robot_radius
+
+    def copy(self) -> OccupancyMap:
+        """An independent copy (same camera and parameters, own rasters and cache)."""
+        new = object.__new__(OccupancyMap)
+        new.__dict__.update(self.__dict__)
+        new.explored, new.obstacle = self.explored.copy(), self.obstacle.copy()
+        new._cache = {k: v.copy() for k, v in self._cache.items()}
+        return new
 
     def _cast_columns(self, depth: np.ndarray, pose: Pose2D) -> None:
         """One 2D ray per image column to its farthest point, explored until the first obstacle cell.
@@ -124,14 +158,17 @@ class OccupancyMap:
         cy, cx = np.where(on_ray, cy, 0), np.where(on_ray, cx, 0)
         on_ray &= np.cumsum(self.obstacle[cy, cx] & on_ray, axis=1) == 0
         self.explored[cy[on_ray], cx[on_ray]] = True
-        self._cache.clear()
+        self._drop_explored_cache()
+
+    def _drop_explored_cache(self) -> None:
+        """Explored cells changed: only what depends on them (the non-optimistic mask) is recomputed."""
+        self._cache.pop(False, None)
 
     def mark_obstacle(self, x: float, y: float) -> None:
         """An obstacle known other than by sight (a bump where a forward move stopped short)."""
         iy, ix = self.world_to_cell(x, y)
         if self.inside(iy, ix):
-            self.obstacle[iy, ix] = True
-            self._cache.clear()
+            self._add_obstacles(np.array([iy]), np.array([ix]))
 
     # ---- queries -----------------------------------------------------------------------------
 
@@ -143,14 +180,17 @@ class OccupancyMap:
     def navigable(self, optimistic: bool = False) -> np.ndarray:
         """Cells farther than ``robot_radius`` from every obstacle: explored free ones, or (optimistic)
         every such cell, unexplored included. Cached until the next update."""
-        if optimistic not in self._cache:
+        if "clear" not in self._cache:
             clear = np.ones(self.shape, dtype=bool)
             rows, cols = np.flatnonzero(self.obstacle.any(axis=1)), np.flatnonzero(self.obstacle.any(axis=0))
             if rows.size:  # the distance transform only where an obstacle can be within reach
                 pad = math.ceil(self.robot_radius / self.resolution) + 1
                 box = (slice(max(rows[0] - pad, 0), rows[-1] + pad + 1), slice(max(cols[0] - pad, 0), cols[-1] + pad + 1))
                 clear[box] = ndimage.distance_transform_edt(~self.obstacle[box]) * self.resolution > self.robot_radius
-            self._cache[True] = clear
+            self._cache["clear"] = clear
+        if optimistic not in self._cache:
+            clear = self._cache["clear"]
+            self._cache[True] = clear.copy()
             self._cache[False] = clear & self.explored
         return self._cache[optimistic]
 

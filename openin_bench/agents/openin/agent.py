@@ -72,14 +72,6 @@ def survey_occupancy(survey) -> OccupancyMap:
     return occ
 
 
-def copy_occupancy(occ: OccupancyMap) -> OccupancyMap:
-    """An independent copy (the agent's frames must not write into the cached survey map)."""
-    new = object.__new__(OccupancyMap)
-    new.__dict__.update(occ.__dict__)
-    new.explored, new.obstacle, new._cache = occ.explored.copy(), occ.obstacle.copy(), {}
-    return new
-
-
 class OpenINAgent:
     """The OpenIN agent and its ablations (see the module docstring)."""
 
@@ -88,10 +80,12 @@ class OpenINAgent:
     uses_survey = True
 
     def __init__(self, strategy: str = "openin", persist_graph: bool = True, criteria: list | tuple = COMPONENTS,
-                 sigma_1: float = 0.6, r: float = 1.5, observe_every: int = 2, llm: dict | None = None):
+                 sigma_1: float = 0.6, r: float = 1.5, observe_every: int = 3, llm: dict | None = None):
         """``sigma_1``: the CT_new threshold on SBERT similarity to the target; ``r``: the radius
-        within which a carrier counts as observed and from which Explore views it. Both were
-        chosen on smoke-v0 (see the README's "OpenIN parameters")."""
+        within which a carrier counts as observed and from which Explore views it; every
+        ``observe_every``-th frame (and every look) updates the occupancy map and the graph (the
+        paper's robot "periodically captures RGB and depth images"; 3 keeps the agent's cost
+        near the issue's 10 ms per step). All chosen on smoke-v0 (README, "OpenIN parameters")."""
         if strategy not in STRATEGIES:
             raise ValueError(f"strategy must be one of {', '.join(STRATEGIES)}, got {strategy!r}")
         self.strategy = strategy
@@ -127,7 +121,7 @@ class OpenINAgent:
                 _GRAPHS.popitem(last=False)
         self.crsg, base = _GRAPHS[key]
         self.floor_plan = tuple(survey.floor_plan)
-        self.occ = copy_occupancy(base)
+        self.occ = base.copy()  # the agent's frames must not write into the cached survey map
         self.follower = PathFollower(self.occ)
         self.graph = LiveCRSG(self.crsg, self.floor_plan, self._llm.is_carrier, self.adapt_params)
 
@@ -135,7 +129,6 @@ class OpenINAgent:
         if self.crsg is None:
             raise RuntimeError("openin needs prepare(survey) before act")
         pose = as_pose(observation["pose"])
-        self.occ.update(observation["depth"], pose)
         if int(observation["goal_index"]) != self.goal_index:
             self._start_goal(observation)
         self.steps += 1
@@ -205,6 +198,7 @@ class OpenINAgent:
         """Adapt the graph to this frame and fold CR_observed / CT_new into the state (once per step)."""
         if self._evidence is not None:
             return self._evidence
+        self.occ.update(observation["depth"], as_pose(observation["pose"]))  # the survey map, kept current
         frame = ObservedFrame(observation)
         observations = frame_observations(frame, self.steps, self.camera, self.fusion)
         features = dict(zip(*_encoded(self.encoder, [o.caption for o in observations])))

@@ -189,6 +189,7 @@ def observe_with(agent: OpenINAgent, objects: dict, carriers: dict, seen: set, C
     agent.graph = FakeGraph(objects, evidence)
     agent.encoder = SimpleNamespace(encode=never)  # no captions in this frame: nothing to encode
     agent.camera = CAMERA
+    agent.occ = SimpleNamespace(update=lambda depth, pose: None)  # the occupancy map is not under test
     agent.steps = 0
     agent._evidence = None
     agent._target_feats = unit(1.0)[None, :]

@@ -1,4 +1,5 @@
-"""Typer commands of the runner: ``run suite``, ``leaderboard``, ``compare``, ``plot``, ``report``, ``agents``."""
+"""Typer commands of the runner: ``run suite``, ``leaderboard``, ``compare``, ``plot``, ``paper-tables``,
+``report``, ``agents``."""
 
 from __future__ import annotations
 
@@ -113,6 +114,30 @@ def register(app: typer.Typer, run_app: typer.Typer, user_errors) -> None:
 
         for path in save_plots(load_run(run_dir), out).values():
             typer.echo(str(path))
+
+    @app.command("paper-tables")
+    @user_errors
+    def paper_tables_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+                         out: Path = typer.Option(None, help="directory for the files (default: the run directory)"),
+                         scene: str = typer.Option(None, help="comma list of scene ids for Table III (default: all "
+                                                              "scenes; the paper used scene_4)"),
+                         band: str = typer.Option("range", help="Fig. 5 shading: range (min-max over scenes) | "
+                                                                "bootstrap (95 % interval over sequences)")):
+        """The paper's Tables II-IV (CSV) and Fig. 3 / 5 (PNG) from a run, plus paper_tables.html."""
+        from ..viz.paper import write_paper_tables
+        from .results import load_run
+        from .store import ResultsError
+
+        if band not in ("range", "bootstrap"):
+            raise ResultsError(f"--band {band}: range or bootstrap")
+        runs = load_run(run_dir)
+        scenes = [s.strip() for s in scene.split(",") if s.strip()] if scene else None
+        title = f"{runs[0].suite} v{runs[0].suite_version}" if runs else ""
+        res = write_paper_tables(runs, out or run_dir, scenes, band, title)
+        for path in res.files.values():
+            typer.echo(str(path))
+        for key, why in res.skipped.items():
+            typer.echo(f"skipped {key}: {why}")
 
     @app.command("report")
     @user_errors

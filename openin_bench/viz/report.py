@@ -1,5 +1,5 @@
-"""The HTML report of a run: one static page (leaderboard, breakdowns, plots, per-episode maps with
-each goal's trajectory) plus its images in ``<name>_files/`` beside it."""
+"""The HTML report of a run: one static page (leaderboard, breakdowns, plots, the paper's tables where the
+run has their agents, per-episode maps with each goal's trajectory) plus its images in ``<name>_files/``."""
 
 from __future__ import annotations
 
@@ -14,6 +14,8 @@ from matplotlib.patches import Circle
 from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
 from ..runner.pictures import PICTURES, saved_pictures
 from ..runner.results import AgentRun, load_run
+from .paper import CSS as PAPER_CSS
+from .paper import section_html, write_paper_outputs
 from .plots import save_plots
 from .topdown import draw_path, draw_robot, draw_scene, scene_figure
 
@@ -59,9 +61,11 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
              "<h2>By instruction type, modality and goal index</h2>", _table("breakdown", rows, BREAKDOWN),
              "<h2>Plots</h2><div class=plots>",
              *(f"<img alt='{m}' src='{_rel(p, out)}'>" for m, p in plots.items()), "</div>",
+             section_html(write_paper_outputs(runs, assets / "paper", out.parent)),
              _episodes(runs, out, assets / "maps", max_episodes, run_dir)]
     page = (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench: {html.escape(suite)}"
-            f"</title><style>{CSS}</style></head><body>{''.join(parts)}<script>{CHECK_IMAGES}</script></body></html>")
+            f"</title><style>{CSS}{PAPER_CSS}</style></head><body>{''.join(parts)}<script>{CHECK_IMAGES}</script>"
+            f"</body></html>")
     out.write_text(page)
     return out
 

@@ -180,14 +180,15 @@ def unit(*xy: float) -> np.ndarray:
 
 def graph_object(i: int, carrier: int, ss: float, depth: float = 1.2, center=(1.0, 2.0, 0.8)):
     """A carried object whose T_F has cosine ``ss`` (float64: exact) to the target feature (1, 0, ...)."""
-    return SimpleNamespace(id=i, carrier=carrier, depth=depth, center=center, text_feature=unit(ss, math.sqrt(1 - ss * ss)))
+    return SimpleNamespace(id=i, carrier=carrier, depth=depth, center=center, text_feature=unit(ss, math.sqrt(1 - ss * ss)), last_caption="")
 
 
 def observe_with(agent: OpenINAgent, objects: dict, carriers: dict, seen: set, CR: set, CT: dict | None = None):
     evidence = FrameEvidence(carriers={c: SimpleNamespace(distance=d, coverage=1.0) for c, d in carriers.items()},
                              seen={o: (None, None) for o in seen})
     agent.graph = FakeGraph(objects, evidence)
-    agent.encoder = SimpleNamespace(encode=never)  # no captions in this frame: nothing to encode
+    # no captions in this frame: only the objects' latest captions ("": similar to nothing) are encoded
+    agent.encoder = SimpleNamespace(encode=lambda texts: np.zeros((len(texts), DIM)) if set(texts) == {""} else never())
     agent.camera = CAMERA
     agent.occ = SimpleNamespace(update=lambda depth, pose: None)  # the occupancy map is not under test
     agent.steps = 0

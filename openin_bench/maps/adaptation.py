@@ -132,6 +132,7 @@ class LiveObject:
         self.histogram = histogram
         self.from_survey = from_survey
         self.misses = 0  # frames that should have shown it since it was last seen
+        self.last_caption = self.caption  # what the latest observation called it
         self._set_points(points)
 
     def _set_points(self, points: np.ndarray) -> None:
@@ -172,6 +173,7 @@ class LiveObject:
         self._captions[obs.caption] += 1
         self.feature_sum = self.feature_sum + feature
         self.misses = 0
+        self.last_caption = obs.caption
         self.depth = float(obs.depth)
         if histogram is not None:
             self.histogram = histogram

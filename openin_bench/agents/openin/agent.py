@@ -185,8 +185,13 @@ class OpenINAgent:
         return objects[int(np.argmax(scores))].id
 
     def ss(self, object_id: int) -> float:
-        """ss: SBERT similarity of a graph object's T_F to the target phrases (best phrase)."""
-        return float((self._target_feats @ self.graph.objects[object_id].text_feature).max())
+        """ss: SBERT similarity of a graph object to the target phrases (best phrase), by its T_F
+        or by its latest caption, whichever is higher: a re-observed object the survey's views
+        called something else (a look-alike) is a candidate when the latest view says it may be
+        the target (on smoke-v0 a laptop fused as a book was otherwise never checked)."""
+        o = self.graph.objects[object_id]
+        latest = self.encoder.encode([o.last_caption])[0]
+        return float(max((self._target_feats @ o.text_feature).max(), (self._target_feats @ latest).max()))
 
     def _candidate(self, object_id: int) -> policy.Candidate:
         o = self.graph.objects[object_id]

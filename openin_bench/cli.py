@@ -264,11 +264,12 @@ _register_crsg(app, bench_app, user_errors)
 @user_errors
 def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
              results: Path = typer.Option(Path("results"), help="where the leaderboard, plots and report go")):
-    """The main job: a suite with every baseline, then leaderboard, plots and report."""
+    """The main job: a suite with every baseline, then leaderboard, plots, the paper's tables and report."""
     from .agents.registry import resolve_agents
     from .runner.leaderboard import leaderboard_rows, write_csv
     from .runner.results import load_run
     from .runner.run import run_suite
+    from .viz.paper import write_paper_tables
     from .viz.plots import save_plots
     from .viz.report import write_report
 
@@ -277,6 +278,7 @@ def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
     runs = load_run(run_dir)
     write_csv(leaderboard_rows(runs), results / "leaderboard.csv")
     save_plots(runs, results)
+    write_paper_tables(runs, results / "paper" / suite, title=f"{suite}")
     report = write_report(run_dir, results / "report.html")
     typer.echo(f"{run_dir}: {summary.total} jobs ({summary.failed} failed); "
                f"{results / 'leaderboard.csv'}, plots, {report}")

@@ -50,9 +50,10 @@ class DeterminationParams:
     distractor of another colour falls below it."""
 
     rgb_min: float = 0.7
-    """sim_rgb threshold (K = 8 bins per channel). On scene_1, the goal-studio histogram of an
-    object against its own masks in survey frames scores 0.7-0.95 under the home's lighting,
-    against same-category objects of another colour 0.1-0.6."""
+    """sim_rgb threshold (K = 8 bins per channel). On smoke-v0's image goals (goal-studio image
+    against the object's mask in the agent's look) the true targets scored 0.81-0.96 and the
+    other objects checked 0.21-0.69, except a yellow clock against a yellow mug (0.78: colour
+    alone; sim_sbert rejects it)."""
 
     components: tuple[str, ...] = COMPONENTS
     """Which similarities the criterion uses (the ablations drop one)."""

@@ -16,7 +16,7 @@ from openin_bench.env.suite import load_suite
 from openin_bench.env.survey import survey_for
 from openin_bench.llm.cache import ReplyCache
 from openin_bench.perception.detector import Detections
-from openin_bench.runner.jobs import Job
+from openin_bench.runner.jobs import Job, job_id
 from openin_bench.runner.worker import Worker
 
 VARIANTS = ("openin-no-update", "openin-strategy-random", "openin-strategy-llm", "openin-no-vlm",
@@ -49,10 +49,11 @@ def drive(env, agent, episode, transform=lambda obs: obs, survey=None):
 
 
 def test_openin_finds_most_goals_of_a_smoke_episode(smoke):
-    _, env, episodes = smoke
+    suite, _, episodes = smoke
+    env = make_env(suite.model_copy(update={"max_steps_per_goal": 150}))  # the first goal's keys are never found
     record = run_episode(env, resolve_agents("openin")[0].build(), episodes["scene_1/00"], seed=0)
-    assert sum(g.success for g in record.goals) >= 2  # random finds none of them (reference run)
-    assert all(g.stop_called for g in record.goals if g.success)
+    assert [g.success for g in record.goals][1:] == [True, True]  # random finds none (reference run)
+    assert all(g.stop_called and g.steps < 100 for g in record.goals[1:])
 
 
 @pytest.mark.parametrize("label", VARIANTS)
@@ -99,5 +100,6 @@ def test_a_language_model_error_is_that_jobs_error(tmp_path, smoke):
     ReplyCache(tmp_path / "empty.sqlite")  # a replay cache with no replies: the first question misses
     config = AgentConfig("openin-replay", "openin", {"llm": {"backend": "replay", "model": "m", "cache": str(tmp_path / "empty.sqlite")}})
     episode = episodes["scene_1/00"]
-    result = Worker("smoke-v0").run(Job("j", suite.name, suite.version, config, episode, 0))
+    result = Worker("smoke-v0").run(Job(job_id(suite.name, suite.version, config.hash, episode.id, 0),
+                                        suite.name, suite.version, config, episode, 0))
     assert result["status"] == "error" and "CacheMissError" in result["error"]

@@ -22,11 +22,11 @@ from .vlfm import VLFMAgent
 BASELINES_DIR = Path(__file__).resolve().parents[2] / "baselines"
 
 _FACTORIES: dict[str, tuple[Callable[..., object], str]] = {
-    "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, first target cell as goal, LLM-scored frontiers"),
+    "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, largest target component as goal (caption-majority colour), top-4 frontiers scored by the LLM from the labels around them (empty area neutral)"),
     "openin": (OpenINAgent, "OpenIN: CRSG from the survey, MDP over carriers and candidates (P_R, LLM carrier choice), target determination, CRSG adaptation"),
     "oracle": (OracleAgent, "privileged reference: fewest-move path of the action lattice on the ground truth, then stop"),
     "random": (RandomAgent, "reference lower bound: random turns and moves, random stops"),
-    "vlfm": (VLFMAgent, "VLFM-like: value map of SBERT caption-category scores over the view cone, value-scored frontiers, category-level detection"),
+    "vlfm": (VLFMAgent, "VLFM-like: value map of a whole-frame co-location prior of the detected labels over the view cone, VLFM's frontier filter and keep rule, category-level detection"),
 }
 
 

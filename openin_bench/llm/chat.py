@@ -70,6 +70,17 @@ def reply_object(method: str, content: str) -> dict:
     return value
 
 
+def _scores_parser(method: str, n: int):
+    """A reply parser for {"scores": [n probabilities]}; anything else is an LLMReplyError."""
+    def parse(reply: dict) -> list[float]:
+        scores = reply.get("scores")
+        if not isinstance(scores, list) or len(scores) != n:
+            raise LLMReplyError(f"{method}: 'scores' must be a list of {n} numbers, got {scores!r}")
+        return [_probability(method, {"score": s}, "score") for s in scores]
+
+    return parse
+
+
 def _probability(method: str, reply: dict, key: str = "probability") -> float:
     value = reply.get(key)
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
@@ -134,13 +145,7 @@ class ChatModel:
                 'room where the target was last seen. Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] '
                 "per carrier, in the given order.")
 
-        def parse(reply: dict) -> list[float]:
-            scores = reply.get("scores")
-            if not isinstance(scores, list) or len(scores) != len(carriers):
-                raise LLMReplyError(f"rank_carriers: 'scores' must be a list of {len(carriers)} numbers, got {scores!r}")
-            return [_probability("rank_carriers", {"score": s}, "score") for s in scores]
-
-        return self._ask("rank_carriers", user, parse)
+        return self._ask("rank_carriers", user, _scores_parser("rank_carriers", len(carriers)))
 
     def score_frontiers(self, target: str, areas: Sequence[Sequence[str]]) -> list[float]:
         """OpenFMNav's frontier-scoring rules (``vl_prompt/prompt/scoring.py``: SYSTEM_PROMPT) and
@@ -157,13 +162,7 @@ class ChatModel:
                 "still be there: give it 0.4 to 0.6, higher when the other areas are not likely to contain the goal. "
                 'Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] per area, in the given order.')
 
-        def parse(reply: dict) -> list[float]:
-            scores = reply.get("scores")
-            if not isinstance(scores, list) or len(scores) != len(areas):
-                raise LLMReplyError(f"score_frontiers: 'scores' must be a list of {len(areas)} numbers, got {scores!r}")
-            return [_probability("score_frontiers", {"score": s}, "score") for s in scores]
-
-        return self._ask("score_frontiers", user, parse)
+        return self._ask("score_frontiers", user, _scores_parser("score_frontiers", len(areas)))
 
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:
         allowed = None if vocabulary is None else [v.lower() for v in vocabulary]

@@ -23,6 +23,7 @@ language model's or a random order (Table IV's only-carriers_LLM / only-carriers
 
 from __future__ import annotations
 
+import json
 import math
 from collections import OrderedDict
 from dataclasses import replace
@@ -56,7 +57,7 @@ FACE_TOLERANCE_RAD = math.radians(15)  # facing an object: its bearing within th
 TASK_STEP_LIMIT = 150  # a macro action not done after this many steps is given up
 NAMED_CARRIER_SIM = 0.8  # a carrier whose label is this close (SBERT) to the named one is the named kind
 SURVEY_MAP_MARGIN_M = 3.0  # the occupancy map reaches this far beyond the survey's poses (walls are nearer)
-_GRAPHS: OrderedDict = OrderedDict()  # (survey token, camera) -> (CRSG, OccupancyMap); per process
+_GRAPHS: OrderedDict = OrderedDict()  # (survey token, camera, llm config) -> (CRSG, OccupancyMap); per process
 _GRAPH_CACHE_SIZE = 4
 
 
@@ -114,7 +115,7 @@ class OpenINAgent:
         self._carrier_scores: dict[tuple, float] = {}
 
     def prepare(self, survey) -> None:
-        key = (survey.token, survey.camera)
+        key = (survey.token, survey.camera, json.dumps(self.llm_config, sort_keys=True))  # the graph asks the LLM
         if key not in _GRAPHS:
             _GRAPHS[key] = (crsg_from_survey(survey, self._llm, self.encoder), survey_occupancy(survey))
             while len(_GRAPHS) > _GRAPH_CACHE_SIZE:

@@ -14,7 +14,7 @@ from openin_bench.cli import app
 from openin_bench.runner.results import AgentRun
 from openin_bench.viz import paper
 
-TEX = Path(__file__).resolve().parents[2] / "shared" / "paper" / "openin_paper.tex"
+TEX = Path(__file__).resolve().parent / "data" / "openin_paper_tables.tex"  # the paper's Tables II-IV, verbatim
 T, F = True, False
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -42,8 +42,6 @@ def cells(rows, **where):
 
 
 def _tex() -> str:
-    if not TEX.exists():
-        pytest.skip(f"{TEX}: the paper's source is not here")
     return TEX.read_text()
 
 

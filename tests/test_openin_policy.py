@@ -445,7 +445,7 @@ def test_small_object_on_the_carrier_top_is_added_as_carried():
     assert ev.added == [3] and ev.removed == []  # the first free id after the instances 0..2
     assert set(ev.seen) == {2, 3} and set(g.carried_by(0)) == {2, 3}
     book = g.objects[3]
-    assert book.carrier == 0 and book.caption == "a blue paper book" and not book.from_survey
+    assert book.carrier == 0 and book.caption == "a blue paper book" and book.misses == 0 and book.last_caption == "a blue paper book"
     assert book.box_min[2] == pytest.approx(0.75, abs=0.03) and book.center[1] == pytest.approx(0.425, abs=0.05)
     assert np.allclose(book.text_feature, E_BOOK, atol=1e-6)
     assert book.histogram[[0, 8, 16 + 6]] == pytest.approx([1 / 3] * 3, abs=1e-6)  # its mask: all (30, 30, 200)

@@ -118,33 +118,47 @@ class AdaptParams:
     on a bed 2.9 m away went undetected, and a false removal costs a goal its prior)."""
 
 
-class LiveObject:
+class PointBox:
+    """Points with their axis-aligned box: what h() asks about an object (points, box, size, centre)."""
+
+    def __init__(self, points: np.ndarray) -> None:
+        self.set_points(points)
+
+    def set_points(self, points: np.ndarray) -> None:
+        self.points = points
+        self.box_min = tuple(float(v) for v in points.min(axis=0))
+        self.box_max = tuple(float(v) for v in points.max(axis=0))
+
+    @property
+    def center(self) -> tuple[float, float, float]:
+        return tuple(0.5 * (a + b) for a, b in zip(self.box_min, self.box_max))  # type: ignore[return-value]
+
+    @property
+    def size(self) -> tuple[float, float, float]:
+        return tuple(b - a for a, b in zip(self.box_min, self.box_max))  # type: ignore[return-value]
+
+
+class LiveObject(PointBox):
     """A carried object of the working graph: captions with counts, T_F, points, the mean depth
     d~ of its latest observation, the RGB histogram of its latest mask, and its carrier."""
 
     def __init__(self, object_id: int, carrier: int, captions: Counter, feature_sum: np.ndarray,
-                 points: np.ndarray, depth: float, histogram: np.ndarray | None, from_survey: bool) -> None:
+                 points: np.ndarray, depth: float, histogram: np.ndarray | None) -> None:
+        super().__init__(points)
         self.id = object_id
         self.carrier = carrier
         self._captions = captions
         self.feature_sum = feature_sum.astype(np.float64)
         self.depth = float(depth)
         self.histogram = histogram
-        self.from_survey = from_survey
         self.misses = 0  # frames that should have shown it since it was last seen
         self.last_caption = self.caption  # what the latest observation called it
-        self._set_points(points)
-
-    def _set_points(self, points: np.ndarray) -> None:
-        self.points = points
-        self.box_min = tuple(float(v) for v in points.min(axis=0))
-        self.box_max = tuple(float(v) for v in points.max(axis=0))
 
     @classmethod
     def from_instance(cls, inst: Instance, carrier: int) -> LiveObject:
         counts = Counter(dict(inst.captions))
         return cls(inst.id, carrier, counts, inst.text_feature * sum(counts.values()), inst.points,
-                   inst.mean_depth, inst.histogram, True)
+                   inst.mean_depth, inst.histogram)
 
     @property
     def captions(self) -> tuple[tuple[str, int], ...]:
@@ -160,14 +174,6 @@ class LiveObject:
         norm = float(np.linalg.norm(self.feature_sum))
         return (self.feature_sum / norm if norm > 0 else self.feature_sum).astype(np.float32)
 
-    @property
-    def center(self) -> tuple[float, float, float]:
-        return tuple(0.5 * (a + b) for a, b in zip(self.box_min, self.box_max))  # type: ignore[return-value]
-
-    @property
-    def size(self) -> tuple[float, float, float]:
-        return tuple(b - a for a, b in zip(self.box_min, self.box_max))  # type: ignore[return-value]
-
     def refresh(self, obs: Observation, feature: np.ndarray, histogram: np.ndarray | None) -> None:
         """Seen again: one more caption vote, the latest points, depth and histogram."""
         self._captions[obs.caption] += 1
@@ -177,18 +183,7 @@ class LiveObject:
         self.depth = float(obs.depth)
         if histogram is not None:
             self.histogram = histogram
-        self._set_points(obs.points)
-
-
-class _Blob:
-    """An observation's points as the object h() asks about (box, size, centre, points)."""
-
-    def __init__(self, points: np.ndarray) -> None:
-        self.points = points
-        self.box_min = tuple(float(v) for v in points.min(axis=0))
-        self.box_max = tuple(float(v) for v in points.max(axis=0))
-        self.size = tuple(b - a for a, b in zip(self.box_min, self.box_max))
-        self.center = tuple(0.5 * (a + b) for a, b in zip(self.box_min, self.box_max))
+        self.set_points(obs.points)
 
 
 @dataclass
@@ -332,7 +327,7 @@ class LiveCRSG:
 
     def _carrier_of_observation(self, obs: Observation, carriers: Sequence[int]) -> int | None:
         """The matched carrier that carries the observation by h() (smallest contact distance)."""
-        blob = _Blob(obs.points)
+        blob = PointBox(obs.points)
         best = None
         for c in carriers:
             ev = carry_evidence(self.carriers[c], blob, self.crsg_params, self._trees[c])  # type: ignore[arg-type]
@@ -356,7 +351,7 @@ class LiveCRSG:
                 evidence.seen[match.id] = (obs, hist)
             elif update:
                 new = LiveObject(next(self._ids), c, Counter({obs.caption: 1}), features[obs.caption],
-                                 obs.points, obs.depth, hist, False)
+                                 obs.points, obs.depth, hist)
                 self.objects[new.id] = new
                 evidence.added.append(new.id)
                 evidence.seen[new.id] = (obs, hist)

@@ -207,7 +207,8 @@ class OpenINAgent:
         self.occ.update(observation["depth"], as_pose(observation["pose"]))  # the survey map, kept current
         frame = ObservedFrame(observation)
         observations = frame_observations(frame, self.steps, self.camera, self.fusion)
-        features = dict(zip(*_encoded(self.encoder, [o.caption for o in observations])))
+        captions = list(dict.fromkeys(o.caption for o in observations))
+        features = dict(zip(captions, self.encoder.encode(captions))) if captions else {}
         evidence = self.graph.adapt(frame, observations, features, self.camera)
         CR_observed = {c for c, view in evidence.carriers.items()
                        if view.distance <= self.r and view.coverage >= MIN_COVERAGE and c in self.state.CR
@@ -298,22 +299,30 @@ class OpenINAgent:
         ids = sorted(CR)
         if self.strategy == "random":
             return ids[int(self.rng.integers(len(ids)))]
-        scores = {c: self._carrier_score(c) for c in ids}
+        scores = self._carrier_scores_of(ids)
         return max(ids, key=lambda c: (round(scores[c], 6), -field.at(*self.graph.carriers[c].center[:2]), -c))
 
-    def _carrier_score(self, carrier: int) -> float:
-        label, room = self.graph.carrier_label(carrier), self.graph.room_of(carrier)
-        key = (self.parsed.categories, self.target_room, label, room, self.parsed.carrier)
-        if key not in self._carrier_scores:
-            room_of = {label: room} if room else {}
-            targets = self.parsed.categories or ("object",)
+    def _carrier_scores_of(self, ids: list[int]) -> dict[int, float]:
+        """Per carrier, the language model's likelihood that the target is on it: one
+        ``rank_carriers`` question per room and target category, listing that room's carrier
+        labels (labels repeat across rooms, so a question's ``room_of`` must be one room's);
+        cached per goal target; +1 for the kind of carrier the instruction names."""
+        kinds = {c: (self.graph.carrier_label(c), self.graph.room_of(c)) for c in ids}
+        context = (self.parsed.categories, self.target_room, self.parsed.carrier)
+        missing: dict[str | None, list[str]] = {}
+        for label, room in dict.fromkeys(kinds.values()):
+            if (context, label, room) not in self._carrier_scores:
+                missing.setdefault(room, []).append(label)
+        targets = self.parsed.categories or ("object",)
+        for room, labels in missing.items():
+            room_of = {label: room for label in labels} if room else {}
             if self.target_room:
                 room_of.update({t: self.target_room for t in targets})
-            score = max(self._llm.rank_carriers(t, [label], room_of)[0] for t in targets)
-            if self.parsed.carrier and self.encoder.similarity(self.parsed.carrier, label) >= NAMED_CARRIER_SIM:
-                score += 1.0
-            self._carrier_scores[key] = float(score)
-        return self._carrier_scores[key]
+            best = np.max([self._llm.rank_carriers(t, labels, room_of) for t in targets], axis=0)
+            for label, score in zip(labels, best.tolist()):
+                named = bool(self.parsed.carrier) and self.encoder.similarity(self.parsed.carrier, label) >= NAMED_CARRIER_SIM
+                self._carrier_scores[(context, label, room)] = float(score) + (1.0 if named else 0.0)
+        return {c: self._carrier_scores[(context, *kinds[c])] for c in ids}
 
     def _drop(self, action: policy.Action) -> policy.State:
         """An action without a view point: its carrier (or candidate) is given up."""
@@ -370,8 +379,3 @@ def _goal_mask(image: np.ndarray, detections: ObservedDetections) -> np.ndarray 
         if mask.any():
             return mask
     return np.abs(image[..., :3].astype(np.int16) - 128).max(axis=2) > 8
-
-
-def _encoded(encoder, captions: list[str]) -> tuple[list[str], np.ndarray]:
-    unique = list(dict.fromkeys(captions))
-    return unique, (encoder.encode(unique) if unique else np.zeros((0, 0), np.float32))

@@ -231,6 +231,7 @@ class LiveCRSG:
         self._ids = itertools.count(max((i.id for i in crsg.instances), default=-1) + 1)
         self._trees = {c: cKDTree(inst.points) for c, inst in self.carriers.items()}  # queried every frame
         self._centers = {c: np.array(inst.center) for c, inst in self.carriers.items()}
+        self._boxes = {c: (np.array(inst.box_min), np.array(inst.box_max)) for c, inst in self.carriers.items()}
 
     # ---- queries -----------------------------------------------------------------------------
 
@@ -301,7 +302,7 @@ class LiveCRSG:
         best, best_key = None, None
         for c in sub:
             inst = self.carriers[c]
-            cmin, cmax = np.array(inst.box_min), np.array(inst.box_max)
+            cmin, cmax = self._boxes[c]
             if np.any(centre < cmin - p.carrier_center_pad_m) or np.any(centre > cmax + p.carrier_center_pad_m):
                 continue
             if extent > max(cmax[0] - cmin[0], cmax[1] - cmin[1]) + p.carrier_size_slack_m:
@@ -318,8 +319,7 @@ class LiveCRSG:
         return best
 
     def _coverage(self, carrier: int, points: np.ndarray) -> float:
-        inst = self.carriers[carrier]
-        cmin, cmax = np.array(inst.box_min[:2]), np.array(inst.box_max[:2])
+        cmin, cmax = (b[:2] for b in self._boxes[carrier])
         lo = np.maximum(points[:, :2].min(axis=0), cmin)
         hi = np.minimum(points[:, :2].max(axis=0), cmax)
         area = float(np.prod(np.clip(cmax - cmin, 1e-6, None)))

@@ -18,6 +18,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
+from ..agents.pictures import figure_rgb
 from .topdown import draw_path, draw_robot, draw_scene
 
 MAP_HEIGHT_PX = 480
@@ -69,8 +70,7 @@ class EpisodeVideo:
         text = goal.spec.instruction or "<image goal>"
         ax.set_title(f"goal {goal.spec.index + 1}/{len(env.episode.goals)}: {text}  "
                      f"(d={info['distance_to_goal']:.2f} m)", fontsize=9)
-        self.fig.canvas.draw()
-        return np.asarray(self.fig.canvas.buffer_rgba())[..., :3]
+        return figure_rgb(self.fig)
 
     def close(self) -> None:
         self.writer.close()

@@ -59,13 +59,12 @@ from collections import Counter
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from ..llm.appearance import color_words
 from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
+from ..nav.pathdist import grid_distances
 from ..nav.pointcloud import as_pose, backproject
 from .base import STOP, TURN_LEFT, EpisodeStart
 
@@ -123,21 +122,8 @@ def geodesic_from(passable: np.ndarray, start: tuple[int, int], max_cells: float
     win = passable[y0:y1, x0:x1].copy()
     sy, sx = start[0] - y0, start[1] - x0
     win[sy, sx] = True
-    H, W = win.shape
-    idx = np.arange(win.size).reshape(win.shape)
-    rows, cols, weights = [], [], []
-    for dy, dx, cost in ((0, 1, 1.0), (1, 0, 1.0), (1, 1, math.sqrt(2)), (1, -1, math.sqrt(2))):
-        a = (slice(0, H - dy), slice(max(0, -dx), W - max(0, dx)))  # cell (y, x) ...
-        b = (slice(dy, H), slice(max(0, dx), W - max(0, -dx)))  # ... and its neighbour (y + dy, x + dx)
-        both = win[a] & win[b]
-        rows.append(idx[a][both])
-        cols.append(idx[b][both])
-        weights.append(np.full(int(both.sum()), cost))
-    rows, cols, weights = np.concatenate(rows), np.concatenate(cols), np.concatenate(weights)
-    graph = coo_matrix((weights, (rows, cols)), shape=(win.size, win.size)).tocsr()
-    dist = dijkstra(graph, directed=False, indices=int(idx[sy, sx]), limit=float(max_cells))
     out = np.full(passable.shape, np.inf)
-    out[y0:y1, x0:x1] = dist.reshape(win.shape)
+    out[y0:y1, x0:x1] = grid_distances(win, (sy, sx), 1.0, limit=float(max_cells))
     return out
 
 

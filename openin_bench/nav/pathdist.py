@@ -21,6 +21,26 @@ from .mapping import OccupancyMap
 _MOVES = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) > (0, 0))
 
 
+def grid_distances(passable: np.ndarray, start: tuple[int, int], cell: float = 1.0,
+                   limit: float = np.inf) -> np.ndarray:
+    """Dijkstra distances from ``start`` over the 8-connected ``passable`` cells (a move joins two
+    passable cells; a diagonal costs sqrt(2) cells), in units of ``cell``; inf where unreachable
+    or beyond ``limit``."""
+    shape = passable.shape
+    index = np.arange(passable.size).reshape(shape)
+    rows, cols, costs = [], [], []
+    for dy, dx, cost in _MOVES:  # dy in {0, 1}: each undirected edge once
+        src = (slice(0, shape[0] - dy), slice(max(-dx, 0), shape[1] - max(dx, 0)))
+        dst = (slice(dy, shape[0]), slice(max(dx, 0), shape[1] - max(-dx, 0)))
+        ok = passable[src] & passable[dst]
+        rows.append(index[src][ok])
+        cols.append(index[dst][ok])
+        costs.append(np.full(int(ok.sum()), cost * cell))
+    graph = coo_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(passable.size, passable.size)).tocsr()
+    return dijkstra(graph, directed=False, indices=int(index[start]), limit=limit).reshape(shape)
+
+
 class DistanceField:
     """Path metres from the robot to every navigable block; ``inf`` where it cannot go."""
 
@@ -60,23 +80,9 @@ class DistanceField:
         return int(iy), int(ix)
 
     def _solve(self, start: tuple[int, int] | None) -> np.ndarray:
-        shape = self.navigable.shape
-        out = np.full(shape, np.inf)
         if start is None:
-            return out
-        index = np.arange(self.navigable.size).reshape(shape)
-        rows, cols, costs = [], [], []
-        for dy, dx, cost in _MOVES:  # dy in {0, 1}: each undirected edge once, both directions added
-            src = (slice(0, shape[0] - dy), slice(max(-dx, 0), shape[1] - max(dx, 0)))
-            dst = (slice(dy, shape[0]), slice(max(dx, 0), shape[1] - max(-dx, 0)))
-            ok = self.navigable[src] & self.navigable[dst]
-            ia, ib = index[src][ok], index[dst][ok]
-            rows += [ia, ib]
-            cols += [ib, ia]
-            costs += [np.full(ia.size, cost * self.cell)] * 2
-        graph = coo_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
-                           shape=(self.navigable.size, self.navigable.size)).tocsr()
-        return dijkstra(graph, indices=int(index[start]), directed=True).reshape(shape)
+            return np.full(self.navigable.shape, np.inf)
+        return grid_distances(self.navigable, start, self.cell)
 
     def world_of_blocks(self, by: np.ndarray, bx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """World (x, y) of block centres."""

@@ -8,7 +8,7 @@ import pytest
 
 from openin_bench.scenes.assets import home_finishes, structure_parts, support_surface
 from openin_bench.scenes.colors import CEILING_COLOR
-from openin_bench.sim import SceneRenderer
+from openin_bench.sim import SceneRenderer, renderer as renderer_module, shaders
 from openin_bench.sim.bench import bench_render
 from openin_bench.types import CameraConfig, Door, Furniture, Pose2D, Room, Scene, SmallObject, Wall
 
@@ -155,3 +155,15 @@ def test_bench_reports_both_loops():
     result = bench_render(two_rooms(), CAMERA, n_frames=20, warmup=2)
     assert result["fps_sim"] > 0 and result["fps_bare"] > 0
     assert result["ratio"] == pytest.approx(result["fps_sim"] / result["fps_bare"])
+
+
+def test_shader_pack_without_brdf_table_renders_the_same_pixels(renderer, scene, monkeypatch):
+    """The derived pack (no BRDF lookup table, no 9 s first frame) against SAPIEN's own minimal pack."""
+    assert "samplerBRDFLUT" not in open(f"{shaders.minimal_shader_dir()}/gbuffer.frag").read()
+    monkeypatch.setattr(renderer_module, "minimal_shader_dir", lambda: str(shaders.STOCK_MINIMAL))
+    stock = SceneRenderer(scene, CAMERA)
+    for pose, pitch in (TABLE_VIEW, (Pose2D(6.0, 2.0, math.pi), 0.0)):
+        ours, theirs = renderer.render(pose, pitch), stock.render(pose, pitch)
+        assert ours.rgb.std() > 0
+        np.testing.assert_array_equal(ours.rgb, theirs.rgb)
+        np.testing.assert_array_equal(ours.depth, theirs.depth)

@@ -1,6 +1,7 @@
 """A SAPIEN scene of one ``Scene``: built once, small objects moved by pose, RGB-D + instances.
 
-Rendering uses SAPIEN's "minimal" rasteriser shader: one forward pass that writes colour and a
+Rendering uses SAPIEN's "minimal" rasteriser shader (without its BRDF lookup table, see
+``shaders``): one forward pass that writes colour and a
 ``PositionSegmentation`` picture (camera-space position in mm + entity id), so a frame is two
 picture reads. Colour is read as uint8 (``set_picture_format``, a process-wide SAPIEN setting
 this module owns). Lavapipe's thread count (``LP_NUM_THREADS``) is left to the caller.
@@ -9,7 +10,6 @@ this module owns). Lavapipe's thread count (``LP_NUM_THREADS``) is left to the c
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,8 +18,8 @@ from sapien import render as sr
 
 from ..scenes.assets import MeshPart, furniture_parts, small_object_parts, structure_parts
 from ..types import CameraConfig, Frame, Pose2D, Scene, SmallObject, Vec3
+from .shaders import minimal_shader_dir
 
-SHADER_DIR = os.path.join(os.path.dirname(sapien.__file__), "vulkan_shader", "minimal")
 PICTURES = ("Color", "PositionSegmentation")
 AMBIENT = (0.2, 0.2, 0.2)
 LIGHTS = (((0.5, 0.7, -1.0), (2.0, 1.95, 1.85)), ((-0.7, -0.3, -0.4), (0.9, 0.92, 1.0)))  # emission / pi is the diffuse gain
@@ -73,7 +73,7 @@ class SceneRenderer:
         self._objects: dict[str, _Placed] = {}
         self.objects: tuple[SmallObject, ...] = ()
         self._camera_entity = sapien.Entity()
-        self._camera = sr.RenderCameraComponent(camera.width, camera.height, SHADER_DIR)
+        self._camera = sr.RenderCameraComponent(camera.width, camera.height, minimal_shader_dir())
         self._camera.set_fovx(math.radians(camera.hfov_deg), compute_y=True)
         self._camera.near, self._camera.far = camera.near, camera.far
         self._camera_entity.add_component(self._camera)

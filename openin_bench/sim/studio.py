@@ -19,7 +19,8 @@ from sapien import render as sr
 
 from ..scenes.assets import small_object_parts
 from ..types import CameraConfig, Frame, Pose2D, SmallObject
-from .renderer import AMBIENT, LIGHTS, SHADER_DIR, flat_shape, sapien_pose
+from .renderer import AMBIENT, LIGHTS, flat_shape, sapien_pose
+from .shaders import minimal_shader_dir
 
 # (azimuth, elevation) in degrees: eight sides, seen from slightly above as a person photographs
 # an object on a table.
@@ -39,7 +40,7 @@ class ObjectStudio:
         for direction, color in LIGHTS:
             self._sapien.add_directional_light(list(direction), list(color), shadow=False)
         self._camera_entity = sapien.Entity()
-        self._camera = sr.RenderCameraComponent(camera.width, camera.height, SHADER_DIR)
+        self._camera = sr.RenderCameraComponent(camera.width, camera.height, minimal_shader_dir())
         self._camera.set_fovx(math.radians(camera.hfov_deg), compute_y=True)
         self._camera.near, self._camera.far = 0.01, 10.0
         self._camera_entity.add_component(self._camera)

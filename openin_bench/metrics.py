@@ -172,13 +172,47 @@ def bootstrap_summary(
 ) -> dict[str, tuple[float, float]]:
     """Percentile-bootstrap interval of every ratio metric of ``summarize`` (all but the counts
     ``episodes`` and ``goals``), vectorised: per-episode sums times a resample-count matrix."""
-    terms = [_episode_terms(ep) for ep in episodes]
     keys = _summary_keys(_totals(episodes))
-    sums = np.array([[t.get(k, (0.0, 0.0)) for k in keys] for t in terms], dtype=float)  # (episode, key, num/den)
     weights = _weights(_draws(len(episodes), n_resamples, seed), len(episodes))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        stats = (weights @ sums[:, :, 0]) / (weights @ sums[:, :, 1])
+    stats = _resampled(episodes, keys, weights)
     return {_name(k): _percentiles(stats[:, j], level) for j, k in enumerate(keys)}
+
+
+def _resampled(episodes: Sequence[EpisodeRecord], keys: list[Key], weights: np.ndarray) -> np.ndarray:
+    """(resample, key) ratio metrics of the resamples that ``weights`` (resample, episode) describe."""
+    terms = [_episode_terms(ep) for ep in episodes]
+    sums = np.array([[t.get(k, (0.0, 0.0)) for k in keys] for t in terms], dtype=float).reshape(len(terms), len(keys), 2)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return (weights @ sums[:, :, 0]) / (weights @ sums[:, :, 1])
+
+
+def paired_difference(
+    a: Sequence[EpisodeRecord], b: Sequence[EpisodeRecord], metrics: Sequence[str] = ("SR", "SPL"),
+    n_resamples: int = 1000, seed: int = 0, level: float = 0.95,
+) -> dict[str, tuple[float, float, float]]:
+    """``metric(a) - metric(b)`` over the sequences both agents ran, with a paired percentile-bootstrap
+    interval: (difference, low, high) per metric.
+
+    Each resample draws the same sequences for both agents, so what makes a sequence hard for
+    both cancels and two close agents can separate where their own intervals overlap. Sequences
+    are matched by ``episode_id``; metrics are names of ``summarize`` (``"SR"``, ``"SPL(3)"``, ...).
+    An unknown metric or no shared sequence gives NaN.
+    """
+    by_a, by_b = ({ep.episode_id: ep for ep in side} for side in (a, b))
+    shared = sorted(by_a.keys() & by_b.keys())
+    eps_a, eps_b = [by_a[i] for i in shared], [by_b[i] for i in shared]
+    names = {_name(k): k for k in {*_totals(eps_a), *_totals(eps_b)}}
+    nan = (math.nan, math.nan, math.nan)
+    keys = [names[m] for m in metrics if m in names]
+    if not shared or not keys:
+        return {m: nan for m in metrics}
+    weights = _weights(_draws(len(shared), n_resamples, seed), len(shared))
+    diffs = _resampled(eps_a, keys, weights) - _resampled(eps_b, keys, weights)
+    totals_a, totals_b = _totals(eps_a), _totals(eps_b)
+    out = {}
+    for j, key in enumerate(keys):
+        out[_name(key)] = (_ratio(totals_a, key) - _ratio(totals_b, key), *_percentiles(diffs[:, j], level))
+    return {m: out.get(m, nan) for m in metrics}
 
 
 def _percentiles(stats: np.ndarray, level: float) -> tuple[float, float]:

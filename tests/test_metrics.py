@@ -107,3 +107,28 @@ def test_bootstrap_degenerate_for_identical_episodes(eps):
     assert low == high == pytest.approx(0.75)
     assert m.bootstrap_ci(same, "Tasks_SR(3)", n_resamples=200) == (0.0, 0.0)
     assert all(math.isnan(v) for v in m.bootstrap_ci(same, "SR(5)", n_resamples=50))
+
+
+def test_paired_difference_separates_what_per_agent_intervals_cannot():
+    """b fails one goal more than a in every sequence; sequences differ a lot in difficulty."""
+    a, b = [], []
+    for i in range(20):
+        solved = i % 5  # 0..4 of 5 goals: hard and easy sequences alike for both agents
+        a.append(episode(f"e{i}", [k <= solved for k in range(5)], "text"))
+        b.append(episode(f"e{i}", [k < solved for k in range(5)], "text"))
+    diff, low, high = m.paired_difference(a, b)["SR"]
+    assert diff == pytest.approx(m.success_rate(a) - m.success_rate(b)) == pytest.approx(0.2)
+    assert low == pytest.approx(0.2) and high == pytest.approx(0.2)  # the per-sequence difference never varies
+    a_low, _ = m.bootstrap_ci(a, "SR")
+    _, b_high = m.bootstrap_ci(b, "SR")
+    assert a_low < b_high  # the unpaired intervals overlap
+    assert m.paired_difference(a, b, seed=3) == m.paired_difference(a, b, seed=3)
+
+
+def test_paired_difference_matches_sequences_by_id_and_handles_nothing_shared(eps):
+    reordered = list(reversed(eps)) + [episode("only-here", [False] * 4, "text")]
+    diff, low, high = m.paired_difference(eps, reordered, ("SR", "SPL(1)"))["SR"]
+    assert (diff, low, high) == (0.0, 0.0, 0.0)
+    other = [episode("x", [True] * 4, "text")]
+    assert all(math.isnan(v) for v in m.paired_difference(eps, other)["SR"])
+    assert all(math.isnan(v) for v in m.paired_difference(eps, eps, ("no-such-metric",))["no-such-metric"])

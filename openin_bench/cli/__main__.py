@@ -1,0 +1,5 @@
+"""``python -m openin_bench.cli``."""
+
+from . import app
+
+app()

@@ -1,0 +1,136 @@
+"""Top-level commands on a run directory: ``leaderboard``, ``compare``, ``plot``, ``paper-tables``, ``report``."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import typer
+
+from .errors import user_errors
+
+RESULTS = Path("results")
+
+app = typer.Typer()  # added without a name: its commands are top-level
+
+
+def _ci(row: dict, metric: str) -> str:
+    value, lo, hi = row[metric], row[f"{metric}_lo"], row[f"{metric}_hi"]
+    if math.isnan(value):
+        return "-"
+    return f"{value:.3f}" if math.isnan(lo) else f"{value:.3f} [{lo:.2f}, {hi:.2f}]"
+
+
+def print_leaderboard(rows: list[dict], by_scene: bool = False) -> None:
+    """The leaderboard as a terminal table: SR, SPL and the deepest Tasks_SR with their intervals."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from ..runner.leaderboard import INDICES
+
+    last = max((i for i in INDICES if any(not math.isnan(r[f"Tasks_SR({i})"]) for r in rows)), default=1)
+    tasks = f"Tasks_SR({last})"
+    table = Table(*(["scene"] if by_scene else []), "agent", "privileged", "episodes", "SR", "SPL", tasks, "errors")
+    for r in rows:
+        table.add_row(*([r["scene"]] if by_scene else []), r["agent"], "yes" if r["privileged"] else "",
+                      str(r["episodes"]), _ci(r, "SR"), _ci(r, "SPL"), _ci(r, tasks), str(r["errors"]))
+    Console().print(table)
+
+
+@app.command("leaderboard")
+@user_errors
+def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+                    out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
+                    by: str = typer.Option(None, help="scene: one row per agent and scene")):
+    """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals)."""
+    from ..runner.leaderboard import leaderboard_rows, write_csv
+    from ..runner.results import load_run
+    from ..runner.store import ResultsError
+
+    if by not in (None, "scene"):
+        raise ResultsError(f"--by {by}: only 'scene' is supported")
+    rows = leaderboard_rows(load_run(run_dir), by_scene=by == "scene")
+    write_csv(rows, out)
+    print_leaderboard(rows, by_scene=by == "scene")
+    typer.echo(str(out))
+
+
+@app.command("compare")
+@user_errors
+def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
+                against: Path = typer.Option(..., help="old run directory or leaderboard CSV"),
+                tol: float = typer.Option(0.0, min=0.0, help="allowed drop of a rate before it counts"),
+                metrics: str = typer.Option(None, help="comma list of rates to check (default: all)")):
+    """Per agent and metric: old, new, delta, separated intervals; exit 1 on a regression."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from ..runner.compare import compare, load_rows
+    from ..runner.leaderboard import RATES
+
+    chosen = tuple(m.strip() for m in metrics.split(",")) if metrics else RATES
+    result = compare(load_rows(new), load_rows(against), tol, chosen)
+    table = Table("agent", "metric", "old", "new", "delta", "intervals separate", "")
+    for d in result.deltas:
+        table.add_row(d.agent, d.metric, f"{d.old:.3f}", f"{d.new:.3f}", f"{d.delta:+.3f}",
+                      "yes" if d.separated else "", "[red]REGRESSED[/red]" if d.regressed else "")
+    console = Console()
+    console.print(table)
+    for note in result.notes:
+        console.print(f"note: {note}")
+    if result.only_old:
+        console.print(f"only in old: {', '.join(result.only_old)}")
+    if result.only_new:
+        console.print(f"only in new: {', '.join(result.only_new)}")
+    if result.regressed_agents:
+        console.print(f"regressed beyond tol {tol}: {', '.join(result.regressed_agents)}")
+        raise typer.Exit(1)
+    console.print(f"no regression beyond tol {tol}")
+
+
+@app.command("plot")
+@user_errors
+def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+             out: Path = typer.Option(RESULTS, help="directory for the PNGs")):
+    """SR and SPL per goal index (ranges over scenes) and Tasks_SR bars."""
+    from ..runner.results import load_run
+    from ..viz.plots import save_plots
+
+    for path in save_plots(load_run(run_dir), out).values():
+        typer.echo(str(path))
+
+
+@app.command("paper-tables")
+@user_errors
+def paper_tables_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+                     out: Path = typer.Option(None, help="directory for the files (default: the run directory)"),
+                     scene: str = typer.Option(None, help="comma list of scene ids for Table III (default: all "
+                                                          "scenes; the paper used scene_4)"),
+                     band: str = typer.Option("range", help="Fig. 5 shading: range (min-max over scenes) | "
+                                                            "bootstrap (95 % interval over sequences)")):
+    """The paper's Tables II-IV (CSV) and Fig. 3 / 5 (PNG) from a run, plus paper_tables.html."""
+    from ..runner.results import load_run
+    from ..runner.store import ResultsError
+    from ..viz.paper import write_paper_tables
+
+    if band not in ("range", "bootstrap"):
+        raise ResultsError(f"--band {band}: range or bootstrap")
+    runs = load_run(run_dir)
+    scenes = [s.strip() for s in scene.split(",") if s.strip()] if scene else None
+    title = f"{runs[0].suite} v{runs[0].suite_version}" if runs else ""
+    res = write_paper_tables(runs, out or run_dir, scenes, band, title)
+    for path in res.files.values():
+        typer.echo(str(path))
+    for key, why in res.skipped.items():
+        typer.echo(f"skipped {key}: {why}")
+
+
+@app.command("report")
+@user_errors
+def report_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+               out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
+               max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)")):
+    """One static HTML page: leaderboard, plots, per-episode maps with trajectories."""
+    from ..viz.report import write_report
+
+    typer.echo(str(write_report(run_dir, out, max_episodes)))

@@ -16,11 +16,10 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from openin_bench.types import EpisodeRecord, GoalRecord
+from openin_bench.vocab import KINDS, MAX_GOALS, MODALITIES
 
-KINDS = ("semantic", "instance", "demand")
-MODALITIES = ("text", "image", "both")
 FAILURES = ("wrong_instance", "stopped_elsewhere", "out_of_steps", "never_seen")
-REPORTED_INDICES = range(1, 6)
+REPORTED_INDICES = range(1, MAX_GOALS + 1)
 
 Key = tuple[str, object]  # (metric, group): group None (overall), int (1-based index) or str
 

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.agents.base import TURN_LEFT, TURN_RIGHT
+from openin_bench.vocab import TURN_LEFT, TURN_RIGHT
 from openin_bench.env.rollout import make_env
 from openin_bench.nav.follower import REACHED, UNREACHABLE, PathFollower
 from openin_bench.nav.frontiers import approach_point, filtered_explored, find_frontiers, frontier_mask, reachable_area

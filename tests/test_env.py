@@ -11,7 +11,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import openin_bench  # noqa: F401  (registers OpenINNav-v0)
-from openin_bench.agents.base import MOVE_FORWARD, STOP, TURN_LEFT
+from openin_bench.vocab import MOVE_FORWARD, STOP, TURN_LEFT
 from openin_bench.agents.reference import OracleAgent, RandomAgent
 from openin_bench.env.goal_state import footprint
 from openin_bench.env.goal_view import render_goal_image

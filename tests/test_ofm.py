@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 import yaml
 
-from openin_bench.agents.base import ACTIONS, EpisodeStart
+from openin_bench.agents.base import EpisodeStart
+from openin_bench.vocab import ACTIONS
 from openin_bench.agents.ofm import OFMAgent
 from openin_bench.agents.registry import BASELINES_DIR, AgentConfig
 from openin_bench.env.rollout import make_env, run_episode

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import torch
 
-from openin_bench.agents.base import STOP, TURN_LEFT
+from openin_bench.vocab import STOP, TURN_LEFT
 from openin_bench.agents.registry import baseline_configs, resolve_agents
 from openin_bench.agents.vlfm import (
     DECISION_THRESHOLD,

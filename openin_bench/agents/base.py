@@ -13,12 +13,6 @@ import numpy as np
 
 from ..types import CameraConfig
 
-ACTIONS = ("stop", "move_forward", "turn_left", "turn_right")
-STOP, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT = range(len(ACTIONS))
-FORWARD_STEP_M = 0.25
-TURN_STEP_RAD = np.deg2rad(30.0)
-
-
 @dataclass(frozen=True)
 class EpisodeStart:
     """Facts an agent may know before its first step (no scene contents).

@@ -66,7 +66,8 @@ from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_
 from ..nav.mapping import OccupancyMap
 from ..nav.pathdist import grid_distances
 from ..nav.pointcloud import as_pose, backproject
-from .base import STOP, TURN_LEFT, EpisodeStart
+from ..vocab import STOP, TURN_LEFT
+from .base import EpisodeStart
 
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from .base import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD, EpisodeStart
+from ..vocab import MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from .base import EpisodeStart
 
 
 class OracleAgent:

@@ -96,7 +96,7 @@ from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
-from .base import STOP, TURN_LEFT
+from ..vocab import STOP, TURN_LEFT
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored

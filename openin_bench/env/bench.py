@@ -7,7 +7,7 @@ noise hits both alike. The ratio (env / bare) says how much the env adds to rend
 from __future__ import annotations
 
 import time
-from ..agents.base import MOVE_FORWARD, TURN_LEFT
+from ..vocab import MOVE_FORWARD, TURN_LEFT
 from .nav_env import OpenINNavEnv
 from .suite import load_suite
 

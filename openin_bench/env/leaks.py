@@ -25,12 +25,12 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from ..perception.colornames import BASIC_TERMS
 from ..perception.detector import DetectorNoise, visibility_logit, detect_with_sources
 from ..scenes.assets import home_finishes
 from ..scenes.io import load_scene
 from ..sim.studio import VIEWS
 from ..types import CameraConfig, Scene
+from ..vocab import COLOR_NAMES
 from .episodes import scene_by_id
 from .suite import SCENES_DIR
 from .front_end import front_end
@@ -198,7 +198,7 @@ def _caption_form(seen: list[_Seen]) -> Probe:
     def form(s: _Seen) -> tuple:
         words = s.caption.split()[1:]
         rest = words[: len(words) - len(s.label.split())]
-        return (len(rest), any(w in BASIC_TERMS for w in rest))
+        return (len(rest), any(w in COLOR_NAMES for w in rest))
 
     by_form: dict[tuple, Counter] = defaultdict(Counter)
     for s in seen:

@@ -18,7 +18,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..agents.base import ACTIONS, FORWARD_STEP_M, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from ..vocab import ACTIONS, FORWARD_STEP_M, MAX_GOALS, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..nav.lattice import plan_moves
 from ..perception.detector import Detections, DetectorNoise, FrontEnd, detect
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
@@ -29,7 +29,6 @@ from .goal_view import render_goal_image
 from .suite import SuiteConfig, load_suite
 from .world import World
 
-MAX_GOALS = 5
 MAX_DETECTIONS = 256
 CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
 

@@ -10,6 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 from ..scenes.relocate import RelocationParams
 from ..types import CameraConfig
 from ..validation import load_yaml_model
+from ..vocab import KINDS, MAX_GOALS, MODALITIES
 
 TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
 SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
@@ -62,17 +63,16 @@ class SuiteConfig(_Strict):
 
     @model_validator(mode="after")
     def _check_mixes(self):
-        for field, allowed in (("instruction_mix", {"semantic", "instance", "demand"}),
-                               ("modality_mix", {"text", "image", "both"})):
+        for field, allowed in (("instruction_mix", KINDS), ("modality_mix", MODALITIES)):
             mix = getattr(self, field)
-            bad = sorted(set(mix) - allowed)
+            bad = sorted(set(mix) - set(allowed))
             if bad:
                 raise ValueError(f"{field}: unknown key {bad[0]!r} (allowed: {', '.join(sorted(allowed))})")
             if not mix or any(v < 0 for v in mix.values()) or sum(mix.values()) <= 0:
                 raise ValueError(f"{field}: weights must be >= 0 with a positive sum")
         lo, hi = self.goals_per_sequence
-        if not 1 <= lo <= hi <= 5:
-            raise ValueError("goals_per_sequence: need 1 <= min <= max <= 5")
+        if not 1 <= lo <= hi <= MAX_GOALS:
+            raise ValueError(f"goals_per_sequence: need 1 <= min <= max <= {MAX_GOALS}")
         return self
 
 

@@ -11,11 +11,11 @@ import re
 
 import numpy as np
 
-from openin_bench.perception.colornames import BASIC_TERMS, SYNONYMS, name_color
+from openin_bench.perception.colornames import name_color
 from openin_bench.perception.histogram import histogram_similarity, masked_pixels
+from openin_bench.vocab import COLOR_NAMES, COLOR_SYNONYMS
 
-COLOR_SYNONYMS = SYNONYMS
-_COLOR_WORD = re.compile(r"\b(" + "|".join(sorted((*BASIC_TERMS, *COLOR_SYNONYMS), key=len, reverse=True)) + r")\b")
+_COLOR_WORD = re.compile(r"\b(" + "|".join(sorted((*COLOR_NAMES, *COLOR_SYNONYMS), key=len, reverse=True)) + r")\b")
 
 
 def dominant_color(rgb: np.ndarray, mask: np.ndarray | None = None) -> str | None:

@@ -19,7 +19,8 @@ from PIL import Image
 
 from openin_bench.llm.appearance import combine_same_object
 from openin_bench.llm.cache import ReplyCache, cache_key
-from openin_bench.llm.protocol import KINDS, LLMReplyError, ParsedInstruction
+from openin_bench.llm.protocol import LLMReplyError, ParsedInstruction
+from openin_bench.vocab import KINDS
 
 T = TypeVar("T")
 

@@ -18,7 +18,7 @@ from openin_bench.llm.housekeep import housekeep_for
 from openin_bench.llm.protocol import ParsedInstruction
 from openin_bench.llm.wording import bare_label, content_words, named_categories, normalize, split_carrier
 from openin_bench.perception.sbert import TextEncoder, get_encoder
-from openin_bench.scenes.catalog import SMALL_OBJECTS
+from openin_bench.vocab import OBJECT_LABELS
 
 CARRIER_ANCHOR = "furniture for holding objects"  # the paper's carrier-layer text
 CARRIER_MIDPOINT, CARRIER_SCALE = 0.3, 0.07  # logistic from carrier evidence to probability
@@ -51,7 +51,7 @@ class OfflineModel:
     def __init__(self, encoder: TextEncoder | None = None, vocabulary: Sequence[str] | None = None) -> None:
         self.encoder = encoder or get_encoder()
         self.housekeep = housekeep_for(self.encoder)
-        self.vocabulary = tuple(vocabulary or SMALL_OBJECTS)
+        self.vocabulary = tuple(vocabulary or OBJECT_LABELS)
 
     def is_carrier(self, label: str) -> float:
         """Anchor similarity plus how readily people use the matched Housekeep receptacle, less

@@ -13,7 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-KINDS = ("semantic", "instance", "demand")
+from openin_bench.vocab import KINDS
+
 
 
 @dataclass(frozen=True)

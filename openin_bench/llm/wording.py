@@ -10,8 +10,7 @@ from __future__ import annotations
 import re
 from collections.abc import Sequence
 
-from openin_bench.llm.appearance import COLOR_SYNONYMS
-from openin_bench.perception.colornames import BASIC_TERMS
+from openin_bench.vocab import COLOR_NAMES, COLOR_SYNONYMS
 
 ARTICLES = ("the", "a", "an", "my", "some", "that", "this")
 STOPWORDS = frozenset(ARTICLES + (
@@ -20,7 +19,7 @@ STOPWORDS = frozenset(ARTICLES + (
     "on", "in", "at", "with", "something", "thing", "one", "object", "item",
 ))
 _ON_CARRIER = re.compile(r"\bon (?:top of )?(?:" + "|".join(ARTICLES) + r") ([a-z][a-z ]*?)\s*(?:[.,;!?]|$)")
-_COLOR_OR_ARTICLE = re.compile(r"\b(?:" + "|".join((*ARTICLES, *BASIC_TERMS, *COLOR_SYNONYMS)) + r")\b")
+_COLOR_OR_ARTICLE = re.compile(r"\b(?:" + "|".join((*ARTICLES, *COLOR_NAMES, *COLOR_SYNONYMS)) + r")\b")
 
 
 def normalize(text: str) -> str:
@@ -49,7 +48,7 @@ def named_categories(text: str, vocabulary: Sequence[str]) -> tuple[str, ...]:
 def content_words(text: str) -> list[str]:
     """Words that may name an object: not stopwords, not colours."""
     words = re.findall(r"[a-z][a-z']*", text)
-    return [w for w in words if w not in STOPWORDS and w not in BASIC_TERMS and w not in COLOR_SYNONYMS]
+    return [w for w in words if w not in STOPWORDS and w not in COLOR_NAMES and w not in COLOR_SYNONYMS]
 
 
 def bare_label(label: str) -> str:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..agents.base import FORWARD_STEP_M, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from ..vocab import FORWARD_STEP_M, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..types import Pose2D
 from .lattice import HEADINGS, plan_moves
 from .mapping import OccupancyMap

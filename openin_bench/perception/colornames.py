@@ -18,8 +18,8 @@ from functools import lru_cache
 
 import numpy as np
 
-BASIC_TERMS = ("black", "white", "grey", "red", "orange", "yellow", "green", "blue", "purple", "pink", "brown")
-SYNONYMS = {"gray": "grey"}
+from ..vocab import COLOR_NAMES, COLOR_SYNONYMS
+
 LIGHTNESS_WEIGHT = 0.5  # of the L* difference in the nearest-reference distance
 # Achromatic cut: C* below this is black, grey or white by L*. Chosen on scene_1 survey renders
 # (objects of known colour, smoke-v0 camera): the value where black, grey and white objects
@@ -46,15 +46,15 @@ def _references() -> tuple[np.ndarray, np.ndarray]:
     labs, terms = [], []
     for name, hex_color in sorted(XKCD_COLORS.items()):
         word = name.split(":")[-1].split()[-1]
-        last = SYNONYMS.get(word, word)
-        if last in BASIC_TERMS and last not in ("black", "white", "grey"):
+        last = COLOR_SYNONYMS.get(word, word)
+        if last in COLOR_NAMES and last not in ("black", "white", "grey"):
             labs.append(np.round(np.array(to_rgb(hex_color)) * 255))
-            terms.append(BASIC_TERMS.index(last))
+            terms.append(COLOR_NAMES.index(last))
     return srgb_to_lab(np.array(labs)), np.array(terms)
 
 
 def term_indices(rgb8: np.ndarray) -> np.ndarray:
-    """Index into BASIC_TERMS of each sRGB uint8 colour, shape (N, 3) -> (N,)."""
+    """Index into COLOR_NAMES of each sRGB uint8 colour, shape (N, 3) -> (N,)."""
     lab = srgb_to_lab(rgb8.reshape(-1, 3))
     chroma = np.hypot(lab[:, 1], lab[:, 2])
     ref_lab, ref_term = _references()
@@ -70,8 +70,8 @@ def name_color(pixels: np.ndarray) -> str | None:
     if len(pixels) == 0:
         return None
     colors, counts = np.unique(pixels.reshape(-1, 3), axis=0, return_counts=True)  # name each value once
-    votes = np.bincount(term_indices(colors), weights=counts, minlength=len(BASIC_TERMS))
-    return BASIC_TERMS[int(np.argmax(votes))]
+    votes = np.bincount(term_indices(colors), weights=counts, minlength=len(COLOR_NAMES))
+    return COLOR_NAMES[int(np.argmax(votes))]
 
 
 def name_linear_rgb(rgba: tuple[float, ...]) -> str:

@@ -60,8 +60,22 @@ from statistics import NormalDist
 
 import numpy as np
 
-from openin_bench.scenes.colors import NEIGHBOUR_COLORS
 from openin_bench.types import CameraConfig, Frame, Vec3
+
+# Hues an observer confuses at range (the colour noise below).
+NEIGHBOUR_COLORS: dict[str, tuple[str, ...]] = {
+    "red": ("orange", "pink", "brown"),
+    "orange": ("red", "yellow", "brown"),
+    "yellow": ("orange", "white"),
+    "green": ("blue", "grey"),
+    "blue": ("purple", "green", "black"),
+    "purple": ("blue", "pink"),
+    "pink": ("red", "purple", "white"),
+    "brown": ("red", "orange", "black"),
+    "black": ("grey", "blue", "brown"),
+    "white": ("grey", "yellow"),
+    "grey": ("white", "black"),
+}
 
 NOISE_VERSION = 2  # bump on any change of the noise model that can move a number
 PHANTOM_DEPTH_BAND_M = 0.3  # a phantom covers the carrier pixels within this depth of its anchor

@@ -13,9 +13,8 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..env.suite import TASKS_DIR, CameraSpec, DetectorSpec, SuiteError
 from ..validation import load_yaml_model
+from ..vocab import KINDS, MODALITIES
 
-KINDS = ("semantic", "instance", "demand")
-MODALITIES = ("text", "image", "both")
 INSTANCE_FORMS = ("color", "carrier")
 
 

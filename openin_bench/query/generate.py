@@ -47,7 +47,8 @@ from ..env.instructions import (
 )
 from ..scenes.io import SceneFileError, scene_to_json
 from ..types import Scene
-from .config import INSTANCE_FORMS, MODALITIES, QueryBenchConfig, QueryError
+from ..vocab import MODALITIES
+from .config import INSTANCE_FORMS, QueryBenchConfig, QueryError
 
 QUERIES_FORMAT = 1
 CARRIER_TEMPLATE = "Find the {category} on the {carrier}."  # the paper's "a cup on the table", colour unnamed

@@ -29,7 +29,8 @@ from ..env.survey import cached_survey
 from ..fsutil import write_atomic
 from ..perception.detector import Detections, DetectorNoise, FrontEnd, detect
 from ..types import CameraConfig, Scene
-from .config import KINDS, MODALITIES, QueryBenchConfig, QueryError
+from ..vocab import KINDS, MODALITIES
+from .config import QueryBenchConfig, QueryError
 from .generate import BenchQuery, _scene, load_queries, queries_path, source_hash
 from .scoring import gt_instances, score, sr_row
 

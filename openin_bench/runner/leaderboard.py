@@ -8,11 +8,12 @@ import math
 from pathlib import Path
 
 from .. import metrics
+from ..vocab import KINDS, MODALITIES
 from .results import AgentRun
 from .store import ResultsError
 
 INDICES = tuple(metrics.REPORTED_INDICES)
-GROUPS = metrics.KINDS + metrics.MODALITIES
+GROUPS = KINDS + MODALITIES
 RATES = (("SR", "SPL") + tuple(f"SR({i})" for i in INDICES) + tuple(f"Tasks_SR({i})" for i in INDICES)
          + tuple(f"SPL({i})" for i in INDICES) + tuple(f"SR[{g}]" for g in GROUPS))
 MEASURES = RATES + ("mean_steps",)

@@ -1,4 +1,5 @@
-"""Named colours of small objects and the finishes of the structure (linear RGBA, 0..1)."""
+"""Paint: the RGBA of the colour names (``vocab.COLOR_NAMES``) small objects come in, and the
+finishes of the structure (linear RGBA, 0..1)."""
 
 from __future__ import annotations
 
@@ -14,21 +15,6 @@ OBJECT_COLORS: dict[str, tuple[float, float, float, float]] = {
     "black": (0.04, 0.04, 0.04, 1.0),
     "white": (0.93, 0.93, 0.93, 1.0),
     "grey": (0.50, 0.50, 0.50, 1.0),
-}
-
-# Hues an observer confuses at range (used by the simulated detector's colour noise).
-NEIGHBOUR_COLORS: dict[str, tuple[str, ...]] = {
-    "red": ("orange", "pink", "brown"),
-    "orange": ("red", "yellow", "brown"),
-    "yellow": ("orange", "white"),
-    "green": ("blue", "grey"),
-    "blue": ("purple", "green", "black"),
-    "purple": ("blue", "pink"),
-    "pink": ("red", "purple", "white"),
-    "brown": ("red", "orange", "black"),
-    "black": ("grey", "blue", "brown"),
-    "white": ("grey", "yellow"),
-    "grey": ("white", "black"),
 }
 
 # Floor and wall finishes a home draws from (``assets.home_finishes``): seeded per home and

@@ -43,7 +43,8 @@ from ...nav.pathdist import DistanceField
 from ...nav.pointcloud import as_pose
 from ...perception.histogram import rgb_histogram
 from ...perception.sbert import get_encoder
-from ..base import STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD, EpisodeStart
+from ...vocab import STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
+from ..base import EpisodeStart
 from . import policy
 from .determination import COMPONENTS, DeterminationParams, Determiner, Target
 

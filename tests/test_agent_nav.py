@@ -114,10 +114,10 @@ def spin(env, episode: str):
 @pytest.fixture(scope="module")
 def spun(env):
     views = spin(env, "scene_1/00")
-    occ = OccupancyMap(env.camera, views[0][1], stride=1)
+    occ = OccupancyMap(env.unwrapped.camera, views[0][1], stride=1)
     for depth, pose in views:
         occ.update(depth, pose)
-    return env.w.scene, env.w.grid, views, occ
+    return env.unwrapped.w.scene, env.unwrapped.w.grid, views, occ
 
 
 def rect_distance(pts: np.ndarray, rects: np.ndarray) -> np.ndarray:
@@ -132,7 +132,7 @@ def test_spin_points_floor_at_zero_and_walls_on_the_scene_walls(env, spun):
     furniture = np.array([f.footprint for f in scene.furniture])
     n_floor = n_wall = 0
     for depth, pose in views:
-        pts = backproject(depth, pose, env.camera)
+        pts = backproject(depth, pose, env.unwrapped.camera)
         structure = pts[rect_distance(pts, furniture) > 0.05]  # not on furniture or the objects on it
         floor = structure[(rect_distance(structure, walls) > 0.05) & (structure[:, 2] < 0.3)]
         wall = structure[(structure[:, 2] > 0.3) & (structure[:, 2] < 2.0)]  # below the lintels
@@ -289,7 +289,7 @@ def test_follower_reached_and_unreachable_on_a_hand_made_map():
 
 def crossing_target(env, start, distance: float = 3.0):
     """A GT-reachable point ``distance`` away whose straight line from ``start`` crosses furniture."""
-    grid, scene = env.w.grid, env.w.scene
+    grid, scene = env.unwrapped.w.grid, env.unwrapped.w.scene
     main = grid.largest_component()
     t = np.linspace(0, 1, 100)
     for k in range(12):
@@ -308,7 +308,7 @@ def crossing_target(env, start, distance: float = 3.0):
 
 def test_follower_drives_around_furniture_in_the_real_env(env):
     """From a smoke start, to a point 3 m away whose straight line crosses a furniture piece."""
-    for episode in env.episodes:
+    for episode in env.unwrapped.episodes:
         views = spin(env, episode)
         start = views[0][1]
         target = crossing_target(env, start)
@@ -316,8 +316,8 @@ def test_follower_drives_around_furniture_in_the_real_env(env):
             break
     else:
         pytest.fail("no smoke start has furniture between it and a reachable point 3 m away")
-    grid = env.w.grid
-    occ = OccupancyMap(env.camera, start)
+    grid = env.unwrapped.w.grid
+    occ = OccupancyMap(env.unwrapped.camera, start)
     for depth, pose in views:
         occ.update(depth, pose)
     follower = PathFollower(occ)

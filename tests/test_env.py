@@ -15,18 +15,11 @@ from openin_bench.vocab import MOVE_FORWARD, STOP, TURN_LEFT
 from openin_bench.agents.reference import OracleAgent, RandomAgent
 from openin_bench.env.goal_state import footprint
 from openin_bench.env.goal_view import render_goal_image
-from openin_bench.env.rollout import make_env, run_episode
+from openin_bench.env.rollout import run_episode
 from openin_bench.env.survey import load_survey, survey_for
 from openin_bench.metrics import mean_spl, success_rate
 from openin_bench.sim.studio import BACKGROUND
 from openin_bench.types import Pose2D
-
-
-@pytest.fixture(scope="module")
-def env():
-    e = make_env("smoke-v0")
-    yield e
-    e.close()
 
 
 def test_registered_and_check_env_passes():
@@ -36,7 +29,7 @@ def test_registered_and_check_env_passes():
 
 
 def test_same_seed_same_observations(env):
-    episode = env.episodes["scene_1/00"]
+    episode = env.unwrapped.episodes["scene_1/00"]
     runs = []
     for _ in range(2):
         obs, _ = env.reset(seed=3, options={"episode": episode})
@@ -57,37 +50,37 @@ def detection_key(obs) -> list:
 
 
 def test_oracle_scores_sr_1_and_spl_095_on_smoke(env):
-    records = [run_episode(env, OracleAgent(), ep, seed=0) for ep in env.episodes.values()]
+    records = [run_episode(env, OracleAgent(), ep, seed=0) for ep in env.unwrapped.episodes.values()]
     assert success_rate(records) == 1.0
     assert mean_spl(records) >= 0.95  # DESIGN.md section 4, against the any-angle l
 
 
 def test_random_agent_is_near_zero(env):
-    records = [run_episode(env, RandomAgent(stop_prob=0.05), ep, seed=1) for ep in list(env.episodes.values())[:2]]
+    records = [run_episode(env, RandomAgent(stop_prob=0.05), ep, seed=1) for ep in list(env.unwrapped.episodes.values())[:2]]
     assert success_rate(records) <= 0.34
 
 
 def test_stopping_next_to_a_distractor_fails_as_wrong_instance(env):
-    for episode in env.episodes.values():
+    for episode in env.unwrapped.episodes.values():
         env.reset(seed=0, options={"episode": episode})
-        goal = env.goal
+        goal = env.unwrapped.goal
         spot = np.argwhere(goal.distractor_region & ~goal.region)
         if len(spot):
             break
     else:
         pytest.fail("no smoke goal has a same-category distractor")
     iy, ix = spot[len(spot) // 2]
-    x, y = env.w.grid.cell_to_world(int(iy), int(ix))
-    env.pose = Pose2D(x, y, 0.0)  # the agent walked up to the distractor
-    _, reward, _, _, info = env.step(STOP)
-    assert info["goal_ended"] and not info["goal_success"] and reward == 0.0
-    assert env.records[-1].failure == "wrong_instance"
+    x, y = env.unwrapped.w.grid.cell_to_world(int(iy), int(ix))
+    env.unwrapped.pose = Pose2D(x, y, 0.0)  # the agent walked up to the distractor
+    _, _, _, _, info = env.step(STOP)
+    assert info["goal_ended"] and not info["goal_success"]
+    assert env.unwrapped.records[-1].failure == "wrong_instance"
 
 
 def test_no_agent_visible_field_carries_a_ground_truth_id(env):
-    episode = env.episodes["scene_2/00"]
+    episode = env.unwrapped.episodes["scene_2/00"]
     obs, info = env.reset(seed=0, options={"episode": episode})
-    ids = {o.id for o in episode.objects} | {f.id for f in env.w.scene.furniture}
+    ids = {o.id for o in episode.objects} | {f.id for f in env.unwrapped.w.scene.furniture}
     id_like = re.compile(r"\b[of]\d+\b")
     for _ in range(6):
         assert set(obs) == set(env.observation_space.spaces)
@@ -103,7 +96,7 @@ def test_no_agent_visible_field_carries_a_ground_truth_id(env):
 
 
 def test_info_keys_are_the_same_every_step(env):
-    _, info = env.reset(seed=0, options={"episode": env.episodes["scene_1/01"]})
+    _, info = env.reset(seed=0, options={"episode": env.unwrapped.episodes["scene_1/01"]})
     keys = set(info)
     for action in (MOVE_FORWARD, MOVE_FORWARD, TURN_LEFT, STOP):
         _, _, _, _, info = env.step(action)
@@ -111,7 +104,7 @@ def test_info_keys_are_the_same_every_step(env):
 
 
 def test_image_goal_shows_the_target(env):
-    for episode in env.episodes.values():
+    for episode in env.unwrapped.episodes.values():
         goal = next((g for g in episode.goals if g.image_target_id), None)
         if goal is not None:
             break
@@ -130,27 +123,27 @@ def test_image_goal_shows_the_target(env):
     target = next(o for o in episode.objects if o.id == goal.image_target_id)
     assert det["label"] in (target.category, "cup", "mug", "bowl", "bottle", "vase", "remote", "phone", "book", "laptop")
     assert ((labels == 0) <= ~background).all() and (labels == 0).sum() == (~background).sum()
-    assert env.w.grid.goal_region([footprint(target)], 1.0).any()
+    assert env.unwrapped.w.grid.goal_region([footprint(target)], 1.0).any()
 
 
 def test_goal_image_does_not_depend_on_where_the_target_stands(env):
-    episode = next(e for e in env.episodes.values() if any(g.image_target_id for g in e.goals))
+    episode = next(e for e in env.unwrapped.episodes.values() if any(g.image_target_id for g in e.goals))
     goal = next(g for g in episode.goals if g.image_target_id)
     target = next(o for o in episode.objects if o.id == goal.image_target_id)
     moved = replace(target, position=(target.position[0] + 1.0, target.position[1] - 0.5, target.position[2] + 0.3),
                     carrier_id="elsewhere")
-    here = render_goal_image(env.w, episode.objects, episode.id, target.id)
-    there = render_goal_image(env.w, (moved,), episode.id, target.id)
+    here = render_goal_image(env.unwrapped.w, episode.objects, episode.id, target.id)
+    there = render_goal_image(env.unwrapped.w, (moved,), episode.id, target.id)
     assert np.array_equal(here.rgb, there.rgb)
 
 
 def test_survey_visits_every_room_and_is_cached(env, tmp_path, monkeypatch):
     monkeypatch.setenv("OPENIN_CACHE", str(tmp_path))
-    env.reset(seed=0, options={"episode": env.episodes["scene_1/00"]})
-    survey = survey_for(env)
-    rooms = {env.w.scene.room_at(f.pose.x, f.pose.y).id for f in survey.frames}
-    assert rooms == {r.id for r in env.w.scene.rooms}
-    scene = env.w.scene
+    env.reset(seed=0, options={"episode": env.unwrapped.episodes["scene_1/00"]})
+    survey = survey_for(env.unwrapped)
+    rooms = {env.unwrapped.w.scene.room_at(f.pose.x, f.pose.y).id for f in survey.frames}
+    assert rooms == {r.id for r in env.unwrapped.w.scene.rooms}
+    scene = env.unwrapped.w.scene
     assert len(survey.frames) == 12 * (len(scene.rooms) + len(scene.doors)) + len(scene.carriers)
     assert survey.frames[0].rgb.std() > 5
     assert sum(len(f.detections.items) for f in survey.frames) > len(survey.frames)
@@ -161,5 +154,5 @@ def test_survey_visits_every_room_and_is_cached(env, tmp_path, monkeypatch):
     assert again.frames[5].detections.items == survey.frames[5].detections.items
     assert again.floor_plan == survey.floor_plan
     mtime = cached.stat().st_mtime_ns
-    survey_for(env)
+    survey_for(env.unwrapped)
     assert cached.stat().st_mtime_ns == mtime  # second request loads, does not re-collect

@@ -77,7 +77,7 @@ def run(env, llm):
         return act(obs)
 
     agent.act = spy
-    record = run_episode(env, agent, env.episodes[EPISODE], seed=0)
+    record = run_episode(env, agent, env.unwrapped.episodes[EPISODE], seed=0)
     return record, at_goal_start, frames
 
 
@@ -99,7 +99,7 @@ def test_higher_threshold_maps_fewer_cells_on_the_same_frames(run, env):
     cells = {}
     for tau in (0.4, 0.55, 0.7):
         agent = OFMAgent(threshold=tau)
-        agent.reset(start(env.camera))
+        agent.reset(start(env.unwrapped.camera))
         for obs in frames:
             agent.act({**obs, "instruction": ""})  # the same frames; no LLM
         cells[tau] = agent.mapped_cells()
@@ -115,9 +115,9 @@ class Forbidden:
 def test_never_reads_privileged_data(env, llm):
     agent = OFMAgent(llm=llm)
     assert (agent.name, agent.privileged, agent.uses_survey) == ("ofm", False, False)
-    episode = env.episodes["scene_2/00"]
+    episode = env.unwrapped.episodes["scene_2/00"]
     obs, _ = env.reset(seed=1, options={"episode": episode})
-    agent.reset(start(env.camera, privileged=Forbidden()))
+    agent.reset(start(env.unwrapped.camera, privileged=Forbidden()))
     for _ in range(30):
         action = agent.act(obs)
         assert 0 <= action < len(ACTIONS)

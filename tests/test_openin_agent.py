@@ -39,13 +39,13 @@ def short(smoke):
 def drive(env, agent, episode, transform=lambda obs: obs, survey=None):
     """``run_episode`` with each observation passed through ``transform`` (and a survey of choice)."""
     obs, _ = env.reset(seed=0, options={"episode": episode})
-    agent.reset(EpisodeStart("t", len(episode.goals), env.camera, env.suite.max_steps_per_goal,
-                             env.suite.success_distance, np.random.default_rng(0)))
-    agent.prepare(survey or survey_for(env))
+    agent.reset(EpisodeStart("t", len(episode.goals), env.unwrapped.camera, env.unwrapped.suite.max_steps_per_goal,
+                             env.unwrapped.suite.success_distance, np.random.default_rng(0)))
+    agent.prepare(survey or survey_for(env.unwrapped))
     done = False
     while not done:
         obs, _, done, _, _ = env.step(agent.act(transform(obs)))
-    return env.episode_record()
+    return env.unwrapped.episode_record()
 
 
 def test_openin_finds_most_goals_of_a_smoke_episode(smoke):
@@ -87,7 +87,7 @@ def test_a_target_nothing_in_the_graph_resembles_still_ends(short):
 def test_a_survey_without_carriers_stops_at_once(short):
     env, episodes = short
     env.reset(seed=0, options={"episode": episodes["scene_1/00"]})
-    survey = survey_for(env)
+    survey = survey_for(env.unwrapped)
     empty = Detections(np.full_like(survey.frames[0].detections.label_image, -1), ())
     bare = replace(survey, token=survey.token + "-bare", frames=tuple(replace(f, detections=empty) for f in survey.frames))
     agent = resolve_agents("openin")[0].build()

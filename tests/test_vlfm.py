@@ -298,7 +298,7 @@ class Recorder(VLFMAgent):
 
 def single_goal(env, episode_id: str, goal_index: int):
     """The episode cut to one goal, started from the episode's start pose."""
-    episode = env.episodes[episode_id]
+    episode = env.unwrapped.episodes[episode_id]
     return dataclasses.replace(episode, goals=(dataclasses.replace(episode.goals[goal_index], index=0),))
 
 
@@ -316,7 +316,7 @@ def test_finds_a_semantic_goal_and_stops_inside_its_region(env):
 
 
 def test_explores_beyond_its_spin_and_forgets_between_goals(env):
-    episode = env.episodes["scene_2/00"]
+    episode = env.unwrapped.episodes["scene_2/00"]
     episode = dataclasses.replace(episode, goals=episode.goals[1:])  # a semantic, then a demand goal
     assert [g.kind for g in episode.goals] == ["semantic", "demand"]
     agent = Recorder()

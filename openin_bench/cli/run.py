@@ -19,15 +19,13 @@ def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("orac
     """Run one episode with one agent and print per-goal results."""
     from ..agents.registry import resolve_agents
     from ..env.rollout import make_env, run_episode
-    from ..env.suite import SuiteError, load_suite
+    from ..env.suite import load_suite
     from ..metrics import spl
 
     config = load_suite(suite)
     (agent_config,) = resolve_agents(agent)
     env = make_env(config)
-    if episode_id not in env.episodes:
-        raise SuiteError(f"unknown episode {episode_id!r} in {suite}; first ones: {', '.join(list(env.episodes)[:5])}")
-    episode = env.episodes[episode_id]
+    episode = env.unwrapped.episode_by(episode_id)
     built = agent_config.build()
     recorder = None
     if video is not None:

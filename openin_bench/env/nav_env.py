@@ -5,6 +5,11 @@ region, DESIGN.md section 4); ``max_steps_per_goal`` steps also end it (failed);
 starts where the robot stands; the episode terminates after the last goal. Observations are
 what a robot has (RGB-D, localised pose, instruction, goal image, simulated detections);
 ``info`` carries raw facts with the same keys every step; metrics come later from records.
+The reward is Habitat's ObjectNav reward (``env.reward``), or 0 with ``reward=None``.
+
+The contract is gymnasium's: ``step`` before ``reset`` or after the last goal raises
+``ResetNeeded``, an action outside the action space raises ``InvalidAction``, and a ``reset``
+with an unknown episode or option raises before it changes anything.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from dataclasses import replace
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from gymnasium.error import InvalidAction, ResetNeeded
 
 from ..vocab import ACTIONS, FORWARD_STEP_M, MAX_GOALS, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..nav.lattice import plan_moves
@@ -26,26 +32,39 @@ from .episodes import load_episodes, scene_by_id
 from .goal_state import GoalState, start_goal
 from .front_end import front_end
 from .goal_view import render_goal_image
-from .suite import SuiteConfig, load_suite
+from .reward import ObjectNavReward
+from .suite import SuiteConfig, SuiteError, load_suite
 from .world import World
 
+RESET_OPTIONS = ("episode",)
 MAX_DETECTIONS = 256
 CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
 
 
 class OpenINNavEnv(gym.Env):
-    """The benchmark environment. ``reset(options={"episode": Episode | id})`` picks the episode."""
+    """The benchmark environment. ``reset(options={"episode": Episode | id})`` picks the episode
+    (default: the suite's first); ``reward`` scores each step (None: always 0)."""
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, suite: str | SuiteConfig = "smoke-v0", render_mode: str | None = None):
+    def __init__(self, suite: str | SuiteConfig = "smoke-v0", render_mode: str | None = None,
+                 reward: ObjectNavReward | None = ObjectNavReward()):
         self.suite = load_suite(suite) if isinstance(suite, str) else suite
+        self.reward = reward
         self.camera = self.suite.camera.config()
         self.noise = replace(DetectorNoise(), **self.suite.detector.params)
         self.render_mode = render_mode
         self._episodes: dict[str, Episode] | None = None
         self._no_goal_detections = Detections(np.full((self.camera.height, self.camera.width), -1, np.int16), ())
         self._world: World | None = None
+        # the episode in progress, set by reset: until then (and after its last goal) step raises
+        self.episode: Episode | None = None
+        self.w: World | None = None
+        self.pose: Pose2D | None = None
+        self.records: list = []
+        self.goal: GoalState | None = None
+        self._front = self._noise_rng = self._frame = self._goal_image = None
+        self._distance = math.inf  # distance_to_goal after the last step (the reward's "before")
         h, w = self.camera.height, self.camera.width
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.observation_space = spaces.Dict({
@@ -70,6 +89,17 @@ class OpenINNavEnv(gym.Env):
             self._episodes = {e.id: e for e in load_episodes(self.suite)}
         return self._episodes
 
+    def episode_by(self, ref: Episode | str | None) -> Episode:
+        """An episode given as itself, by id, or None for the suite's first; a one-line error otherwise."""
+        if ref is None:
+            return next(iter(self.episodes.values()))
+        if isinstance(ref, Episode):
+            return ref
+        if isinstance(ref, str) and ref in self.episodes:
+            return self.episodes[ref]
+        raise SuiteError(f"unknown episode {ref!r} in suite {self.suite.name}; first ones: "
+                         f"{', '.join(list(self.episodes)[:5])}")
+
     def world(self, scene_id: str) -> World:
         """The current scene's world, rebuilt only when the scene changes."""
         if self._world is None or self._world.scene.id != scene_id:
@@ -80,10 +110,11 @@ class OpenINNavEnv(gym.Env):
     # ---------------------------------------------------------------- gym API
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
+        unknown = sorted(set(options or {}) - set(RESET_OPTIONS))
+        if unknown:
+            raise ValueError(f"reset: unknown option {unknown[0]!r} (allowed: {', '.join(RESET_OPTIONS)})")
+        episode = self.episode_by((options or {}).get("episode"))
         super().reset(seed=seed)
-        episode = (options or {}).get("episode") or next(iter(self.episodes.values()))
-        if isinstance(episode, str):
-            episode = self.episodes[episode]
         self.episode = episode
         self.w = self.world(episode.scene_id)
         self.w.renderer.set_objects(episode.objects)
@@ -97,6 +128,11 @@ class OpenINNavEnv(gym.Env):
         return self._observe(), self._info(collided=False, ended=False, success=False)
 
     def step(self, action):
+        if self.episode is None or len(self.records) == len(self.episode.goals):
+            raise ResetNeeded("step after the episode's last goal (or before reset): call reset")
+        if not self.action_space.contains(action):
+            raise InvalidAction(f"action {action!r} is not in {self.action_space}: "
+                                f"{', '.join(f'{i} {name}' for i, name in enumerate(ACTIONS))}")
         action = int(action)
         goal = self.goal
         collided = False
@@ -113,16 +149,16 @@ class OpenINNavEnv(gym.Env):
         self._frame = self.w.renderer.render(self.pose)
         ended = stop or goal.steps >= self.suite.max_steps_per_goal
         info = self._info(collided=collided, ended=ended, success=False, stop=stop)
-        reward = 0.0
+        success = False
         if ended:
             record = goal.finish(self.pose, stop)
             self.records.append(record)
-            info["goal_success"] = record.success
-            reward = float(record.success)
-            if len(self.records) < len(self.episode.goals):
-                self._begin_goal(len(self.records))
-        else:
+            info["goal_success"] = success = record.success
+        reward = self._reward(info["distance_to_goal"], success)
+        if not ended:
             goal.observe(self._frame)
+        elif len(self.records) < len(self.episode.goals):
+            self._begin_goal(len(self.records))
         terminated = len(self.records) == len(self.episode.goals)
         return self._observe(), reward, terminated, False, info
 
@@ -139,6 +175,7 @@ class OpenINNavEnv(gym.Env):
         self.goal: GoalState = start_goal(spec, self.episode.objects, self.w.grid, self.pose,
                                           self.suite.success_distance)
         self.goal.observe(self._frame)
+        self._distance = self.goal.distance(self.pose)
         self._goal_image: tuple[Frame, Detections] | None = None
         if spec.image_target_id:
             key = (self.episode.id, spec.image_target_id)
@@ -146,6 +183,11 @@ class OpenINNavEnv(gym.Env):
                 frame = render_goal_image(self.w, self.episode.objects, *key)
                 self.w.goal_images[key] = (frame, self._goal_detections(frame))
             self._goal_image = self.w.goal_images[key]
+
+    def _reward(self, distance: float, success: bool) -> float:
+        """The step's reward from the distance before and after it (0 without a reward model)."""
+        before, self._distance = self._distance, distance
+        return 0.0 if self.reward is None else self.reward(before, distance, success)
 
     def _info(self, collided: bool, ended: bool, success: bool, stop: bool = False) -> dict:
         return {"episode_id": self.episode.id, "goal_index": self.goal.spec.index,

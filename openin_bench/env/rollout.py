@@ -2,40 +2,46 @@
 
 from __future__ import annotations
 
+import gymnasium as gym
 import numpy as np
 
-from ..agents.base import EpisodeStart
+from .. import ENV_ID
+from ..agents.base import Agent, EpisodeStart
 from ..types import Episode, EpisodeRecord
-from .nav_env import OpenINNavEnv
 from .suite import SuiteConfig
 from .survey import survey_for
 from .tokens import opaque
 
 
-def make_env(suite: SuiteConfig | str) -> OpenINNavEnv:
-    return OpenINNavEnv(suite)
+def make_env(suite: SuiteConfig | str, **kwargs) -> gym.Env:
+    """``OpenINNav-v0`` through ``gymnasium.make``: the registered spec with its order-enforcing
+    and passive-checker wrappers; ``.unwrapped`` is the ``OpenINNavEnv``."""
+    return gym.make(ENV_ID, suite=suite, **kwargs)
 
 
-def run_episode(env: OpenINNavEnv, agent, episode: Episode, seed: int, on_step=None) -> EpisodeRecord:
+def run_episode(env: gym.Env, agent: Agent, episode: Episode | str, seed: int, on_step=None) -> EpisodeRecord:
     """Reset env and agent, step until the last goal ends, return the env's record.
 
-    ``on_step(env, observation, info)`` is called after reset and after every step (videos).
+    ``on_step(env, observation, info)`` is called with the unwrapped env after reset and after
+    every step (videos).
     """
+    base = env.unwrapped
+    episode = base.episode_by(episode)
     env_seed, agent_seed = np.random.SeedSequence(seed).generate_state(2)
     obs, info = env.reset(seed=int(env_seed), options={"episode": episode})
     agent.reset(EpisodeStart(
-        episode_token=opaque(episode.id), num_goals=len(episode.goals), camera=env.camera,
-        max_steps_per_goal=env.suite.max_steps_per_goal, success_distance=env.suite.success_distance,
+        episode_token=opaque(episode.id), num_goals=len(episode.goals), camera=base.camera,
+        max_steps_per_goal=base.suite.max_steps_per_goal, success_distance=base.suite.success_distance,
         rng=np.random.default_rng(int(agent_seed)),
-        privileged=env.privileged_view() if agent.privileged else None,
+        privileged=base.privileged_view() if agent.privileged else None,
     ))
     if agent.uses_survey:
-        agent.prepare(survey_for(env))
+        agent.prepare(survey_for(base))
     if on_step:
-        on_step(env, obs, info)
+        on_step(base, obs, info)
     terminated = False
     while not terminated:
         obs, _, terminated, _, info = env.step(agent.act(obs))
         if on_step:
-            on_step(env, obs, info)
-    return env.episode_record()
+            on_step(base, obs, info)
+    return base.episode_record()

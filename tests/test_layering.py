@@ -17,7 +17,7 @@ PACKAGE = Path(openin_bench.__file__).parent
 # agents; sim <- env <- runner <- viz, cli.
 LAYERS = (
     {"openin_bench", "types", "vocab"},
-    {"codec", "fsutil", "validation", "metrics"},
+    {"codec", "datadirs", "fsutil", "validation", "metrics"},
     {"scenes", "perception", "nav", "llm"},
     {"maps", "sim"},
     {"agents"},

@@ -10,7 +10,8 @@ import yaml
 from openin_bench.agents.base import EpisodeStart
 from openin_bench.vocab import ACTIONS
 from openin_bench.agents.ofm import OFMAgent
-from openin_bench.agents.registry import BASELINES_DIR, AgentConfig
+from openin_bench.agents.registry import AgentConfig
+from openin_bench.datadirs import shipped_dir
 from openin_bench.env.rollout import make_env, run_episode
 from openin_bench.llm import make_language_model
 from openin_bench.types import CameraConfig
@@ -128,7 +129,7 @@ def test_never_reads_privileged_data(env, llm):
 
 def test_three_baseline_configs():
     for tau in ("0.4", "0.55", "0.7"):
-        data = yaml.safe_load((BASELINES_DIR / f"ofm-{tau}.yaml").read_text())
+        data = yaml.safe_load((shipped_dir("baselines") / f"ofm-{tau}.yaml").read_text())
         assert data == {"agent": "ofm", "params": {"threshold": float(tau)}}
         agent = AgentConfig(f"ofm-{tau}", data["agent"], data["params"]).build()
         assert isinstance(agent, OFMAgent) and agent.threshold == float(tau)

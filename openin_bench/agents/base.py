@@ -32,8 +32,11 @@ class EpisodeStart:
 
 @runtime_checkable
 class Agent(Protocol):
-    """``reset`` then ``act`` per step; agents with ``uses_survey = True`` also implement
-    ``prepare(survey)``, called after ``reset`` with the scene's pre-collected tour."""
+    """``reset`` at each episode, then ``act`` per step (an action index of ``vocab.ACTIONS``).
+
+    ``privileged`` agents get the ground truth in ``EpisodeStart.privileged``; ``uses_survey``
+    agents are ``SurveyAgent``s. ``env.check.check_agent`` checks an agent against this.
+    """
 
     name: str
     privileged: bool
@@ -43,3 +46,10 @@ class Agent(Protocol):
 
     def act(self, observation: dict) -> int: ...
 
+
+@runtime_checkable
+class SurveyAgent(Agent, Protocol):
+    """An agent with ``uses_survey = True``: ``prepare(survey)`` after ``reset``, with the scene's
+    pre-collected tour (frames with poses and detections, the floor plan)."""
+
+    def prepare(self, survey) -> None: ...

@@ -16,13 +16,14 @@ from pathlib import Path
 import numpy as np
 
 from ..codec import DecodeError, decode, encode
+from ..datadirs import find, shipped_dir
 from ..nav.navgrid import NavGrid
 from ..scenes.io import load_scene
 from ..scenes.placement import choose
 from ..scenes.relocate import relocate
 from ..types import Episode, Goal, Pose2D, Scene, SmallObject
 from .instructions import available_demands, demand_goal, instance_goal, semantic_goal
-from .suite import SCENES_DIR, TASKS_DIR, SuiteConfig, SuiteError
+from .suite import SuiteConfig, SuiteError
 
 EPISODES_FORMAT = 1
 GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before taking the best
@@ -30,8 +31,8 @@ GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before takin
 
 @lru_cache(maxsize=16)
 def scene_by_id(scene_id: str) -> Scene:
-    """A committed scene (``scenes/<id>.json``)."""
-    return load_scene(SCENES_DIR / f"{scene_id}.json")
+    """A scene file (``<id>.json`` on the scenes search path, ``datadirs``)."""
+    return load_scene(find("scenes", f"{scene_id}.json") or shipped_dir("scenes") / f"{scene_id}.json")
 
 
 def generate_episodes(suite: SuiteConfig) -> tuple[Episode, ...]:
@@ -124,7 +125,9 @@ def _separation(ids_a, ids_b, by_id: dict[str, SmallObject]) -> float:
 
 
 def episodes_path(suite: SuiteConfig) -> Path:
-    return TASKS_DIR / f"{suite.name}.json.gz"
+    """``<name>.json.gz`` beside the suite's YAML on the suites search path (else in the shipped directory)."""
+    found = find("suites", f"{suite.name}.yaml")
+    return (found.parent if found else shipped_dir("suites")) / f"{suite.name}.json.gz"
 
 
 def save_episodes(suite: SuiteConfig, episodes: tuple[Episode, ...], path: Path | None = None) -> Path:

@@ -25,6 +25,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..datadirs import shipped_dir
 from ..perception.detector import DetectorNoise, visibility_logit, detect_with_sources
 from ..scenes.assets import home_finishes
 from ..scenes.io import load_scene
@@ -32,7 +33,6 @@ from ..sim.studio import VIEWS
 from ..types import CameraConfig, Scene
 from ..vocab import COLOR_NAMES
 from .episodes import scene_by_id
-from .suite import SCENES_DIR
 from .front_end import front_end
 from .survey import survey_poses
 from .world import World
@@ -73,7 +73,7 @@ def run_probes(scene_ids: tuple[str, ...] = ("scene_1",), camera: CameraConfig =
         world = World.build(scene, camera)
         seen += _survey_detections(world, camera, noise, seeds)
         image_probe += _goal_image_backgrounds(world)
-    all_scenes = [load_scene(p) for p in sorted(SCENES_DIR.glob("scene_*.json"))]
+    all_scenes = [load_scene(p) for p in sorted(shipped_dir("scenes").glob("scene_*.json"))]
     return [_goal_image_room(image_probe), _floor_room(all_scenes), *_confidence_probes(seen, noise),
             *_shape_probes(seen, camera), _caption_form(seen), _voting(seen)]
 

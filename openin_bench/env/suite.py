@@ -1,4 +1,5 @@
-"""Suite definitions (``tasks/<name>.yaml``): validated, unknown keys rejected, errors name the field."""
+"""Suite definitions (``<name>.yaml`` on the suites search path, ``datadirs``): validated, unknown
+keys rejected, errors name the field."""
 
 from __future__ import annotations
 
@@ -7,14 +8,11 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from ..datadirs import find, search_path
 from ..scenes.relocate import RelocationParams
 from ..types import CameraConfig
 from ..validation import load_yaml_model
 from ..vocab import KINDS, MAX_GOALS, MODALITIES
-
-TASKS_DIR = Path(__file__).resolve().parents[2] / "tasks"
-SCENES_DIR = Path(__file__).resolve().parents[2] / "scenes"
-
 
 class SuiteError(ValueError):
     """A suite that cannot be loaded; the message is one line."""
@@ -81,10 +79,10 @@ def suite_path(name_or_path: str) -> Path:
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml"):
         return path
-    candidate = TASKS_DIR / f"{name_or_path}.yaml"
-    if candidate.exists():
+    candidate = find("suites", f"{name_or_path}.yaml")
+    if candidate is not None:
         return candidate
-    known = sorted(p.stem for p in TASKS_DIR.glob("*.yaml"))
+    known = sorted({p.stem for d in search_path("suites") for p in d.glob("*.yaml")})
     close = difflib.get_close_matches(name_or_path, known, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else f"; known suites: {', '.join(known)}"
     raise SuiteError(f"unknown suite {name_or_path!r}{hint}")

@@ -11,7 +11,8 @@ from pathlib import Path
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from ..env.suite import TASKS_DIR, CameraSpec, DetectorSpec, SuiteError
+from ..datadirs import find, search_path
+from ..env.suite import CameraSpec, DetectorSpec, SuiteError
 from ..validation import load_yaml_model
 from ..vocab import KINDS, MODALITIES
 
@@ -87,10 +88,10 @@ def query_bench_path(name_or_path: str) -> Path:
     path = Path(name_or_path)
     if path.suffix in (".yaml", ".yml"):
         return path
-    candidate = TASKS_DIR / f"{name_or_path}.yaml"
-    if candidate.exists() and name_or_path.startswith("query-"):
+    candidate = find("suites", f"{name_or_path}.yaml")
+    if candidate is not None and name_or_path.startswith("query-"):
         return candidate
-    known = sorted(p.stem for p in TASKS_DIR.glob("query-*.yaml"))
+    known = sorted({p.stem for d in search_path("suites") for p in d.glob("query-*.yaml")})
     close = difflib.get_close_matches(name_or_path, known, n=3)
     hint = f"; did you mean {', '.join(close)}?" if close else f"; known query sets: {', '.join(known) or 'none'}"
     raise QueryError(f"unknown query set {name_or_path!r}{hint}")

@@ -7,11 +7,12 @@ from pathlib import Path
 import yaml
 from pydantic import BaseModel, ConfigDict, ValidationError
 
+from ..datadirs import shipped_dir
 from ..validation import first_error
 from .generate import GeneratorParams
 from .io import SceneFileError
 
-GENERATOR_CONFIG = Path(__file__).resolve().parents[2] / "scenes" / "generator.yaml"
+GENERATOR_CONFIG = shipped_dir("scenes") / "generator.yaml"
 
 
 class GeneratorConfig(BaseModel):

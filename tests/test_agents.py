@@ -101,8 +101,8 @@ def test_a_plugin_with_a_user_config_runs_from_the_cli_and_a_fixed_config_resume
     code, text = cli(*dirs, "run", "suite", "tiny-v0", "--agents", "my-turner", "--out", out, "--pictures", 0)
     assert code == 0, text
     lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
-    assert [(line["agent_label"], line["status"]) for line in lines] == [("my-turner", "ok")] * 2
-    assert all(g["steps"] == 2 for line in lines for g in line["record"]["goals"])
+    assert [(line["agent_label"], line["status"]) for line in lines] == [("my-turner", "ok")]
+    assert [g["steps"] for g in lines[0]["record"]["goals"]] == [2, 2]
 
 
 def test_an_unknown_user_directory_is_one_line(tmp_path):

@@ -12,6 +12,7 @@ from gymnasium.error import InvalidAction, ResetNeeded
 from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker
 
 from conftest import SHORT_STEPS
+from openin_bench.env.nav_env import OpenINNavEnv
 from openin_bench.env.reward import ObjectNavReward
 from openin_bench.env.rollout import make_env
 from openin_bench.env.suite import SuiteError, load_suite
@@ -31,6 +32,23 @@ def wrappers(env) -> set[type]:
 def test_make_env_is_gymnasium_make_of_the_registered_spec(env):
     assert env.spec is not None and env.spec.id == "OpenINNav-v0"
     assert {OrderEnforcing, PassiveEnvChecker} <= wrappers(env)
+
+
+def test_the_wrappers_change_no_observation(env):
+    bare = OpenINNavEnv("smoke-v0")
+    traces = []
+    for e in (env, bare):
+        obs, _ = e.reset(seed=5, options={"episode": "scene_2/01"})
+        traces.append([obs] + [e.step(a)[0] for a in (MOVE_FORWARD, TURN_LEFT, STOP)])
+    bare.close()
+    for wrapped, plain in zip(*traces):
+        assert wrapped.keys() == plain.keys()
+        for key in wrapped:
+            if key in ("detections", "goal_detections"):
+                assert [{k: np.asarray(v).tolist() for k, v in d.items()} for d in wrapped[key]] == \
+                       [{k: np.asarray(v).tolist() for k, v in d.items()} for d in plain[key]]
+            else:
+                assert np.array_equal(wrapped[key], plain[key]), key
 
 
 def test_state_exists_before_reset_and_step_before_reset_raises():

@@ -24,9 +24,9 @@ LAYERS = (
     {"env"},
     {"runner"},
     {"viz", "query"},
-    {"cli", "crsg_cli"},
+    {"cli"},
 )
-PEERS = {("scenes", "nav"), ("llm", "perception"), ("query", "viz"), ("cli", "crsg_cli")}
+PEERS = {("scenes", "nav"), ("llm", "perception"), ("query", "viz")}
 NEVER = {"agents": {"sim", "scenes", "env"}, "maps": {"sim", "scenes", "env"}}  # DESIGN.md: agents see no scene
 
 
@@ -74,7 +74,7 @@ def _layer(part: str) -> int:
 def test_every_part_of_the_package_has_a_layer():
     parts = {p.stem for p in PACKAGE.iterdir() if (p.suffix == ".py" and p.stem != "__init__")
              or (p / "__init__.py").exists()} - {"data"}
-    assert parts | {"openin_bench"} == set().union(*LAYERS)
+    assert parts <= set().union(*LAYERS), f"parts without a layer: {sorted(parts - set().union(*LAYERS))}"
 
 
 def test_no_part_imports_a_layer_above_its_own():

@@ -3,7 +3,7 @@
 # step checks first, and a second run with nothing to do takes a few seconds.
 #   - Vulkan loader + Mesa lavapipe >= 24 (SAPIEN rejects Debian 12's Mesa 22), Chromium for
 #     the report test
-#   - .venv with torch==2.13.0 (CPU build) and the package with its extras
+#   - .venv with torch==2.13.0 (CPU build) and the package with its extras (ray, dev, maniskill)
 set -euo pipefail
 cd "$(dirname "$0")"
 
@@ -63,7 +63,7 @@ install_python_env() {
   .venv/bin/python -m pip install -q --upgrade pip
   # The CPU wheel on this machine's disk; an unpinned torch would pull a CUDA build of GBs.
   .venv/bin/python -m pip install -q torch==2.13.0
-  .venv/bin/python -m pip install -q -e '.[ray,dev]'
+  .venv/bin/python -m pip install -q -e '.[ray,dev,maniskill]'
   echo "$want" > "$stamp"
   log "python environment installed"
 }

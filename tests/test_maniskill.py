@@ -3,8 +3,8 @@
 Similarity of the same camera pose, ManiSkill nav camera vs ``sim.renderer`` (both SAPIEN's
 minimal shader, the same meshes, materials, lights and intrinsics): instance ids agree on
 >= 99.5 % of pixels, depth within 1 cm on >= 99.5 %, RGB within 2 levels on >= 99 % of pixels
-and by <= 1 level on average. Measured here at the start of scene_1/00: one pixel of 19,200
-differs (an edge rasterised on the other side); Fetch's body stays out of the view.
+and by <= 1 level on average. Measured here at the start of scene_1/00: every pixel equal
+(with ManiSkill's stock minimal pack, one of 19,200 differed); Fetch's body stays out of the view.
 """
 
 from __future__ import annotations

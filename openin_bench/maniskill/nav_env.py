@@ -3,7 +3,8 @@
 The home is the episode's relocated scene built by ``OpenINSceneBuilder``; the robot is Fetch
 (its URDF and meshes ship in the mani-skill wheel) without its own two cameras, carrying the
 benchmark's camera on its base instead (``CameraConfig`` of the suite: 0.88 m, HFOV 79 deg, as
-intrinsics so the pixels match ``sim.renderer``). Scoring is the harness's: goal regions,
+intrinsics, and the harness's minimal shader pack without the BRDF lookup table, ``sim.shaders``,
+so the pixels match ``sim.renderer`` and the first frame skips minutes of lavapipe work). Scoring is the harness's: goal regions,
 distance to goal, the any-angle shortest length and the ``GoalRecord`` of each goal come from
 ``env.goal_state`` (``start_goal``, ``GoalState.finish``) on the benchmark's NavGrid, so
 ``metrics.summarize([env.episode_record()])`` gives the same SR and SPL definitions.
@@ -27,6 +28,7 @@ lavapipe every camera costs a render per step. ``agents/base_agent.py`` line 328
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from types import SimpleNamespace
 
 import numpy as np
@@ -36,6 +38,7 @@ from gymnasium import spaces
 from mani_skill.agents.registration import register_agent
 from mani_skill.agents.robots.fetch import Fetch
 from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.render.shaders import PREBUILT_SHADER_CONFIGS
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils.registration import register_env
 
@@ -44,11 +47,13 @@ from ..env.goal_state import GoalState, start_goal
 from ..env.nav_env import MAX_GOALS
 from ..env.suite import SuiteConfig, load_suite
 from ..nav.navgrid import NavGrid
+from ..sim.shaders import minimal_shader_dir
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
 from .scene_builder import ROBOT_Z, OpenINSceneBuilder
 
 STEPS_PER_MOVE = 5
 CAMERA_UID = "nav_camera"
+PICTURE_FORMATS = (("Color", "r8g8b8a8unorm"), ("ColorRaw", "r8g8b8a8unorm"), ("PositionSegmentation", "r16g16b16a16sint"))
 DEFAULT_GOAL_STEPS = SuiteConfig.model_fields["max_steps_per_goal"].default * STEPS_PER_MOVE
 
 
@@ -127,8 +132,16 @@ class OpenINNavMSEnv(BaseEnv):
         f = c.focal_px
         intrinsic = np.array([[f, 0, c.width / 2], [0, f, c.height / 2], [0, 0, 1]])
         height = c.mount_height - float(self.agent.base_link.pose.p[0, 2])
+        shader = replace(PREBUILT_SHADER_CONFIGS["minimal"], shader_pack=minimal_shader_dir())
         return [CameraConfig(CAMERA_UID, sapien.Pose([0, 0, height]), c.width, c.height, intrinsic=intrinsic,
-                             near=c.near, far=c.far, mount=self.agent.base_link)]
+                             near=c.near, far=c.far, mount=self.agent.base_link, shader_config=shader)]
+
+    def _setup_sensors(self, options: dict):
+        # ManiSkill sets the minimal pack's picture formats only when the pack is named "minimal"
+        # (render/shaders.py, set_shader_pack, line 141); ours is the harness's copy by path
+        for name, fmt in PICTURE_FORMATS:
+            sapien.render.set_picture_format(name, fmt)
+        super()._setup_sensors(options)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         start = self.episode.start

@@ -144,3 +144,12 @@ def test_oracle_succeeds_with_the_harness_metrics(env):
         assert g.path_length >= g.shortest_length - 0.05 and g.steps < u.max_steps_per_goal
     summary = metrics.summarize([record])
     assert summary["SR"] == 1.0 and summary["Tasks_SR(2)"] == 1.0 and summary["SPL"] >= 0.8
+
+
+def test_reset_to_another_episode_rebuilds_its_relocated_home(env):
+    episode = EPISODES["scene_2/01"]
+    _, info = env.reset(seed=0, options={"episode": "scene_2/01"})
+    u = env.unwrapped
+    assert info["reconfigure"] and u.episode == episode
+    assert u.scene_builder.home == scene_by_id("scene_2").with_objects(episode.objects)
+    assert u.goal.spec == episode.goals[0] and math.dist((u.pose.x, u.pose.y), (episode.start.x, episode.start.y)) < 0.3

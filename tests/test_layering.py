@@ -14,7 +14,7 @@ PACKAGE = Path(openin_bench.__file__).parent
 
 # Layers, lowest first: a part may import the parts of lower layers, and of its own layer only
 # along the edges in PEERS. DESIGN.md: types, vocab <- scenes, perception, nav, llm <- maps <-
-# agents; sim <- env <- runner <- viz, cli.
+# agents; sim <- env <- runner <- viz, cli; the maniskill extra on top.
 LAYERS = (
     {"openin_bench", "types", "vocab"},
     {"codec", "datadirs", "fsutil", "validation", "metrics"},
@@ -24,7 +24,7 @@ LAYERS = (
     {"env"},
     {"runner"},
     {"viz", "query"},
-    {"cli"},
+    {"cli", "maniskill"},  # maniskill: the optional extra, imported by nothing of the core
 )
 PEERS = {("scenes", "nav"), ("llm", "perception"), ("query", "viz")}
 NEVER = {"agents": {"sim", "scenes", "env"}, "maps": {"sim", "scenes", "env"}}  # DESIGN.md: agents see no scene

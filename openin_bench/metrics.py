@@ -1,27 +1,30 @@
-"""Episode metrics: pure functions over ``GoalRecord`` / ``EpisodeRecord`` (no I/O).
+"""Episode metrics: pure functions over ``GoalRecord`` / ``EpisodeRecord`` or a per-goal table (no I/O).
 
 Definitions are DESIGN.md section 4. ``GoalRecord.index`` is 0-based; every reported index
-(``SR(i)``, ``Tasks_SR(i)``, ``SPL(i)``, the keys of the ``*_by_index`` dicts) is 1-based like the
-paper. Rates pool goals: ``SR`` is successful goals / all goals, ``SR(i)`` is over the sequences
-that have an i-th goal. Every metric is a ratio of per-episode sums, which is what lets
-``bootstrap_ci`` resample whole sequences with one matrix product.
+(``SR(i)``, ``Tasks_SR(i)``, ``SPL(i)``, the keys of the ``*_by_index`` dicts, the ``goal`` column
+of a goal table) is 1-based like the paper. Rates pool goals: ``SR`` is successful goals / all
+goals, ``SR(i)`` is over the sequences that have an i-th goal. A goal of a job that crashed
+(failure ``error``) counts as failed with SPL 0 and has no step count. Every metric is a ratio of
+per-sequence sums (pandas), which is what lets ``bootstrap_summary`` resample whole sequences with
+one matrix product.
 """
 
 from __future__ import annotations
 
 import math
-from collections import defaultdict
+from collections import Counter
 from collections.abc import Callable, Sequence
 
 import numpy as np
+import pandas as pd
 
 from openin_bench.types import EpisodeRecord, GoalRecord
 from openin_bench.vocab import KINDS, MAX_GOALS, MODALITIES
 
-FAILURES = ("wrong_instance", "stopped_elsewhere", "out_of_steps", "never_seen")
+ERROR = "error"  # the failure cause of every goal of a job that crashed
+FAILURES = ("wrong_instance", "stopped_elsewhere", "out_of_steps", "never_seen", ERROR)
 REPORTED_INDICES = range(1, MAX_GOALS + 1)
-
-Key = tuple[str, object]  # (metric, group): group None (overall), int (1-based index) or str
+GOAL_COLUMNS = ("sequence", "goal", "kind", "modality", "success", "spl", "steps", "failure")
 
 
 def spl(record: GoalRecord) -> float:
@@ -34,45 +37,166 @@ def spl(record: GoalRecord) -> float:
     return min(1.0, max(0.0, l / max(p, l)))
 
 
-def _episode_terms(episode: EpisodeRecord) -> dict[Key, tuple[float, float]]:
-    """(numerator, denominator) of every metric for one sequence."""
-    terms: dict[Key, list[float]] = defaultdict(lambda: [0.0, 0.0])
-
-    def add(key: Key, value: float) -> None:
-        terms[key][0] += value
-        terms[key][1] += 1
-
-    all_ok = True
-    for g in sorted(episode.goals, key=lambda g: g.index):
-        s, v, i = float(g.success), spl(g), g.index + 1
-        all_ok = all_ok and g.success
-        for group in (None, i, g.kind, g.modality):
-            add(("SR", group), s)
-            add(("SPL", group), v)
-        add(("Tasks_SR", i), float(all_ok))
-        add(("steps", None), g.steps)
-        for cause in FAILURES:
-            add(("fail", cause), float(g.failure == cause))
-    return {k: (n, d) for k, (n, d) in terms.items()}
+def goal_columns(episodes: Sequence[EpisodeRecord]) -> dict[str, np.ndarray]:
+    """``goal_table``'s columns as arrays (what the summaries read; cheaper than a DataFrame)."""
+    goals = [(n, g) for n, ep in enumerate(episodes) for g in ep.goals]
+    return {"sequence": np.array([n for n, _ in goals], dtype=int),
+            "goal": np.array([g.index + 1 for _, g in goals], dtype=int),
+            "kind": np.array([g.kind for _, g in goals], dtype=object),
+            "modality": np.array([g.modality for _, g in goals], dtype=object),
+            "success": np.array([bool(g.success) for _, g in goals], dtype=bool),
+            "spl": np.array([spl(g) for _, g in goals], dtype=float),
+            "steps": np.array([math.nan if g.failure == ERROR else g.steps for _, g in goals], dtype=float),
+            "failure": np.array([g.failure for _, g in goals], dtype=object)}
 
 
-def _totals(episodes: Sequence[EpisodeRecord]) -> dict[Key, tuple[float, float]]:
-    totals: dict[Key, list[float]] = defaultdict(lambda: [0.0, 0.0])
-    for ep in episodes:
-        for key, (n, d) in _episode_terms(ep).items():
-            totals[key][0] += n
-            totals[key][1] += d
-    return {k: (n, d) for k, (n, d) in totals.items()}
+def goal_table(episodes: Sequence[EpisodeRecord]) -> pd.DataFrame:
+    """One row per goal: ``sequence`` (the episode's position in ``episodes``), ``goal`` (1-based),
+    kind, modality, success, spl, steps (NaN for an errored goal), failure."""
+    return pd.DataFrame(goal_columns(episodes), columns=list(GOAL_COLUMNS))
 
 
-def _ratio(totals: dict[Key, tuple[float, float]], key: Key) -> float:
-    n, d = totals.get(key, (0.0, 0.0))
-    return n / d if d else math.nan
+def _summary_keys(indices) -> list[str]:
+    """The fixed report keys (NaN when undefined) plus any longer-sequence indices present."""
+    indices = sorted(set(REPORTED_INDICES) | {int(i) for i in indices})
+    keys = ["SR", "SPL", "mean_steps"]
+    keys += [f"{m}({i})" for m in ("SR", "Tasks_SR", "SPL") for i in indices]
+    keys += [f"{m}[{g}]" for g in KINDS + MODALITIES for m in ("SR", "SPL")]
+    return keys + [f"fail[{c}]" for c in FAILURES]
+
+
+def sequence_terms(goals, sequence: str = "sequence",
+                   sequences: Sequence | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+    """(numerators, denominators) arrays of shape (sequence, key) and the keys: every summary key
+    summed per sequence (rows sorted, or in the order of ``sequences``, which may hold sequences
+    without goals), each sequence's goals in index order (sums are sequential, as a hand sum is).
+    ``goals``: a goal table or its columns (``goal_columns``)."""
+    column = {c: np.asarray(goals[c]) for c in (sequence,) + GOAL_COLUMNS[1:]}
+    rows = sorted(set(column[sequence].tolist())) if sequences is None else list(sequences)
+    position = {r: k for k, r in enumerate(rows)}
+    row = np.array([position[r] for r in column[sequence].tolist()], dtype=int)
+    goal = column["goal"].astype(int)
+    order = np.lexsort((goal, row))
+    row, goal = row[order], goal[order]
+    s, v, steps = (column[c].astype(float)[order] for c in ("success", "spl", "steps"))
+    kind, modality, failure = (column[c][order] for c in ("kind", "modality", "failure"))
+    keys = _summary_keys(np.unique(goal))
+    col = {k: j for j, k in enumerate(keys)}
+    num, den = np.zeros((len(rows), len(keys))), np.zeros((len(rows), len(keys)))
+
+    def add(names, values: np.ndarray) -> None:
+        j = np.array([col[n] for n in names], dtype=int) if len(values) else np.zeros(0, int)
+        ok = ~np.isnan(values)
+        np.add.at(num, (row[ok], j[ok]), values[ok])
+        np.add.at(den, (row[ok], j[ok]), 1.0)
+
+    index = [f"({i})" for i in goal]
+    groups = [f"[{k}]" for k in kind], [f"[{m}]" for m in modality]
+    for metric, values in (("SR", s), ("SPL", v)):
+        add([metric] * len(s), values)
+        add([metric + i for i in index], values)
+        for group in groups:
+            add([metric + g for g in group], values)
+    add(["Tasks_SR" + i for i in index], _all_ok_so_far(row, s))
+    add(["mean_steps"] * len(s), steps)
+    for c in FAILURES:
+        add([f"fail[{c}]"] * len(s), (failure == c).astype(float))
+    return num, den, keys
+
+
+def _all_ok_so_far(row: np.ndarray, success: np.ndarray) -> np.ndarray:
+    """Per goal (sorted by sequence, then index): 1.0 if it and every earlier goal of its sequence succeeded."""
+    failed = np.cumsum(1.0 - success)
+    starts = np.flatnonzero(np.r_[True, row[1:] != row[:-1]]) if len(row) else np.zeros(0, int)
+    before = np.repeat((failed - (1.0 - success))[starts], np.diff(np.r_[starts, len(row)]))
+    return (failed - before == 0).astype(float)
+
+
+def _ratios(num: np.ndarray, den: np.ndarray) -> np.ndarray:
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(den > 0, num / np.where(den > 0, den, 1.0), math.nan)
+
+
+def _total(terms: np.ndarray) -> np.ndarray:
+    """Column sums over sequences, added in sequence order."""
+    return np.cumsum(terms, axis=0)[-1] if len(terms) else np.zeros(terms.shape[1])
+
+
+def summarize_table(goals, sequence: str = "sequence", sequences: Sequence | None = None) -> dict:
+    """``summarize`` of a goal table (``goal_table``'s columns; ``sequence`` names the sequence column)."""
+    num, den, keys = sequence_terms(goals, sequence, sequences)
+    out = dict(zip(keys, _ratios(_total(num), _total(den)).tolist()))
+    out["episodes"] = float(len(num))
+    out["goals"] = float(len(goals["goal"]))
+    return out
+
+
+def bootstrap_table(goals, sequence: str = "sequence", sequences: Sequence | None = None,
+                    n_resamples: int = 1000, seed: int = 0, level: float = 0.95) -> dict[str, tuple[float, float]]:
+    """``bootstrap_summary`` of a goal table: per-sequence sums times a resample-count matrix."""
+    num, den, keys = sequence_terms(goals, sequence, sequences)
+    if len(num) == 0:
+        return {k: (math.nan, math.nan) for k in keys}
+    stats = _resampled(num, den, _weights(_draws(len(num), n_resamples, seed), len(num)))
+    return {k: _percentiles(stats[:, j], level) for j, k in enumerate(keys)}
+
+
+def _resampled(num: np.ndarray, den: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """(resample, key) ratio metrics of the resamples that ``weights`` (resample, sequence) describe."""
+    return _ratios(weights @ num, weights @ den)
+
+
+def paired_difference(
+    a: Sequence[EpisodeRecord], b: Sequence[EpisodeRecord], metrics: Sequence[str] = ("SR", "SPL"),
+    n_resamples: int = 1000, seed: int = 0, level: float = 0.95,
+) -> dict[str, tuple[float, float, float]]:
+    """``metric(a) - metric(b)`` over the sequences both agents ran, with a paired percentile-bootstrap
+    interval: (difference, low, high) per metric.
+
+    Each resample draws the same sequences for both agents, so what makes a sequence hard for
+    both cancels and two close agents can separate where their own intervals overlap. Sequences
+    are matched by ``episode_id``; metrics are names of ``summarize`` (``"SR"``, ``"SPL(3)"``, ...).
+    An unknown metric or no shared sequence gives NaN.
+    """
+    by_a, by_b = ({ep.episode_id: ep for ep in side} for side in (a, b))
+    shared = sorted(by_a.keys() & by_b.keys())
+    nan = (math.nan, math.nan, math.nan)
+    if not shared:
+        return {m: nan for m in metrics}
+    weights = _weights(_draws(len(shared), n_resamples, seed), len(shared))
+    sides = []
+    for by in (by_a, by_b):
+        num, den, keys = sequence_terms(goal_columns([by[i] for i in shared]), sequences=range(len(shared)))
+        sides.append((dict(zip(keys, _ratios(_total(num), _total(den)))), _resampled(num, den, weights), keys))
+    (total_a, stats_a, keys_a), (total_b, stats_b, keys_b) = sides
+    out = {}
+    for m in metrics:
+        if m in total_a and m in total_b:
+            diffs = stats_a[:, keys_a.index(m)] - stats_b[:, keys_b.index(m)]
+            out[m] = (float(total_a[m] - total_b[m]), *_percentiles(diffs, level))
+    return {m: out.get(m, nan) for m in metrics}
+
+
+def summarize(episodes: Sequence[EpisodeRecord]) -> dict[str, float]:
+    """One flat dict: SR, SPL, mean_steps, SR(i), Tasks_SR(i), SPL(i), SR[group], SPL[group],
+    fail[cause] (fraction of goals), episodes, goals."""
+    return summarize_table(goal_columns(episodes), sequences=range(len(episodes)))
+
+
+def bootstrap_summary(
+    episodes: Sequence[EpisodeRecord], n_resamples: int = 1000, seed: int = 0, level: float = 0.95
+) -> dict[str, tuple[float, float]]:
+    """Percentile-bootstrap interval of every ratio metric of ``summarize`` (all but the counts
+    ``episodes`` and ``goals``), resampling whole sequences; NaN intervals for no sequences."""
+    return bootstrap_table(goal_columns(episodes), sequences=range(len(episodes)), n_resamples=n_resamples,
+                           seed=seed, level=level)
 
 
 def _indexed(episodes: Sequence[EpisodeRecord], metric: str) -> dict[int, float]:
-    totals = _totals(episodes)
-    return dict(sorted((k[1], _ratio(totals, k)) for k in totals if k[0] == metric and isinstance(k[1], int)))
+    table = goal_columns(episodes)
+    present = sorted(set(table["goal"].tolist()))
+    summary = summarize_table(table, sequences=range(len(episodes)))
+    return {i: summary[f"{metric}({i})"] for i in present}
 
 
 def sr_by_index(episodes: Sequence[EpisodeRecord]) -> dict[int, float]:
@@ -90,69 +214,39 @@ def spl_by_index(episodes: Sequence[EpisodeRecord]) -> dict[int, float]:
 
 
 def success_rate(episodes: Sequence[EpisodeRecord]) -> float:
-    return _ratio(_totals(episodes), ("SR", None))
+    return summarize(episodes)["SR"]
 
 
 def mean_spl(episodes: Sequence[EpisodeRecord]) -> float:
-    return _ratio(_totals(episodes), ("SPL", None))
+    return summarize(episodes)["SPL"]
 
 
 def mean_steps(episodes: Sequence[EpisodeRecord]) -> float:
-    return _ratio(_totals(episodes), ("steps", None))
+    return summarize(episodes)["mean_steps"]
 
 
-def _by_group(episodes: Sequence[EpisodeRecord], groups: tuple[str, ...]) -> dict[str, dict[str, float]]:
-    totals = _totals(episodes)
-    return {
-        g: {"SR": _ratio(totals, ("SR", g)), "SPL": _ratio(totals, ("SPL", g)), "goals": totals[("SR", g)][1]}
-        for g in groups
-        if ("SR", g) in totals
-    }
+def _by_group(episodes: Sequence[EpisodeRecord], column: str, groups: tuple[str, ...]) -> dict[str, dict[str, float]]:
+    table = goal_columns(episodes)
+    summary = summarize_table(table, sequences=range(len(episodes)))
+    counts = Counter(table[column].tolist())
+    return {g: {"SR": summary[f"SR[{g}]"], "SPL": summary[f"SPL[{g}]"], "goals": float(counts[g])}
+            for g in groups if g in counts}
 
 
 def by_kind(episodes: Sequence[EpisodeRecord]) -> dict[str, dict[str, float]]:
     """{kind: {"SR", "SPL", "goals"}} for the instruction types present."""
-    return _by_group(episodes, KINDS)
+    return _by_group(episodes, "kind", KINDS)
 
 
 def by_modality(episodes: Sequence[EpisodeRecord]) -> dict[str, dict[str, float]]:
     """{modality: {"SR", "SPL", "goals"}} for the goal modalities present."""
-    return _by_group(episodes, MODALITIES)
+    return _by_group(episodes, "modality", MODALITIES)
 
 
 def failure_counts(episodes: Sequence[EpisodeRecord]) -> dict[str, int]:
     """Number of failed goals per cause (every known cause listed, 0 if absent)."""
-    totals = _totals(episodes)
-    return {c: int(totals.get(("fail", c), (0.0, 0.0))[0]) for c in FAILURES}
-
-
-def _name(key: Key) -> str:
-    metric, group = key
-    if metric == "steps":
-        return "mean_steps"
-    if group is None:
-        return metric
-    return f"{metric}({group})" if isinstance(group, int) else f"{metric}[{group}]"
-
-
-def _summary_keys(totals: dict[Key, tuple[float, float]]) -> list[Key]:
-    """The fixed report keys (NaN when undefined) plus any longer-sequence indices present."""
-    indices = sorted(set(REPORTED_INDICES) | {g for _, g in totals if isinstance(g, int)})
-    keys: list[Key] = [("SR", None), ("SPL", None), ("steps", None)]
-    keys += [(m, i) for m in ("SR", "Tasks_SR", "SPL") for i in indices]
-    keys += [(m, g) for g in KINDS + MODALITIES for m in ("SR", "SPL")]
-    keys += [("fail", c) for c in FAILURES]
-    return keys
-
-
-def summarize(episodes: Sequence[EpisodeRecord]) -> dict[str, float]:
-    """One flat dict: SR, SPL, mean_steps, SR(i), Tasks_SR(i), SPL(i), SR[group], SPL[group],
-    fail[cause] (fraction of goals), episodes, goals."""
-    totals = _totals(episodes)
-    out = {_name(k): _ratio(totals, k) for k in _summary_keys(totals)}
-    out["episodes"] = float(len(episodes))
-    out["goals"] = float(sum(len(ep.goals) for ep in episodes))
-    return out
+    counts = Counter(goal_columns(episodes)["failure"].tolist())
+    return {c: counts[c] for c in FAILURES}
 
 
 def _draws(n: int, n_resamples: int, seed: int) -> np.ndarray:
@@ -164,54 +258,6 @@ def _weights(draws: np.ndarray, n: int) -> np.ndarray:
     """(n_resamples, n) how often each episode occurs in each resample."""
     rows = np.arange(draws.shape[0])[:, None] * n
     return np.bincount((rows + draws).ravel(), minlength=draws.size).reshape(draws.shape).astype(float)
-
-
-def bootstrap_summary(
-    episodes: Sequence[EpisodeRecord], n_resamples: int = 1000, seed: int = 0, level: float = 0.95
-) -> dict[str, tuple[float, float]]:
-    """Percentile-bootstrap interval of every ratio metric of ``summarize`` (all but the counts
-    ``episodes`` and ``goals``), vectorised: per-episode sums times a resample-count matrix."""
-    keys = _summary_keys(_totals(episodes))
-    weights = _weights(_draws(len(episodes), n_resamples, seed), len(episodes))
-    stats = _resampled(episodes, keys, weights)
-    return {_name(k): _percentiles(stats[:, j], level) for j, k in enumerate(keys)}
-
-
-def _resampled(episodes: Sequence[EpisodeRecord], keys: list[Key], weights: np.ndarray) -> np.ndarray:
-    """(resample, key) ratio metrics of the resamples that ``weights`` (resample, episode) describe."""
-    terms = [_episode_terms(ep) for ep in episodes]
-    sums = np.array([[t.get(k, (0.0, 0.0)) for k in keys] for t in terms], dtype=float).reshape(len(terms), len(keys), 2)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return (weights @ sums[:, :, 0]) / (weights @ sums[:, :, 1])
-
-
-def paired_difference(
-    a: Sequence[EpisodeRecord], b: Sequence[EpisodeRecord], metrics: Sequence[str] = ("SR", "SPL"),
-    n_resamples: int = 1000, seed: int = 0, level: float = 0.95,
-) -> dict[str, tuple[float, float, float]]:
-    """``metric(a) - metric(b)`` over the sequences both agents ran, with a paired percentile-bootstrap
-    interval: (difference, low, high) per metric.
-
-    Each resample draws the same sequences for both agents, so what makes a sequence hard for
-    both cancels and two close agents can separate where their own intervals overlap. Sequences
-    are matched by ``episode_id``; metrics are names of ``summarize`` (``"SR"``, ``"SPL(3)"``, ...).
-    An unknown metric or no shared sequence gives NaN.
-    """
-    by_a, by_b = ({ep.episode_id: ep for ep in side} for side in (a, b))
-    shared = sorted(by_a.keys() & by_b.keys())
-    eps_a, eps_b = [by_a[i] for i in shared], [by_b[i] for i in shared]
-    names = {_name(k): k for k in {*_totals(eps_a), *_totals(eps_b)}}
-    nan = (math.nan, math.nan, math.nan)
-    keys = [names[m] for m in metrics if m in names]
-    if not shared or not keys:
-        return {m: nan for m in metrics}
-    weights = _weights(_draws(len(shared), n_resamples, seed), len(shared))
-    diffs = _resampled(eps_a, keys, weights) - _resampled(eps_b, keys, weights)
-    totals_a, totals_b = _totals(eps_a), _totals(eps_b)
-    out = {}
-    for j, key in enumerate(keys):
-        out[_name(key)] = (_ratio(totals_a, key) - _ratio(totals_b, key), *_percentiles(diffs[:, j], level))
-    return {m: out.get(m, nan) for m in metrics}
 
 
 def _percentiles(stats: np.ndarray, level: float) -> tuple[float, float]:
@@ -232,13 +278,15 @@ def bootstrap_ci(
     """Percentile-bootstrap interval resampling whole sequences with replacement.
 
     ``statistic`` is a function of a list of episodes (called once per resample), or a ratio key
-    of ``summarize`` such as ``"SR(3)"`` (vectorised: ~100x faster). Both draw the same resamples
+    of ``summarize`` such as ``"SR(3)"`` (vectorised: much faster). Both draw the same resamples
     for a seed, so they agree on the same metric. Resamples where the statistic is undefined
     (NaN) are dropped.
     """
     if isinstance(statistic, str):
         return bootstrap_summary(episodes, n_resamples, seed, level)[statistic]
     eps = list(episodes)
+    if not eps:
+        return math.nan, math.nan
     draws = _draws(len(eps), n_resamples, seed)
     stats = np.array([statistic([eps[i] for i in row]) for row in draws], dtype=float)
     return _percentiles(stats, level)

@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 from openin_bench.agents.registry import AgentConfig
 from openin_bench.cli import app
 from openin_bench.runner.leaderboard import COLUMNS, leaderboard_rows, read_csv, write_csv
-from openin_bench.runner.results import load_run
+from openin_bench.results import FRAME_COLUMNS, load
 
 ORACLE, RANDOM = AgentConfig("oracle", "oracle", {}), AgentConfig("random", "random", {"stop_prob": 0.01})
 BOOT = ("", "_lo", "_hi")
@@ -40,7 +40,7 @@ def test_columns_are_fixed():
 
 
 def test_values_by_hand(run_dir):
-    oracle, rand = leaderboard_rows(load_run(run_dir))
+    oracle, rand = leaderboard_rows(load(run_dir))
     assert (oracle["agent"], oracle["privileged"], oracle["episodes"], oracle["goals"]) == ("oracle", True, 3, 13)
     expected = {"SR": 11 / 13, "SPL": 0.5 * 11 / 13, "SR(1)": 2 / 3, "SR(2)": 2 / 3, "SR(3)": 1.0, "SR(5)": 1.0,
                 "Tasks_SR(1)": 2 / 3, "Tasks_SR(2)": 1 / 3, "Tasks_SR(4)": 1 / 3, "Tasks_SR(5)": 0.0,
@@ -50,20 +50,21 @@ def test_values_by_hand(run_dir):
     for m in expected:
         assert oracle[f"{m}_lo"] <= oracle[m] <= oracle[f"{m}_hi"]
     assert (oracle["SR_lo"], oracle["SR_hi"]) < (11 / 13, 1.0)  # a real spread over three sequences
-    assert (rand["agent"], rand["episodes"], rand["errors"], rand["SR"], rand["SR_lo"], rand["SR_hi"]) == (
-        "random", 1, 1, 0.0, 0.0, 0.0)
+    # the errored job counts: its 4 goals failed (SR and SPL 0), one error
+    assert (rand["agent"], rand["episodes"], rand["goals"], rand["errors"], rand["SR"], rand["SR_lo"], rand["SR_hi"],
+            rand["SPL"]) == ("random", 2, 8, 1, 0.0, 0.0, 0.0, 0.0)
     assert math.isnan(rand["Tasks_SR(5)"]) and oracle["errors"] == 0 and oracle["git_sha"] == rand["git_sha"]
 
 
 def test_by_scene_rows(run_dir):
-    rows = leaderboard_rows(load_run(run_dir), by_scene=True)
+    rows = leaderboard_rows(load(run_dir), by_scene=True)
     assert [(r["scene"], r["agent"], r["episodes"], r["errors"]) for r in rows] == [
-        ("scene_1", "oracle", 2, 0), ("scene_1", "random", 1, 1), ("scene_2", "oracle", 1, 0)]
+        ("scene_1", "oracle", 2, 0), ("scene_1", "random", 2, 1), ("scene_2", "oracle", 1, 0)]
     assert rows[0]["SR"] == pytest.approx(7 / 8)
 
 
 def test_csv_round_trip(run_dir, tmp_path):
-    rows = leaderboard_rows(load_run(run_dir))
+    rows = leaderboard_rows(load(run_dir))
     write_csv(rows, tmp_path / "lb.csv")
     with open(tmp_path / "lb.csv") as f:
         assert next(csv.reader(f)) == EXPECTED_COLUMNS
@@ -98,3 +99,28 @@ def test_compare_exits_1_on_a_regression_and_0_within_tol(run_dir, tmp_path):
     assert cli.invoke(app, ["compare", str(new), "--against", str(csv_path), "--metrics", "SR"]).exit_code == 1
     assert cli.invoke(app, ["compare", str(new), "--against", str(csv_path), "--metrics", "SR,SPL",
                             "--tol", "0.08"]).exit_code == 0
+
+
+def test_results_load_is_one_row_per_goal(run_dir):
+    frame = load(run_dir)
+    assert list(frame.columns) == list(FRAME_COLUMNS)
+    assert len(frame) == 4 + 4 + 5 + 4 + 4  # oracle 13 goals, random 4 run + 4 of the errored job
+    oracle = frame[frame["agent"] == "oracle"]
+    assert oracle["privileged"].all() and list(oracle["goal"])[:4] == [1, 2, 3, 4]
+    assert oracle["success"].sum() == 11 and oracle["spl"].sum() == pytest.approx(11 * 0.5)
+    errored = frame[(frame["agent"] == "random") & (frame["episode"] == "scene_1/01")]
+    assert list(errored["failure"]) == ["error"] * 4 and not errored["success"].any()
+    assert (errored["spl"] == 0).all() and errored["steps"].isna().all()
+    assert list(errored["kind"]) == ["semantic", "instance", "demand", "instance"]
+
+
+def test_errored_goals_leave_mean_steps_alone(run_dir):
+    _, rand = leaderboard_rows(load(run_dir))
+    assert rand["mean_steps"] == 10.0  # the 4 goals that ran, not the errored ones
+
+
+def test_per_scene_pivot_as_in_the_readme(run_dir):
+    frame = load(run_dir)
+    pivot = frame.pivot_table(index="agent", columns="scene", values="success", aggfunc="mean")
+    assert pivot.loc["oracle", "scene_1"] == pytest.approx(7 / 8) and pivot.loc["oracle", "scene_2"] == 0.8
+    assert pivot.loc["random", "scene_1"] == 0.0 and math.isnan(pivot.loc["random", "scene_2"])

@@ -61,7 +61,8 @@ def test_breakdowns_and_failures(eps):
     modalities = m.by_modality(eps)
     assert {k: v["SR"] for k, v in modalities.items()} == pytest.approx({"text": 1.0, "image": 3 / 4, "both": 3 / 5})
     assert set(m.by_modality(eps[:1])) == {"text"}
-    assert m.failure_counts(eps) == {"wrong_instance": 1, "stopped_elsewhere": 0, "out_of_steps": 1, "never_seen": 1}
+    assert m.failure_counts(eps) == {"wrong_instance": 1, "stopped_elsewhere": 0, "out_of_steps": 1, "never_seen": 1,
+                                   "error": 0}
 
 
 def test_summarize_flat_keys_and_nan(eps):
@@ -132,3 +133,18 @@ def test_paired_difference_matches_sequences_by_id_and_handles_nothing_shared(ep
     other = [episode("x", [True] * 4, "text")]
     assert all(math.isnan(v) for v in m.paired_difference(eps, other)["SR"])
     assert all(math.isnan(v) for v in m.paired_difference(eps, eps, ("no-such-metric",))["no-such-metric"])
+
+
+def test_no_records_give_nan_never_an_exception():
+    s, ci = m.summarize([]), m.bootstrap_summary([])
+    assert s["episodes"] == s["goals"] == 0 and math.isnan(s["SR"]) and math.isnan(s["SPL"])
+    assert set(ci) == set(s) - {"episodes", "goals"} and all(math.isnan(lo) and math.isnan(hi) for lo, hi in ci.values())
+    assert all(math.isnan(v) for v in m.bootstrap_ci([], m.success_rate))
+
+
+def test_an_errored_goal_fails_with_spl_0_and_no_steps(eps):
+    crashed = EpisodeRecord("e4", "s0", (goal(0, False, failure="error", steps=0), goal(1, False, failure="error")))
+    s = m.summarize(eps + [crashed])
+    assert s["SR"] == pytest.approx(11 / 16) and s["SPL"] == pytest.approx((11 - 0.5) / 16)
+    assert s["mean_steps"] == pytest.approx(400 / 14) and s["fail[error]"] == pytest.approx(2 / 16)
+    assert s["Tasks_SR(1)"] == pytest.approx(2 / 4) and m.failure_counts([crashed])["error"] == 2

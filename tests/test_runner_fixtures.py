@@ -18,7 +18,7 @@ from openin_bench.runner.jobs import Job, job_id
 from openin_bench.runner.provenance import provenance
 from openin_bench.runner.run import _line
 from openin_bench.runner.store import ResultStore
-from openin_bench.types import Episode, EpisodeRecord, GoalRecord, Pose2D
+from openin_bench.types import Episode, EpisodeRecord, Goal, GoalRecord, Pose2D
 
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
 KINDS = ("semantic", "instance", "demand", "instance", "semantic")
@@ -36,8 +36,10 @@ def record(episode_id: str, outcomes: list[bool], **kw) -> EpisodeRecord:
     return EpisodeRecord(episode_id, scene, tuple(goal(i, ok, **kw) for i, ok in enumerate(outcomes)))
 
 
-def job(agent: AgentConfig, episode_id: str, seed: int = 0) -> Job:
-    episode = Episode(episode_id, SUITE, episode_id.split("/")[0], 0, ORIGIN, (), ())
+def job(agent: AgentConfig, episode_id: str, seed: int = 0, goals: int = 4) -> Job:
+    """A job on a hand-made episode of ``goals`` goals (kinds and modalities as ``goal``'s)."""
+    episode = Episode(episode_id, SUITE, episode_id.split("/")[0], 0, ORIGIN, (), tuple(
+        Goal(i, KINDS[i], MODALITIES[i], "find it", ("x",)) for i in range(goals)))
     return Job(job_id(SUITE, VERSION, agent.hash, episode_id, seed), SUITE, VERSION, agent, episode, seed)
 
 

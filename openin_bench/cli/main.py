@@ -20,7 +20,7 @@ def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
     """The main job: a suite with every baseline, then leaderboard, plots, the paper's tables and report."""
     from ..agents.registry import resolve_agents
     from ..runner.leaderboard import leaderboard_rows, write_csv
-    from ..runner.results import load_run
+    from ..runner.results import goal_frame, load_run
     from ..runner.run import run_suite
     from ..viz.paper import write_paper_tables
     from ..viz.plots import save_plots
@@ -29,7 +29,7 @@ def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
     run_dir = results / "runs" / suite
     summary = run_suite(suite, resolve_agents("all"), run_dir, workers=workers)
     runs = load_run(run_dir)
-    rows = leaderboard_rows(runs)
+    rows = leaderboard_rows(goal_frame(runs))
     write_csv(rows, results / "leaderboard.csv")
     save_plots(runs, results)
     write_paper_tables(runs, results / "paper" / suite, title=f"{suite}")

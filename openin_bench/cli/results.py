@@ -43,13 +43,13 @@ def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                     out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
                     by: str = typer.Option(None, help="scene: one row per agent and scene")):
     """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals)."""
+    from ..results import load
     from ..runner.leaderboard import leaderboard_rows, write_csv
-    from ..runner.results import load_run
     from ..runner.store import ResultsError
 
     if by not in (None, "scene"):
         raise ResultsError(f"--by {by}: only 'scene' is supported")
-    rows = leaderboard_rows(load_run(run_dir), by_scene=by == "scene")
+    rows = leaderboard_rows(load(run_dir), by_scene=by == "scene")
     write_csv(rows, out)
     print_leaderboard(rows, by_scene=by == "scene")
     typer.echo(str(out))

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .leaderboard import ALL_SCENES, DECIMALS, RATES, leaderboard_rows, read_csv
-from .results import load_run
+from .results import goal_frame, load_run
 from .store import ResultsError
 
 
@@ -44,7 +44,7 @@ def load_rows(path: Path) -> list[dict]:
     """Pooled leaderboard rows of a run directory or a leaderboard CSV."""
     path = Path(path)
     if path.is_dir():
-        return leaderboard_rows(load_run(path))
+        return leaderboard_rows(goal_frame(load_run(path)))
     if not path.is_file():
         raise ResultsError(f"{path}: neither a run directory nor a leaderboard CSV")
     rows = [r for r in read_csv(path) if r["scene"] == ALL_SCENES]

@@ -7,9 +7,10 @@ import csv
 import math
 from pathlib import Path
 
+import pandas as pd
+
 from .. import metrics
 from ..vocab import KINDS, MODALITIES
-from .results import AgentRun
 from .store import ResultsError
 
 INDICES = tuple(metrics.REPORTED_INDICES)
@@ -27,17 +28,14 @@ BOOTSTRAP = {"n_resamples": 1000, "seed": 0}
 ALL_SCENES = "all"
 
 
-def leaderboard_rows(runs: list[AgentRun], by_scene: bool = False) -> list[dict]:
-    """Rows sorted by SR (best first); with ``by_scene`` one row per agent and scene."""
+def leaderboard_rows(goals: pd.DataFrame, by_scene: bool = False) -> list[dict]:
+    """Rows of a goal frame (``results.goal_frame``) sorted by SR (best first), one per agent config
+    (suite, version, config hash) in order of first appearance; with ``by_scene`` one per agent and scene.
+    Every goal of an errored job counts as failed; ``errors`` counts those jobs."""
     rows = []
-    for run in runs:
-        groups = run.by_scene() if by_scene else {ALL_SCENES: run.records}
-        if by_scene:
-            for scene in sorted(set(run.error_scenes) - set(groups)):
-                groups[scene] = []
-        for scene, records in groups.items():
-            errors = len(run.error_scenes) if scene == ALL_SCENES else run.error_scenes.count(scene)
-            rows.append(_row(run, scene, records, errors))
+    for _, agent in goals.groupby(["suite", "suite_version", "agent_hash"], sort=False):
+        groups = agent.groupby("scene", sort=True) if by_scene else [(ALL_SCENES, agent)]
+        rows += [_row(agent, scene, part) for scene, part in groups]
     return sorted(rows, key=lambda r: (r["scene"], math.isnan(r["SR"]), -_num(r["SR"]), r["agent"]))
 
 
@@ -45,17 +43,19 @@ def _num(x: float) -> float:
     return 0.0 if math.isnan(x) else x
 
 
-def _row(run: AgentRun, scene: str, records: list, errors: int) -> dict:
-    summary = metrics.summarize(records)
-    intervals = metrics.bootstrap_summary(records, **BOOTSTRAP) if records else {}
-    row = {"suite": run.suite, "suite_version": run.suite_version, "agent": run.label, "agent_hash": run.agent_hash,
-           "scene": scene, "privileged": run.privileged, "episodes": len(records),
-           "goals": int(summary["goals"])}
+def _row(agent: pd.DataFrame, scene: str, goals: pd.DataFrame) -> dict:
+    """One row; provenance (privileged, package version, git SHA) is the agent's over all its scenes."""
+    summary = metrics.summarize_table(goals, sequence="episode")
+    intervals = metrics.bootstrap_table(goals, sequence="episode", **BOOTSTRAP)
+    first = agent.iloc[0]
+    row = {"suite": first["suite"], "suite_version": int(first["suite_version"]), "agent": first["agent"],
+           "agent_hash": first["agent_hash"], "scene": scene, "privileged": bool(agent["privileged"].any()),
+           "episodes": int(summary["episodes"]), "goals": int(summary["goals"])}
     for m in MEASURES:
-        lo, hi = intervals.get(m, (math.nan, math.nan))
+        lo, hi = intervals[m]
         row.update({m: summary[m], f"{m}_lo": lo, f"{m}_hi": hi})
-    row.update({"errors": errors, "package_version": "+".join(sorted(run.package_versions)),
-                "git_sha": "+".join(sorted(run.git_shas))})
+    row.update({"errors": int(goals.loc[goals["failure"] == metrics.ERROR, "episode"].nunique()),
+                "package_version": first["package_version"], "git_sha": first["git_sha"]})
     return row
 
 

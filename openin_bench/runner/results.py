@@ -1,13 +1,22 @@
-"""A run directory read back: the final view grouped into one ``AgentRun`` per (suite, version, agent)."""
+"""A run directory read back: the final view grouped into one ``AgentRun`` per (suite, version, agent),
+and as a pandas DataFrame with one row per goal (``goal_frame``; ``openin_bench.results.load``)."""
 
 from __future__ import annotations
 
+import functools
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import pandas as pd
+
+from .. import metrics
 from ..codec import DecodeError, decode
-from ..types import EpisodeRecord
+from ..types import EpisodeRecord, GoalRecord, Pose2D
 from .store import ResultsError, ResultStore
+
+
+NOWHERE = Pose2D(math.nan, math.nan, math.nan)
 
 
 @dataclass
@@ -17,8 +26,7 @@ class AgentRun:
     label: str
     agent_hash: str
     privileged: bool = False
-    records: list[EpisodeRecord] = field(default_factory=list)
-    error_scenes: list[str] = field(default_factory=list)  # scene id of each job that only failed
+    records: list[EpisodeRecord] = field(default_factory=list)  # an errored job's goals fail with ERROR
     package_versions: set[str] = field(default_factory=set)
     git_shas: set[str] = field(default_factory=set)
 
@@ -30,7 +38,8 @@ class AgentRun:
 
 
 def load_run(directory: Path) -> list[AgentRun]:
-    """Agent runs in order of first appearance; records sorted by episode id."""
+    """Agent runs in order of first appearance; records sorted by episode id. A job that ended in an
+    error counts as an episode whose every goal failed with cause ``error``."""
     store = ResultStore(directory)
     if not store.path.exists():
         raise ResultsError(f"{store.path}: no results (run `openin-bench run suite ...` first)")
@@ -42,7 +51,7 @@ def load_run(directory: Path) -> list[AgentRun]:
         run.package_versions.add(line["package_version"])
         run.git_shas.add(line["git_sha"])
         if line["status"] != "ok":
-            run.error_scenes.append(line["scene_id"])
+            run.records.append(_errored(line))
             continue
         run.privileged = run.privileged or bool(line["privileged"])
         try:
@@ -52,3 +61,53 @@ def load_run(directory: Path) -> list[AgentRun]:
     for run in runs.values():
         run.records.sort(key=lambda r: r.episode_id)
     return list(runs.values())
+
+
+def _errored(line: dict) -> EpisodeRecord:
+    """An errored job as an episode whose goals all failed (cause ``error``): the goals' kinds and
+    modalities from the line (``goals``), or, in lines written before it had them, from the suite."""
+    goals = line.get("goals")
+    if goals is None:
+        goals = _suite_goals(line["suite"], line["suite_version"]).get(line["episode_id"], ())
+    return EpisodeRecord(line["episode_id"], line["scene_id"], tuple(
+        GoalRecord(i, kind, modality, False, False, 0, math.nan, math.nan, metrics.ERROR, NOWHERE, NOWHERE)
+        for i, (kind, modality) in enumerate(goals)))
+
+
+@functools.cache
+def _suite_goals(suite: str, version: int) -> dict[str, tuple[tuple[str, str], ...]]:
+    """episode id -> (kind, modality) per goal, for the suite at that version (empty if not here)."""
+    from ..env.episodes import load_episodes
+    from ..env.suite import SuiteError, load_suite
+
+    try:
+        config = load_suite(suite)
+    except SuiteError:
+        return {}
+    if config.version != version:
+        return {}
+    return {e.id: tuple((g.kind, g.modality) for g in e.goals) for e in load_episodes(config)}
+
+
+FRAME_COLUMNS = ("suite", "suite_version", "agent", "agent_hash", "privileged", "scene", "episode", "goal", "kind",
+                 "modality", "success", "spl", "path_length", "shortest_length", "steps", "failure",
+                 "package_version", "git_sha")
+
+
+def goal_frame(runs: list[AgentRun]) -> pd.DataFrame:
+    """One row per goal of every run (``FRAME_COLUMNS``): ``goal`` 1-based, ``shortest_length`` the
+    geodesic ``l`` of SPL, ``package_version`` / ``git_sha`` those of the agent's run ("+"-joined)."""
+    parts = []
+    for run in runs:
+        table = metrics.goal_columns(run.records)
+        goals = [g for r in run.records for g in r.goals]
+        episodes = [r for r in run.records for _ in r.goals]
+        parts.append(pd.DataFrame({
+            "suite": run.suite, "suite_version": run.suite_version, "agent": run.label, "agent_hash": run.agent_hash,
+            "privileged": run.privileged, "scene": [r.scene_id for r in episodes],
+            "episode": [r.episode_id for r in episodes], **{c: table[c] for c in metrics.GOAL_COLUMNS[1:]},
+            "path_length": [g.path_length for g in goals], "shortest_length": [g.shortest_length for g in goals],
+            "package_version": "+".join(sorted(run.package_versions)), "git_sha": "+".join(sorted(run.git_shas))},
+            columns=list(FRAME_COLUMNS)))
+    frame = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=list(FRAME_COLUMNS))
+    return frame.astype({"goal": int, "success": bool, "privileged": bool})

@@ -102,11 +102,15 @@ def _line(job: Job, result: dict, meta: dict) -> dict:
     """One ``episodes.jsonl`` line: job_id, status ("ok" | "error"), episode_id, scene_id, agent_label,
     agent_name, agent_params, agent_hash, episode_seed, suite, suite_version, seed (the run's),
     package_version, git_sha, privileged, timing {started (unix s), wall_s}, worker (host:pid), and
-    record (``encode(EpisodeRecord)``) when ok or error (the traceback) when not."""
-    return {"job_id": job.id, "status": result["status"], "episode_id": job.episode.id,
+    record (``encode(EpisodeRecord)``) when ok, or error (the traceback) and goals ([kind, modality] per
+    goal: an errored job's goals count as failed) when not."""
+    line = {"job_id": job.id, "status": result["status"], "episode_id": job.episode.id,
             "scene_id": job.episode.scene_id, "agent_label": job.agent.label, "agent_name": job.agent.agent,
             "agent_params": job.agent.params, "agent_hash": job.agent.hash, "episode_seed": job.seed,
             **meta, **{k: v for k, v in result.items() if k != "job_id"}}
+    if result["status"] != "ok":
+        line["goals"] = [[g.kind, g.modality] for g in job.episode.goals]
+    return line
 
 
 def _config(store: ResultStore, suite, agents: list[AgentConfig], seed: int, executor: str, workers: int | None,

@@ -11,9 +11,10 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 from matplotlib.patches import Circle
 
+from ..metrics import ERROR
 from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
 from ..runner.pictures import PICTURES, saved_pictures
-from ..runner.results import AgentRun, load_run
+from ..runner.results import AgentRun, goal_frame, load_run
 from .paper import CSS as PAPER_CSS
 from .paper import section_html, write_paper_outputs
 from .plots import save_plots
@@ -49,7 +50,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
     assets = out.parent / f"{out.stem}_files"
     (assets / "maps").mkdir(parents=True, exist_ok=True)
     plots = save_plots(runs, assets)
-    rows = leaderboard_rows(runs)
+    rows = leaderboard_rows(goal_frame(runs))
     suite = f"{runs[0].suite} v{runs[0].suite_version}" if runs else "(empty run)"
     shas = sorted({s for r in runs for s in r.git_shas})
     parts = [f"<h1>openin-bench report: {html.escape(suite)}</h1>",
@@ -176,7 +177,7 @@ def _save_map(scene, episode, record, path: Path) -> None:
             if target in where:
                 x, y, _ = where[target]
                 ax.add_patch(Circle((x, y), 0.22, fill=False, edgecolor=color, lw=2, zorder=6))
-    for g in record.goals:
+    for g in (g for g in record.goals if g.failure != ERROR):  # an errored job's goals have no path
         points = list(g.trajectory) or [(g.start.x, g.start.y), (g.end.x, g.end.y)]
         draw_path(ax, points, color=GOAL_COLORS[g.index % len(GOAL_COLORS)])
     draw_robot(ax, episode.start.x, episode.start.y, episode.start.yaw)

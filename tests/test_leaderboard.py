@@ -28,11 +28,13 @@ def oracle_entries(first=(True, True, True, True)):
             (ORACLE, "scene_2/00", record("scene_2/00", [False, True, True, True, True]), True)]
 
 
+RANDOM_ENTRIES = [(RANDOM, "scene_1/00", record("scene_1/00", [False] * 4), False),
+                  (RANDOM, "scene_1/01", "Traceback (most recent call last):\nRuntimeError: boom", False)]
+
+
 @pytest.fixture
 def run_dir(tmp_path):
-    return write_run(tmp_path / "old", oracle_entries() + [
-        (RANDOM, "scene_1/00", record("scene_1/00", [False] * 4), False),
-        (RANDOM, "scene_1/01", "Traceback (most recent call last):\nRuntimeError: boom", False)])
+    return write_run(tmp_path / "old", oracle_entries() + RANDOM_ENTRIES)
 
 
 def test_columns_are_fixed():
@@ -87,11 +89,10 @@ def test_leaderboard_command(run_dir, tmp_path):
 
 
 def test_compare_exits_1_on_a_regression_and_0_within_tol(run_dir, tmp_path):
-    new = write_run(tmp_path / "new", oracle_entries(first=(True, True, True, False)))
+    new = write_run(tmp_path / "new", oracle_entries(first=(True, True, True, False)) + RANDOM_ENTRIES)
     cli = CliRunner()
     res = cli.invoke(app, ["compare", str(new), "--against", str(run_dir)])
     assert res.exit_code == 1 and "regressed beyond tol 0.0: oracle" in res.output
-    assert "only in old: random" in res.output
     assert cli.invoke(app, ["compare", str(new), "--against", str(run_dir), "--tol", "0.34"]).exit_code == 0
     assert cli.invoke(app, ["compare", str(run_dir), "--against", str(new)]).exit_code == 0  # an improvement
     csv_path = tmp_path / "old.csv"

@@ -16,6 +16,8 @@ from openin_bench.env.suite import load_suite
     (["run", "suite", "smoke-v0", "--agents", "oracel"], "unknown agent 'oracel'; did you mean oracle?"),
     (["run", "suite", "smoke-v0", "--executor", "slurm"], "unknown executor 'slurm'"),
     (["run", "suite", "smoke-v0", "--address", "auto"], "--address joins a Ray cluster"),
+    (["run", "suite", "smoke-v0", "--agents", ""], "no agents to run"),
+    (["run", "episode", "smoke-v0", "scene_1/00", "--agent", "oracle,random"], "takes one agent, got 2"),
     (["leaderboard", "{tmp}/nothing"], "no results"),
     (["leaderboard", "{tmp}", "--by", "room"], "only 'scene'"),
     (["compare", "{tmp}/new", "--against", "{tmp}/old.csv"], "neither a run directory nor a leaderboard CSV"),
@@ -26,7 +28,7 @@ def test_user_errors_are_one_line(tmp_path, args, message):
     (tmp_path / "bad.csv").write_text("agent,SR\noracle,1.0\n")
     write_run(tmp_path / "new", [(AgentConfig("oracle", "oracle", {}), "scene_1/00", record("scene_1/00", [True]), True)])
     res = CliRunner().invoke(app, [a.format(tmp=tmp_path) for a in args] + (
-        ["--out", str(tmp_path / "run")] if args[0] == "run" else []))
+        ["--out", str(tmp_path / "run")] if args[:2] == ["run", "suite"] else []))
     assert res.exit_code == 2, res.output
     assert message in res.output and len(res.output.strip().splitlines()) == 1
 

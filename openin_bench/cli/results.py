@@ -61,7 +61,8 @@ def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
                 against: Path = typer.Option(..., help="old run directory or leaderboard CSV"),
                 tol: float = typer.Option(0.0, min=0.0, help="allowed drop of a rate before it counts"),
                 metrics: str = typer.Option(None, help="comma list of rates to check (default: all)")):
-    """Per agent and metric: old, new, delta, separated intervals; exit 1 on a regression."""
+    """Per agent and metric: old, new, delta, separated intervals; exit 1 on a regression or when the new
+    run lacks results, agents or episodes of the old side, or ran another suite version."""
     from rich.console import Console
     from rich.table import Table
 
@@ -82,8 +83,11 @@ def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
         console.print(f"only in old: {', '.join(result.only_old)}")
     if result.only_new:
         console.print(f"only in new: {', '.join(result.only_new)}")
+    for problem in result.problems:
+        console.print(f"[red]not comparable[/red]: {problem}", soft_wrap=True)
     if result.regressed_agents:
         console.print(f"regressed beyond tol {tol}: {', '.join(result.regressed_agents)}")
+    if result.failed:
         raise typer.Exit(1)
     console.print(f"no regression beyond tol {tol}")
 

@@ -17,13 +17,16 @@ app = typer.Typer(no_args_is_help=True, help="Run an episode or a whole suite.")
 def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("oracle", help="agent or baseline"),
                     seed: int = 0, video: Path = typer.Option(None, help="write an MP4 of the episode")):
     """Run one episode with one agent and print per-goal results."""
-    from ..agents.registry import resolve_agents
+    from ..agents.registry import AgentError, resolve_agents
     from ..env.rollout import make_env, run_episode
     from ..env.suite import load_suite
     from ..metrics import spl
 
     config = load_suite(suite)
-    (agent_config,) = resolve_agents(agent)
+    configs = resolve_agents(agent)
+    if len(configs) != 1:
+        raise AgentError(f"--agent {agent!r}: takes one agent, got {len(configs)} (`run suite --agents` runs several)")
+    (agent_config,) = configs
     env = make_env(config)
     episode = env.unwrapped.episode_by(episode_id)
     built = agent_config.build()

@@ -38,6 +38,8 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
     from ..env.episodes import load_episodes
     from ..env.suite import load_suite
 
+    if not agents:
+        raise ResultsError("no agents to run (--agents is empty): name baselines or agents, or all")
     if executor not in EXECUTORS:
         raise ResultsError(f"unknown executor {executor!r} (choose from {', '.join(EXECUTORS)})")
     if address and executor != "ray":

@@ -1,17 +1,52 @@
-"""Crash-safe file writes."""
+"""Crash-safe file writes, and output paths checked before any work starts."""
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 
+class OutputError(ValueError):
+    """An output path that cannot be written; one line naming it."""
+
+
+def out_dir(path: Path) -> Path:
+    """``path`` as a writable directory (created with its parents), or an ``OutputError``."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: is a file, not a directory")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        tempfile.TemporaryFile(dir=path).close()
+    except OSError as e:
+        raise OutputError(f"{path}: cannot write here ({e.strerror})") from None
+    return path
+
+
+def out_file(path: Path) -> Path:
+    """``path`` as a file that can be written (its directory created), or an ``OutputError``."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a directory, not a file")
+    out_dir(path.parent)
+    return path
+
+
 def write_atomic(path: Path, text: str | bytes) -> None:
-    """Write text (or bytes) via a temporary file, fsync and rename: readers see the old or the new file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
+    """Write text (or bytes) via a temporary file, fsync and rename: readers see the old or the new file.
+    A failure leaves neither a temporary file nor a changed ``path``, and is an ``OutputError``."""
+    path = Path(path)
+    if path.is_dir():
+        raise OutputError(f"{path}: is a directory, not a file")
     tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    with open(tmp, "wb" if isinstance(text, bytes) else "w") as f:
-        f.write(text)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(tmp, "wb" if isinstance(text, bytes) else "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise OutputError(f"{path}: cannot write ({e.strerror})") from None

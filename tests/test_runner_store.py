@@ -8,7 +8,7 @@ from test_runner_fixtures import job, record, write_run
 from openin_bench.agents.registry import AgentConfig
 from openin_bench.runner.jobs import episode_seed, job_id, make_jobs
 from openin_bench.runner.schedule import SceneScheduler
-from openin_bench.runner.store import ResultsError, ResultStore
+from openin_bench.runner.store import ResultsError, ResultStore, ResultsWarning
 
 ORACLE, RANDOM = AgentConfig("oracle", "oracle", {}), AgentConfig("random", "random", {"stop_prob": 0.01})
 
@@ -30,7 +30,8 @@ def test_torn_last_line_is_ignored_then_cut(tmp_path):
     whole = store.path.read_bytes()
     with open(store.path, "ab") as f:  # what SIGKILL in the middle of a write leaves
         f.write(whole[: len(whole) // 2])
-    assert len(store.lines()) == 1
+    with pytest.warns(ResultsWarning, match=r"episodes.jsonl: line 2: incomplete .*; set aside"):
+        assert len(store.lines()) == 1
     write_run(tmp_path, [(ORACLE, "scene_1/01", record("scene_1/01", [True]), True)])
     raw = store.path.read_bytes()
     assert raw.endswith(b"\n") and [json.loads(x)["episode_id"] for x in raw.splitlines()] == ["scene_1/00",

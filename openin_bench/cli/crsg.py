@@ -40,12 +40,13 @@ def build_cmd(scene: str = typer.Argument(..., help="committed scene id (scene_1
               width: int = 320, height: int = 240):
     """Build the CRSG from the scene's survey; write the graph, a .ply cloud and a top-down picture."""
     from ..env.map_quality import build_for_scene
+    from ..fsutil import out_dir
     from ..maps.crsg import draw_topdown, save_crsg
     from ..perception.detector import DetectorNoise
 
+    out_dir(out)
     crsg, _, survey_s, build_s = build_for_scene(scene_ref(scene), camera(width, height), DetectorNoise(),
                                                  offline_llm())
-    out.mkdir(parents=True, exist_ok=True)
     save_crsg(crsg, out / "crsg.json")
     points = crsg.to_ply(out / "crsg.ply")
     draw_topdown(crsg, out / "crsg.png")
@@ -76,14 +77,16 @@ def eval_cmd(scenes: str = typer.Option("scene_1,scene_2,scene_3,scene_4,scene_5
              out: Path = typer.Option(None, help="CSV of the table (default: print only)")):
     """Score the CRSG against ground truth: instances, carriers, carried edges; default and no noise."""
     from ..env.map_quality import evaluate
+    from ..fsutil import out_file
 
+    if out:
+        out_file(out)
     rows = evaluate(tuple(s.strip() for s in scenes.split(",") if s.strip()), camera(width, height), offline_llm())
     keys = list(asdict(rows[0]))
     typer.echo(" ".join(f"{k:>10.10s}" for k in keys))
     for row in rows:
         typer.echo(" ".join(f"{v:>10.3f}" if isinstance(v, float) else f"{str(v):>10.10s}" for v in asdict(row).values()))
     if out:
-        out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text(",".join(keys) + "\n" + "".join(",".join(str(v) for v in asdict(r).values()) + "\n" for r in rows))
 
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import functools
+import warnings
 
 import typer
 
 USER_ERROR_EXIT = 2
+INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
 
 
 def user_errors(fn):
@@ -16,16 +18,31 @@ def user_errors(fn):
     def wrapper(*args, **kwargs):
         from ..agents.registry import AgentError
         from ..env.suite import SuiteError
+        from ..fsutil import OutputError
         from ..runner.store import ResultsError
         from ..scenes.io import SceneFileError
 
+        from ..runner.run import RunInterrupted
+        from ..runner.store import ResultsWarning
+
         try:
-            return fn(*args, **kwargs)
-        except (SceneFileError, SuiteError, AgentError, ResultsError) as e:
+            with warnings.catch_warnings():
+                warnings.simplefilter("default", ResultsWarning)
+                warnings.showwarning = _one_line
+                return fn(*args, **kwargs)
+        except (SceneFileError, SuiteError, AgentError, ResultsError, OutputError) as e:
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(USER_ERROR_EXIT) from None
+        except RunInterrupted as e:
+            typer.echo(f"interrupted: {e}", err=True)
+            raise typer.Exit(INTERRUPTED_EXIT) from None
 
     return wrapper
+
+
+def _one_line(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning as ``warning: <message>`` on stderr (no source location: the message names the file)."""
+    typer.echo(f"warning: {message}", err=True)
 
 
 def print_measures(result: dict) -> None:

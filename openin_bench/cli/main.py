@@ -19,6 +19,7 @@ def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
              results: Path = typer.Option(RESULTS, help="where the leaderboard, plots and report go")):
     """The main job: a suite with every baseline, then leaderboard, plots, the paper's tables and report."""
     from ..agents.registry import resolve_agents
+    from ..fsutil import out_dir
     from ..runner.leaderboard import leaderboard_rows, write_csv
     from ..runner.results import goal_frame, load_run
     from ..runner.run import run_suite
@@ -26,6 +27,7 @@ def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
     from ..viz.plots import save_plots
     from ..viz.report import write_report
 
+    out_dir(results)
     run_dir = results / "runs" / suite
     summary = run_suite(suite, resolve_agents("all"), run_dir, workers=workers)
     runs = load_run(run_dir)

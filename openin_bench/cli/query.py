@@ -38,10 +38,12 @@ def query_run(query_set: str = typer.Argument(..., help="query set name (query-v
     """Build each map from each scene's survey, ask every query, write answers, SR table and figure."""
     from dataclasses import replace
 
+    from ..fsutil import out_dir
     from ..query.config import load_query_bench
     from ..query.run import run_benchmark
 
     config, _ = load_query_bench(query_set)
+    out_dir(out)
     camera = config.camera.config()
     camera = replace(camera, width=width or camera.width, height=height or camera.height)
     s = run_benchmark(query_set, maps, out, camera=camera, figure=figure)

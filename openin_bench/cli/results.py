@@ -43,12 +43,14 @@ def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                     out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
                     by: str = typer.Option(None, help="scene: one row per agent and scene")):
     """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals)."""
+    from ..fsutil import out_file
     from ..results import load
     from ..runner.leaderboard import leaderboard_rows, write_csv
     from ..runner.store import ResultsError
 
     if by not in (None, "scene"):
         raise ResultsError(f"--by {by}: only 'scene' is supported")
+    out_file(out)
     rows = leaderboard_rows(load(run_dir), by_scene=by == "scene")
     write_csv(rows, out)
     print_leaderboard(rows, by_scene=by == "scene")
@@ -97,10 +99,12 @@ def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
 def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
              out: Path = typer.Option(RESULTS, help="directory for the PNGs")):
     """SR and SPL per goal index (ranges over scenes) and Tasks_SR bars."""
+    from ..fsutil import out_dir
     from ..runner.results import load_run
     from ..viz.plots import save_plots
 
-    for path in save_plots(load_run(run_dir), out).values():
+    runs = load_run(run_dir)
+    for path in save_plots(runs, out_dir(out)).values():
         typer.echo(str(path))
 
 
@@ -113,6 +117,7 @@ def paper_tables_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                      band: str = typer.Option("range", help="Fig. 5 shading: range (min-max over scenes) | "
                                                             "bootstrap (95 % interval over sequences)")):
     """The paper's Tables II-IV (CSV) and Fig. 3 / 5 (PNG) from a run, plus paper_tables.html."""
+    from ..fsutil import out_dir
     from ..runner.results import load_run
     from ..runner.store import ResultsError
     from ..viz.paper import write_paper_tables
@@ -120,9 +125,10 @@ def paper_tables_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
     if band not in ("range", "bootstrap"):
         raise ResultsError(f"--band {band}: range or bootstrap")
     runs = load_run(run_dir)
+    out = out_dir(out or run_dir)
     scenes = [s.strip() for s in scene.split(",") if s.strip()] if scene else None
     title = f"{runs[0].suite} v{runs[0].suite_version}" if runs else ""
-    res = write_paper_tables(runs, out or run_dir, scenes, band, title)
+    res = write_paper_tables(runs, out, scenes, band, title)
     for path in res.files.values():
         typer.echo(str(path))
     for key, why in res.skipped.items():
@@ -135,6 +141,7 @@ def report_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
                out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
                max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)")):
     """One static HTML page: leaderboard, plots, per-episode maps with trajectories."""
+    from ..fsutil import out_file
     from ..viz.report import write_report
 
-    typer.echo(str(write_report(run_dir, out, max_episodes)))
+    typer.echo(str(write_report(run_dir, out_file(out), max_episodes)))

@@ -32,8 +32,10 @@ def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("orac
     built = agent_config.build()
     recorder = None
     if video is not None:
+        from ..fsutil import out_file
         from ..viz.video import EpisodeVideo
 
+        out_file(video)
         recorder = EpisodeVideo(video, agent=built)
     record = run_episode(env, built, episode, seed, on_step=recorder)
     if recorder is not None:

@@ -17,10 +17,12 @@ def scenes_generate(seed: int = typer.Option(..., help="generator seed"),
                     out: Path = typer.Option(..., help="scene JSON to write"),
                     scene_id: str = typer.Option(None, help="scene id (default: file stem)")):
     """Generate one home from a seed."""
+    from ..fsutil import out_file
     from ..scenes.config import load_generator_config
     from ..scenes.generate import generate_from_seed
     from ..scenes.io import save_scene
 
+    out_file(out)
     scene = generate_from_seed(load_generator_config().params, seed, scene_id or out.stem)
     save_scene(scene, out)
     typer.echo(f"{out}: {len(scene.rooms)} rooms, {len(scene.carriers)} carriers, {len(scene.objects)} objects")
@@ -47,11 +49,12 @@ def scenes_regenerate():
 @user_errors
 def scenes_show(scene: Path, out: Path = typer.Option(..., help="PNG to write")):
     """A labelled top-down map of a scene."""
+    from ..fsutil import out_file
     from ..scenes.io import load_scene
     from ..viz.topdown import save_scene_map
 
     s = load_scene(scene)
-    out.parent.mkdir(parents=True, exist_ok=True)
+    out_file(out)
     save_scene_map(s, out, title=f"{s.id} (seed {s.seed})")
     typer.echo(str(out))
 
@@ -61,8 +64,9 @@ def scenes_show(scene: Path, out: Path = typer.Option(..., help="PNG to write"))
 def scenes_render(scene: Path, out: Path = typer.Option(..., help="directory for the images"),
                   width: int = 320, height: int = 240, views: int = typer.Option(4, help="views per room")):
     """RGB, depth and segmentation images from several viewpoints in every room."""
+    from ..fsutil import out_dir
     from ..scenes.io import load_scene
     from ..viz.scene_render import render_scene_views
 
-    written = render_scene_views(load_scene(scene), out, width, height, views)
+    written = render_scene_views(load_scene(scene), out_dir(out), width, height, views)
     typer.echo(f"{out}: {written} views")

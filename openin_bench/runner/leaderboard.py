@@ -83,10 +83,17 @@ def read_csv(path: Path) -> list[dict]:
         missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
         if missing:
             raise ResultsError(f"{path}: not a leaderboard CSV (missing column {missing[0]})")
-        return [{c: _parse(c, row[c]) for c in COLUMNS} for row in reader]
+        return [{c: _parse(path, reader.line_num, c, row[c]) for c in COLUMNS} for row in reader]
 
 
-def _parse(column: str, text: str):
+def _parse(path: Path, line: int, column: str, text: str):
+    try:
+        return _value(column, text)
+    except (ValueError, TypeError):  # TypeError: a short row's missing field
+        raise ResultsError(f"{path}: line {line}: column {column}: {text!r} is not a number") from None
+
+
+def _value(column: str, text: str):
     if column in TEXT:
         return text
     if column in INTS:

@@ -1,13 +1,18 @@
 """Local executor: ``size`` worker processes (spawn), each with one ``Worker`` and one job at a time.
 
 A worker whose process dies (a crash in native code) has its job recorded as an error and is
-replaced. Workers exit on their own when the parent disappears (e.g. SIGKILL).
+replaced. Workers exit on their own when the parent disappears (e.g. SIGKILL). Workers start with
+SIGINT ignored (inherited, so also by the sealed agents' processes they start): Ctrl-C reaches the
+parent alone, which ``abort``s them.
 """
 
 from __future__ import annotations
 
 import multiprocessing as mp
 import queue
+import signal
+import threading
+from contextlib import contextmanager
 
 from .jobs import Job
 from .worker import error_result
@@ -48,7 +53,8 @@ class LocalPool:
         inbox = _ctx.Queue()
         # not daemonic: a worker may start a sealed agent's process; it exits when the parent goes
         proc = _ctx.Process(target=_worker_main, args=(self.suite_ref, inbox, self.results), daemon=False)
-        proc.start()
+        with _sigint_ignored():
+            proc.start()
         return proc, inbox
 
     def submit(self, slot: int, job: Job) -> None:
@@ -71,6 +77,13 @@ class LocalPool:
                 del self.running[slot]
                 return slot, result
 
+    def abort(self) -> None:
+        """Stop every worker now (Ctrl-C): jobs in flight are lost, finished ones are in the store."""
+        for proc, _ in self.procs:
+            proc.terminate()
+        for proc, _ in self.procs:
+            proc.join()
+
     def close(self) -> None:
         for proc, inbox in self.procs:
             if proc.is_alive():
@@ -80,3 +93,16 @@ class LocalPool:
             if proc.is_alive():
                 proc.terminate()
                 proc.join()
+
+
+@contextmanager
+def _sigint_ignored():
+    """SIGINT ignored while a child starts, so the child inherits the disposition (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

@@ -60,6 +60,12 @@ class RayPool:
             self.actors[slot] = self.actor_cls.remote(self.suite_ref)
             return slot, error_result(job, f"ray worker lost: {type(e).__name__}: {e}")
 
+    def abort(self) -> None:
+        """Stop every actor now (Ctrl-C): jobs in flight are lost, finished ones are in the store."""
+        for actor in self.actors:
+            self.ray.kill(actor)
+        self.actors = []
+
     def close(self) -> None:
         try:
             self.ray.get([a.close.remote() for a in self.actors], timeout=60)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -13,7 +14,7 @@ import pandas as pd
 from .. import metrics
 from ..codec import DecodeError, decode
 from ..types import EpisodeRecord, GoalRecord, Pose2D
-from .store import ResultsError, ResultStore
+from .store import ResultsError, ResultStore, ResultsWarning
 
 
 NOWHERE = Pose2D(math.nan, math.nan, math.nan)
@@ -51,24 +52,35 @@ def load_run(directory: Path) -> list[AgentRun]:
         run.package_versions.add(line["package_version"])
         run.git_shas.add(line["git_sha"])
         if line["status"] != "ok":
-            run.records.append(_errored(line))
+            errored = _errored(line)
+            if errored is None:
+                warnings.warn(f"{store.path}: job {line['job_id']} errored on {line['episode_id']}, whose goals are "
+                              f"unknown here (suite {line['suite']} v{line['suite_version']}); set aside",
+                              ResultsWarning, stacklevel=2)
+            else:
+                run.records.append(errored)
             continue
-        run.privileged = run.privileged or bool(line["privileged"])
         try:
             run.records.append(decode(EpisodeRecord, line["record"], "record"))
         except DecodeError as e:
-            raise ResultsError(f"{store.path}: job {line['job_id']}: {e}") from None
+            warnings.warn(f"{store.path}: job {line['job_id']}: {e}; set aside (rerun it into another --out)",
+                          ResultsWarning, stacklevel=2)
+            continue
+        run.privileged = run.privileged or bool(line.get("privileged"))
     for run in runs.values():
         run.records.sort(key=lambda r: r.episode_id)
     return list(runs.values())
 
 
-def _errored(line: dict) -> EpisodeRecord:
+def _errored(line: dict) -> EpisodeRecord | None:
     """An errored job as an episode whose goals all failed (cause ``error``): the goals' kinds and
-    modalities from the line (``goals``), or, in lines written before it had them, from the suite."""
+    modalities from the line (``goals``), or, in lines written before it had them, from the suite
+    (None when it is not here at that version)."""
     goals = line.get("goals")
     if goals is None:
-        goals = _suite_goals(line["suite"], line["suite_version"]).get(line["episode_id"], ())
+        goals = _suite_goals(line["suite"], line["suite_version"]).get(line["episode_id"])
+    if goals is None:
+        return None
     return EpisodeRecord(line["episode_id"], line["scene_id"], tuple(
         GoalRecord(i, kind, modality, False, False, 0, math.nan, math.nan, metrics.ERROR, NOWHERE, NOWHERE)
         for i, (kind, modality) in enumerate(goals)))

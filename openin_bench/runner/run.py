@@ -10,6 +10,7 @@ from pathlib import Path
 from rich.console import Console
 
 from ..agents.registry import AgentConfig
+from ..fsutil import out_dir
 from .jobs import Job, make_jobs
 from .pictures import DEFAULT_PER_SCENE, save_pictures
 from .progress import RunProgress
@@ -18,6 +19,10 @@ from .schedule import execute
 from .store import ResultsError, ResultStore
 
 EXECUTORS = ("local", "ray")
+
+
+class RunInterrupted(Exception):
+    """Ctrl-C during a run: the workers are stopped; the message says what is kept and how to resume."""
 
 
 @dataclass(frozen=True)
@@ -45,6 +50,7 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
     if address and executor != "ray":
         raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
+    out_dir(out)
     agents = list({a.hash: a for a in agents}.values())
     jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
     store = ResultStore(out)
@@ -59,6 +65,7 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
             console.print(f"warning: {out} holds results of git {str(previous.get('git_sha'))[:12]}, this is "
                           f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)")
         todo = [j for j in jobs if j.id not in finished]
+        done = len(jobs) - len(todo)
         failed = 0
         sealed_steps, sealed_s = 0, 0.0
         if todo:
@@ -78,7 +85,12 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
                         sealed_steps += result.get("sealed", {}).get("steps", 0)
                         sealed_s += result.get("sealed", {}).get("ipc_s", 0.0)
                         failed += bad
+                        done += not bad
                         bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
+            except KeyboardInterrupt:
+                pool.abort()
+                raise RunInterrupted(f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again "
+                                     f"to resume") from None
             finally:
                 pool.close()
     return RunSummary(len(jobs), len(jobs) - len(todo), len(todo), failed,

@@ -26,6 +26,10 @@ class Pool(Protocol):
         """Block until some slot finishes; its result dict carries ``job_id``."""
         ...
 
+    def abort(self) -> None:
+        """Stop every worker now, jobs in flight lost (Ctrl-C)."""
+        ...
+
     def close(self) -> None: ...
 
 

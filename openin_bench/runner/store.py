@@ -2,8 +2,10 @@
 
 One process writes (under an exclusive lock), one JSON line per finished job, each line one
 ``write`` followed by fsync. A run killed mid-write leaves at most one unterminated last line:
-readers ignore it and the next writer cuts it off. The final view holds each job id once: its
-first successful line, else its last error.
+readers set it aside and the next writer cuts it off. The final view holds each job id once: its
+first successful line, else its last error. Damage (a line that is not JSON or not a record, a
+torn last line, a config.json that is not a run config) is reported as a ``ResultsWarning``
+naming the file and line, and set aside: readers and resume go on without it.
 """
 
 from __future__ import annotations
@@ -11,6 +13,7 @@ from __future__ import annotations
 import fcntl
 import json
 import os
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -19,10 +22,17 @@ from ..fsutil import write_atomic
 
 EPISODES = "episodes.jsonl"
 CONFIG = "config.json"
+DAMAGED = ".damaged"  # a damaged config.json is moved to config.json.damaged before a new one is written
+REQUIRED = ("job_id", "status", "episode_id", "scene_id", "agent_label", "agent_hash", "suite", "suite_version",
+            "package_version", "git_sha")
 
 
 class ResultsError(ValueError):
     """A results directory that cannot be used; one line."""
+
+
+class ResultsWarning(UserWarning):
+    """Damage in a results directory that was set aside; one line naming the file (and line)."""
 
 
 class Writer:
@@ -44,15 +54,25 @@ class ResultStore:
         self.config_path = self.dir / CONFIG
 
     def lines(self) -> list[dict]:
-        """Every complete, parseable line in file order."""
+        """Every complete line that is a record, in file order; the others are reported and set aside."""
         if not self.path.exists():
             return []
+        *complete, tail = self.path.read_bytes().split(b"\n")
         out = []
-        for raw in self.path.read_bytes().split(b"\n")[:-1]:
+        for number, raw in enumerate(complete, 1):
             try:
-                out.append(json.loads(raw))
+                line = json.loads(raw)
             except ValueError:
-                continue
+                line, problem = None, "not JSON"
+            else:
+                problem = _problem(line)
+            if problem:
+                _warn(f"{self.path}: line {number}: {problem}; set aside")
+            else:
+                out.append(line)
+        if tail:
+            _warn(f"{self.path}: line {len(complete) + 1}: incomplete (a run killed mid-write, or writing now); "
+                  f"set aside")
         return out
 
     def view(self) -> dict[str, dict]:
@@ -68,9 +88,25 @@ class ResultStore:
         return {jid for jid, line in self.view().items() if line["status"] == "ok"}
 
     def read_config(self) -> dict | None:
-        return json.loads(self.config_path.read_text()) if self.config_path.exists() else None
+        """The run's config.json; None when there is none, or (reported) when it is not a run config."""
+        if not self.config_path.exists():
+            return None
+        try:
+            config = json.loads(self.config_path.read_text())
+        except ValueError as e:
+            where = f"line {e.lineno}: " if isinstance(e, json.JSONDecodeError) else ""
+            _warn(f"{self.config_path}: {where}not valid JSON ({getattr(e, 'msg', e)}); set aside")
+            return None
+        suite = config.get("suite") if isinstance(config, dict) else None
+        if not (isinstance(suite, dict) and {"name", "version"} <= set(suite) and "seed" in config):
+            _warn(f"{self.config_path}: not a run config (no suite name, version and seed); set aside")
+            return None
+        return config
 
     def write_config(self, config: dict) -> None:
+        """Write config.json atomically; a damaged one is kept as config.json.damaged."""
+        if self.config_path.exists() and self.read_config() is None:
+            os.replace(self.config_path, self.config_path.with_name(CONFIG + DAMAGED))
         write_atomic(self.config_path, json.dumps(config, indent=2, sort_keys=True) + "\n")
 
     @contextmanager
@@ -87,6 +123,24 @@ class ResultStore:
             yield Writer(fd)
         finally:
             os.close(fd)
+
+
+def _warn(message: str) -> None:
+    warnings.warn(message, ResultsWarning, stacklevel=3)
+
+
+def _problem(line) -> str | None:
+    """Why a parsed line is not a record of this store (None if it is one)."""
+    if not isinstance(line, dict):
+        return "not a record (not a JSON object)"
+    missing = next((k for k in REQUIRED if k not in line), None)
+    if missing:
+        return f"not a record (no {missing})"
+    if line["status"] == "ok" and not isinstance(line.get("record"), dict):
+        return "not a record (status ok without a record)"
+    if line["status"] not in ("ok", "error"):
+        return f"not a record (status {line['status']!r})"
+    return None
 
 
 def _plain(value):

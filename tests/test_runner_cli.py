@@ -16,8 +16,6 @@ from openin_bench.env.suite import load_suite
     (["run", "suite", "smoke-v0", "--agents", "oracel"], "unknown agent 'oracel'; did you mean oracle?"),
     (["run", "suite", "smoke-v0", "--executor", "slurm"], "unknown executor 'slurm'"),
     (["run", "suite", "smoke-v0", "--address", "auto"], "--address joins a Ray cluster"),
-    (["run", "suite", "smoke-v0", "--agents", ""], "no agents to run"),
-    (["run", "episode", "smoke-v0", "scene_1/00", "--agent", "oracle,random"], "takes one agent, got 2"),
     (["leaderboard", "{tmp}/nothing"], "no results"),
     (["leaderboard", "{tmp}", "--by", "room"], "only 'scene'"),
     (["compare", "{tmp}/new", "--against", "{tmp}/old.csv"], "neither a run directory nor a leaderboard CSV"),

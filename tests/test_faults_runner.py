@@ -1,0 +1,236 @@
+"""Faults on the runner side, driven through the CLI: damaged run directories are reported with file
+and line and set aside, user errors are one line with exit code 2, Ctrl-C stops a run without a
+traceback, and a 2-worker run killed with SIGKILL at 10 seeded moments resumes to every job once
+with the records of an uninterrupted run. Nothing already written changes."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_runner_fixtures import finished_records, record, reference_run, write_run
+from typer.testing import CliRunner
+
+from openin_bench.agents.registry import AgentConfig
+from openin_bench.cli import app
+from openin_bench.runner.leaderboard import read_csv
+from openin_bench.runner.store import ResultStore
+
+ROOT = Path(__file__).resolve().parents[1]
+CLI = [sys.executable, "-m", "openin_bench.cli"]
+ORACLE = AgentConfig("oracle", "oracle", {})
+ORACLE_JOBS = 4  # smoke-v0: 4 episodes
+HANG_GUARD_S = 900
+
+
+def snapshot(directory: Path) -> dict[str, bytes]:
+    """Every file under ``directory`` with its bytes: what "nothing already written changed" compares."""
+    return {str(p.relative_to(directory)): p.read_bytes() for p in sorted(directory.rglob("*")) if p.is_file()}
+
+
+def two_episode_run(directory: Path) -> Path:
+    write_run(directory, [(ORACLE, "scene_1/00", record("scene_1/00", [True, False]), True)])
+    return directory
+
+
+def append(path: Path, data: bytes) -> None:
+    with open(path, "ab") as f:
+        f.write(data)
+
+
+# ---------------------------------------------------------------- damaged run directories
+
+
+@pytest.mark.parametrize("damage, message", [
+    (b'{"hello": "world"}\n', "line 2: not a record (no job_id); set aside"),
+    (b"[1, 2]\n", "line 2: not a record (not a JSON object); set aside"),
+    (b"not json at all\n", "line 2: not JSON; set aside"),
+])
+def test_a_foreign_line_is_reported_and_set_aside(tmp_path, damage, message):
+    run = two_episode_run(tmp_path / "run")
+    append(run / "episodes.jsonl", damage)
+    write_run(run, [(ORACLE, "scene_1/01", record("scene_1/01", [True, True]), True)])  # line 3
+    before = snapshot(run)
+    res = CliRunner().invoke(app, ["leaderboard", str(run), "--out", str(tmp_path / "lb.csv")])
+    assert res.exit_code == 0, res.output
+    assert f"warning: {run / 'episodes.jsonl'}: {message}" in res.output
+    (row,) = read_csv(tmp_path / "lb.csv")
+    assert (row["episodes"], row["goals"], row["SR"]) == (2, 4, 0.75)
+    assert snapshot(run) == before
+
+
+def test_a_torn_last_line_is_reported_and_plot_and_report_go_on(tmp_path):
+    run = two_episode_run(tmp_path / "run")
+    append(run / "episodes.jsonl", b'{"job_id":"0123456789abcdef","status":"ok","rec')
+    before = snapshot(run)
+    for command, out in (["plot", tmp_path / "plots"], ["report", tmp_path / "report.html"],
+                         ["leaderboard", tmp_path / "lb.csv"]):
+        res = CliRunner().invoke(app, [command, str(run), "--out", str(out)])
+        assert res.exit_code == 0, res.output
+        assert res.output.count("line 2: incomplete (a run killed mid-write, or writing now); set aside") == 1
+        assert "Traceback" not in res.output
+    assert snapshot(run) == before
+    assert (tmp_path / "report.html").stat().st_size > 0 and len(list((tmp_path / "plots").glob("*.png"))) == 3
+
+
+def test_resume_goes_on_past_a_truncated_config_and_a_foreign_line(tmp_path):
+    run = tmp_path / "run"
+    shutil.copytree(reference_run()[0], run)
+    config = (run / "config.json").read_bytes()
+    (run / "config.json").write_bytes(config[: len(config) // 2])
+    append(run / "episodes.jsonl", b'{"note": "hand-written"}\n')
+    lines = (run / "episodes.jsonl").read_bytes()
+    res = subprocess.run(CLI + ["run", "suite", "smoke-v0", "--agents", "oracle,random", "--out", str(run)],
+                         cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
+    assert res.returncode == 0, res.stderr
+    assert "8 jobs, 8 already finished, 0 ran, 0 failed" in res.stdout
+    assert f"warning: {run / 'config.json'}: line 1: not valid JSON" in res.stderr
+    foreign = lines.count(b"\n")
+    assert f"{run / 'episodes.jsonl'}: line {foreign}: not a record (no job_id)" in res.stderr
+    assert "Traceback" not in res.stderr
+    assert (run / "config.json.damaged").read_bytes() == config[: len(config) // 2]
+    assert json.loads((run / "config.json").read_text())["suite"]["name"] == "smoke-v0"
+    assert (run / "episodes.jsonl").read_bytes() == lines
+
+
+# ---------------------------------------------------------------- user errors: one line, exit 2
+
+
+@pytest.mark.parametrize("args, message", [
+    (["run", "suite", "smoke-v0", "--agents", "oracle", "--out", "{file}"], "{file}: is a file, not a directory"),
+    (["run", "suite", "smoke-v0", "--agents", "", "--out", "{tmp}/run2"], "no agents to run (--agents is empty): name baselines or agents, or all"),
+    (["run", "episode", "smoke-v0", "scene_1/00", "--agent", "oracle,random"],
+     "--agent 'oracle,random': takes one agent, got 2 (`run suite --agents` runs several)"),
+    (["leaderboard", "{run}", "--out", "{dir}"], "{dir}: is a directory, not a file"),
+    (["report", "{run}", "--out", "{dir}"], "{dir}: is a directory, not a file"),
+    (["plot", "{run}", "--out", "{file}"], "{file}: is a file, not a directory"),
+    (["scenes", "generate", "--seed", "3", "--out", "{dir}"], "{dir}: is a directory, not a file"),
+    (["compare", "{run}", "--against", "{tmp}/bad.csv"], "{tmp}/bad.csv: line 2: column SR: 'abc' is not a number"),
+])
+def test_user_errors_are_one_line_exit_2_and_write_nothing(tmp_path, args, message):
+    run = two_episode_run(tmp_path / "run")
+    (tmp_path / "file").write_text("mine\n")
+    (tmp_path / "dir").mkdir()
+    assert CliRunner().invoke(app, ["leaderboard", str(run), "--out", str(tmp_path / "good.csv")]).exit_code == 0
+    text = (tmp_path / "good.csv").read_text().splitlines()
+    head, first = text[0].split(","), text[1].split(",")
+    first[head.index("SR")] = "abc"
+    (tmp_path / "bad.csv").write_text("\n".join([text[0], ",".join(first)]) + "\n")
+    before = snapshot(tmp_path)
+    names = {"tmp": tmp_path, "run": run, "file": tmp_path / "file", "dir": tmp_path / "dir"}
+    res = CliRunner().invoke(app, [a.format(**names) for a in args])
+    assert res.exit_code == 2, res.output
+    assert res.output.strip().splitlines() == [f"error: {message.format(**names)}"]
+    assert snapshot(tmp_path) == before  # no temporary file left behind either
+
+
+@pytest.mark.parametrize("args, where", [(["leaderboard", "{run}", "--out", "{ro}/lb.csv"], "{ro}"),
+                                         (["scenes", "generate", "--seed", "3", "--out", "{ro}/home.json"], "{ro}"),
+                                         (["run", "suite", "smoke-v0", "--agents", "oracle", "--out", "{ro}/run"],
+                                          "{ro}/run")])
+def test_a_read_only_file_system_is_one_line(tmp_path, args, where):
+    """A real read-only mount (tmpfs, in a private mount namespace of the child only)."""
+    run = two_episode_run(tmp_path / "run")
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    command = [a.format(run=run, ro=ro) for a in args]
+    res = subprocess.run(["unshare", "-m", "sh", "-c", 'mount -t tmpfs -o ro,size=1m tmpfs "$0" && exec "$@"',
+                          str(ro), *CLI, *command], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.strip().splitlines() == [f"error: {where.format(ro=ro)}: cannot write here (Read-only file system)"]
+    assert list(ro.iterdir()) == []
+
+
+# ---------------------------------------------------------------- interrupted runs
+
+
+def _complete_lines(path: Path) -> int:
+    return path.read_bytes().count(b"\n") if path.exists() else 0
+
+
+def _command(out: Path) -> list[str]:
+    return CLI + ["run", "suite", "smoke-v0", "--agents", "oracle", "--workers", "2", "--out", str(out)]
+
+
+def _start(out: Path) -> subprocess.Popen:
+    return subprocess.Popen(_command(out), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            start_new_session=True)
+
+
+def _wait_for_lines(proc: subprocess.Popen, path: Path, n: int) -> bool:
+    """Wait until ``path`` holds ``n`` complete lines; False if the run ended first."""
+    deadline = time.monotonic() + HANG_GUARD_S
+    while _complete_lines(path) < n:
+        if proc.poll() is not None:
+            return False
+        assert time.monotonic() < deadline, "no progress"
+        time.sleep(0.05)
+    return True
+
+
+def _oracle_reference() -> dict:
+    out = reference_run()[0]
+    oracle = {line["job_id"] for line in ResultStore(out).view().values() if line["agent_label"] == "oracle"}
+    return {jid: r for jid, r in finished_records(out).items() if jid in oracle}
+
+
+def test_ctrl_c_stops_the_run_in_one_line_and_resume_finishes_it(tmp_path):
+    out = tmp_path / "run"
+    proc = _start(out)
+    try:
+        assert _wait_for_lines(proc, out / "episodes.jsonl", 1), "the run ended before any result"
+        written = (out / "episodes.jsonl").read_bytes()
+        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends: the whole process group
+        _, stderr = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    kept = _complete_lines(out / "episodes.jsonl")
+    (line,) = [x for x in stderr.splitlines() if x.startswith("interrupted:")]
+    assert line == (f"interrupted: {out} keeps {kept} of {ORACLE_JOBS} jobs finished; run the same command again "
+                    f"to resume")
+    assert (out / "episodes.jsonl").read_bytes().startswith(written)
+    res = subprocess.run(_command(out), cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
+    assert res.returncode == 0, res.stderr
+    assert f"{ORACLE_JOBS} jobs, {kept} already finished, {ORACLE_JOBS - kept} ran, 0 failed" in res.stdout
+    assert finished_records(out) == _oracle_reference()
+
+
+def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records(tmp_path):
+    """Each round starts the run and SIGKILLs its process group at a seeded moment: either early
+    (during start-up and the first jobs) or just after the store gains its next line (mid-write or
+    between jobs). Then one last uninterrupted rerun."""
+    out, rng = tmp_path / "run", np.random.default_rng(12)
+    store_path = out / "episodes.jsonl"
+    kills = 0
+    for _ in range(10):
+        written = store_path.read_bytes() if store_path.exists() else b""
+        complete = written[: written.rfind(b"\n") + 1]
+        proc = _start(out)
+        try:
+            if rng.random() < 0.5:
+                time.sleep(rng.uniform(0.2, 6.0))
+            elif _wait_for_lines(proc, store_path, _complete_lines(store_path) + 1):
+                time.sleep(rng.uniform(0.0, 1.0))
+            kills += proc.poll() is None
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        finally:
+            proc.communicate()
+        assert store_path.read_bytes().startswith(complete)  # complete lines already written stay
+    assert kills >= 5  # most rounds were really cut short
+    res = subprocess.run(_command(out), cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
+    assert res.returncode == 0, res.stderr
+    lines = ResultStore(out).lines()
+    assert len(lines) == ORACLE_JOBS and Counter(x["job_id"] for x in lines).most_common(1)[0][1] == 1
+    assert finished_records(out) == _oracle_reference()

@@ -14,7 +14,11 @@ PACKAGE = Path(openin_bench.__file__).parent
 
 # Layers, lowest first: a part may import the parts of lower layers, and of its own layer only
 # along the edges in PEERS. DESIGN.md: types, vocab <- scenes, perception, nav, llm <- maps <-
+<<<<<<< HEAD
 # agents; sim <- env <- runner <- viz, cli; the maniskill extra on top.
+=======
+# agents; sim <- env <- runner <- viz, cli. results (the DataFrame view of a run) reads runner.
+>>>>>>> 3aad87d (tests/test_layering: openin_bench.results (a run as a DataFrame, reading runner) in the layer above runner, beside viz and query)
 LAYERS = (
     {"openin_bench", "types", "vocab"},
     {"codec", "datadirs", "fsutil", "validation", "metrics"},
@@ -23,7 +27,7 @@ LAYERS = (
     {"agents"},
     {"env"},
     {"runner"},
-    {"viz", "query"},
+    {"viz", "query", "results"},
     {"cli", "maniskill"},  # maniskill: the optional extra, imported by nothing of the core
 )
 PEERS = {("scenes", "nav"), ("llm", "perception"), ("query", "viz")}

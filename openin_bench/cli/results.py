@@ -94,6 +94,31 @@ def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
     console.print(f"no regression beyond tol {tol}")
 
 
+@app.command("paired")
+@user_errors
+def paired_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
+               reference: str = typer.Option(None, help="agent label to compare with (default: the best mean SPL)")):
+    """Every agent against a reference in the same run: SR and SPL differences with a paired bootstrap over
+    sequences (the interval excludes 0: the two agents separate)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from ..runner.paired import METRICS, paired_rows
+    from ..runner.results import load_run
+
+    rows = paired_rows(load_run(run_dir), reference)
+    if not rows:
+        typer.echo("fewer than two non-privileged agents: nothing to pair")
+        return
+    table = Table(f"agent (minus {rows[0]['reference']})", "sequences", *(f"d{m} [95 %]" for m in METRICS))
+    for row in rows:
+        cells = [f"{row[f'd{m}']:+.3f} [{row[f'd{m}_lo']:+.3f}, {row[f'd{m}_hi']:+.3f}]"
+                 + (" *" if row[f"d{m}_excludes_0"] else "") for m in METRICS]
+        table.add_row(row["agent"], str(row["sequences"]), *cells)
+    Console(width=120).print(table)
+    typer.echo("*: the paired interval excludes 0")
+
+
 @app.command("plot")
 @user_errors
 def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),

@@ -13,6 +13,8 @@ from matplotlib.patches import Circle
 
 from ..metrics import ERROR
 from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
+from ..runner.paired import METRICS as PAIRED
+from ..runner.paired import paired_rows
 from ..runner.pictures import PICTURES, saved_pictures
 from ..runner.results import AgentRun, goal_frame, load_run
 from .paper import CSS as PAPER_CSS
@@ -29,6 +31,7 @@ body{font:14px/1.45 system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0 
 h1{font-size:24px;margin:0 0 4px} h2{margin-top:36px;border-bottom:2px solid #ddd;padding-bottom:4px}
 .meta{color:#666} table{border-collapse:collapse;background:#fff;box-shadow:0 1px 3px #0001;margin:8px 0}
 th,td{padding:6px 10px;border-bottom:1px solid #eee;text-align:right;white-space:nowrap}
+td.sep{font-weight:bold}
 th{background:#f0f0f3;font-weight:600} td:first-child,th:first-child{text-align:left}
 .ci{display:block;color:#888;font-size:11px} .priv{color:#a05a00;font-size:11px}
 .plots{display:flex;flex-wrap:wrap;gap:12px} .plots img{width:600px;max-width:100%;background:#fff}
@@ -59,6 +62,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
              "<h2>Leaderboard</h2>", _table("leaderboard", rows, MAIN),
              "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
              "sequence all succeeded.</p>",
+             _paired(runs),
              "<h2>By instruction type, modality and goal index</h2>", _table("breakdown", rows, BREAKDOWN),
              "<h2>Plots</h2><div class=plots>",
              *(f"<img alt='{m}' src='{_rel(p, out)}'>" for m, p in plots.items()), "</div>",
@@ -69,6 +73,26 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
             f"</body></html>")
     out.write_text(page)
     return out
+
+
+def _paired(runs: list[AgentRun]) -> str:
+    """The paired-difference table of every agent against the best by mean SPL (empty with fewer than two)."""
+    rows = paired_rows(runs)
+    if not rows:
+        return ""
+
+    def cell(row: dict, m: str) -> str:
+        mark = " class=sep" if row[f"d{m}_excludes_0"] else ""
+        return (f"<td{mark}>{row[f'd{m}']:+.3f}<span class=ci>{row[f'd{m}_lo']:+.3f} – "
+                f"{row[f'd{m}_hi']:+.3f}</span></td>")
+
+    body = "".join(f"<tr><td>{html.escape(r['agent'])}</td><td>{r['sequences']}</td>"
+                   f"{''.join(cell(r, m) for m in PAIRED)}</tr>" for r in rows)
+    head = "".join(f"<th>d{m}</th>" for m in PAIRED)
+    return (f"<h2>Paired differences against {html.escape(rows[0]['reference'])}</h2><div class=wide>"
+            f"<table id=paired><thead><tr><th>agent</th><th>sequences</th>{head}</tr></thead><tbody>{body}"
+            f"</tbody></table></div><p class=meta>Agent minus reference over the sequences both ran, with a 95 % "
+            f"paired bootstrap interval (the same resampled sequences for both); bold where it excludes 0.</p>")
 
 
 def _rel(path: Path, out: Path) -> str:

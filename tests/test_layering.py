@@ -14,11 +14,8 @@ PACKAGE = Path(openin_bench.__file__).parent
 
 # Layers, lowest first: a part may import the parts of lower layers, and of its own layer only
 # along the edges in PEERS. DESIGN.md: types, vocab <- scenes, perception, nav, llm <- maps <-
-<<<<<<< HEAD
-# agents; sim <- env <- runner <- viz, cli; the maniskill extra on top.
-=======
-# agents; sim <- env <- runner <- viz, cli. results (the DataFrame view of a run) reads runner.
->>>>>>> 3aad87d (tests/test_layering: openin_bench.results (a run as a DataFrame, reading runner) in the layer above runner, beside viz and query)
+# agents; sim <- env <- runner <- viz, cli; results (the DataFrame view of a run) reads runner;
+# the maniskill extra on top.
 LAYERS = (
     {"openin_bench", "types", "vocab"},
     {"codec", "datadirs", "fsutil", "validation", "metrics"},

@@ -1,9 +1,13 @@
-"""Crash-safe file writes, and output paths checked before any work starts."""
+"""Crash-safe file writes, output paths checked before any work starts, and the deterministic gzip
+JSON of materialised task files."""
 
 from __future__ import annotations
 
+import gzip
+import json
 import os
 import tempfile
+import zlib
 from pathlib import Path
 
 
@@ -33,6 +37,10 @@ def out_file(path: Path) -> Path:
     return path
 
 
+class DamagedFileError(ValueError):
+    """A file that exists but cannot be decoded (truncated, corrupt, not what it claims); one line."""
+
+
 def write_atomic(path: Path, text: str | bytes) -> None:
     """Write text (or bytes) via a temporary file, fsync and rename: readers see the old or the new file.
     A failure leaves neither a temporary file nor a changed ``path``, and is an ``OutputError``."""
@@ -50,3 +58,23 @@ def write_atomic(path: Path, text: str | bytes) -> None:
     except OSError as e:
         tmp.unlink(missing_ok=True)
         raise OutputError(f"{path}: cannot write ({e.strerror})") from None
+
+
+def gzip_json(payload) -> bytes:
+    """Compact JSON, gzipped deterministically (level 9, mtime 0, no name): the same payload, the same bytes."""
+    return gzip.compress(json.dumps(payload, separators=(",", ":")).encode(), compresslevel=9, mtime=0)
+
+
+def read_gzip_json(path: Path):
+    """The JSON value of a gzip file; ``DamagedFileError`` saying why ("truncated at N bytes", "corrupt: ..",
+    "cannot read (..)") otherwise."""
+    try:
+        data = path.read_bytes()
+    except OSError as e:
+        raise DamagedFileError(f"cannot read: {e.strerror}") from None
+    try:
+        return json.loads(gzip.decompress(data))
+    except EOFError:
+        raise DamagedFileError(f"truncated at {len(data)} bytes") from None
+    except (gzip.BadGzipFile, zlib.error, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise DamagedFileError(f"corrupt: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None

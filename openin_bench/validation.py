@@ -30,3 +30,21 @@ def load_yaml_model(path: Path, model: type[Model], error: type[Exception]) -> M
         return model.model_validate(data)
     except ValidationError as e:
         raise error(f"{path}: {first_error(e)}") from None
+
+
+MIX_TOLERANCE = 1e-6
+
+
+def check_mix(field: str, mix: dict[str, float], allowed) -> None:
+    """A mix of probabilities (``instruction_mix``, ``modality_mix``, ...): known keys, each >= 0,
+    summing to 1; a ``ValueError`` naming ``field`` otherwise. Mixes are not normalised, so what
+    a file says is what is drawn."""
+    bad = sorted(set(mix) - set(allowed))
+    if bad:
+        raise ValueError(f"{field}: unknown key {bad[0]!r} (allowed: {', '.join(sorted(allowed))})")
+    negative = sorted(k for k, v in mix.items() if v < 0)
+    if negative:
+        raise ValueError(f"{field}.{negative[0]}: weight {mix[negative[0]]} is negative")
+    total = sum(mix.values())
+    if abs(total - 1.0) > MIX_TOLERANCE:
+        raise ValueError(f"{field}: weights sum to {total:g}, not 1")

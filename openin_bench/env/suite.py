@@ -6,12 +6,12 @@ from __future__ import annotations
 import difflib
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
 
-from ..datadirs import find, search_path
+from ..datadirs import find, search_path, shipped_dir
 from ..scenes.relocate import RelocationParams
 from ..types import CameraConfig
-from ..validation import load_yaml_model
+from ..validation import check_mix, load_yaml_model
 from ..vocab import KINDS, MAX_GOALS, MODALITIES
 
 class SuiteError(ValueError):
@@ -58,20 +58,30 @@ class SuiteConfig(_Strict):
     max_steps_per_goal: int = Field(500, ge=1)
     success_distance: float = Field(1.0, gt=0)
     min_goal_separation: float = Field(4.0, ge=0)  # metres between consecutive goals' targets
+    _source: Path | None = PrivateAttr(default=None)  # the YAML file it was read from (``load_suite``)
+
+    @property
+    def source(self) -> Path:
+        """The suite's YAML file (for a suite built in code: ``<name>.yaml`` on the suites search path)."""
+        return self._source or _named(self.name)
+
+    @property
+    def ref(self) -> str:
+        """How a command names this suite: its name when that finds its file, else its path."""
+        return self.name if self.source.resolve() == _named(self.name).resolve() else str(self.source)
 
     @model_validator(mode="after")
     def _check_mixes(self):
-        for field, allowed in (("instruction_mix", KINDS), ("modality_mix", MODALITIES)):
-            mix = getattr(self, field)
-            bad = sorted(set(mix) - set(allowed))
-            if bad:
-                raise ValueError(f"{field}: unknown key {bad[0]!r} (allowed: {', '.join(sorted(allowed))})")
-            if not mix or any(v < 0 for v in mix.values()) or sum(mix.values()) <= 0:
-                raise ValueError(f"{field}: weights must be >= 0 with a positive sum")
+        check_mix("instruction_mix", self.instruction_mix, KINDS)
+        check_mix("modality_mix", self.modality_mix, MODALITIES)
         lo, hi = self.goals_per_sequence
         if not 1 <= lo <= hi <= MAX_GOALS:
             raise ValueError(f"goals_per_sequence: need 1 <= min <= max <= {MAX_GOALS}")
         return self
+
+
+def _named(name: str) -> Path:
+    return find("suites", f"{name}.yaml") or shipped_dir("suites") / f"{name}.yaml"
 
 
 def suite_path(name_or_path: str) -> Path:
@@ -90,4 +100,7 @@ def suite_path(name_or_path: str) -> Path:
 
 def load_suite(name_or_path: str) -> SuiteConfig:
     """The validated suite (one-line ``SuiteError`` naming the file and field otherwise)."""
-    return load_yaml_model(suite_path(name_or_path), SuiteConfig, SuiteError)
+    path = suite_path(name_or_path)
+    suite = load_yaml_model(path, SuiteConfig, SuiteError)
+    suite._source = path
+    return suite

@@ -13,7 +13,7 @@ from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 from ..datadirs import find, search_path
 from ..env.suite import CameraSpec, DetectorSpec, SuiteError
-from ..validation import load_yaml_model
+from ..validation import check_mix, load_yaml_model
 from ..vocab import KINDS, MODALITIES
 
 INSTANCE_FORMS = ("color", "carrier")
@@ -64,13 +64,8 @@ class QueryBenchConfig(_Strict):
 
     @model_validator(mode="after")
     def _check(self):
-        for field, allowed in (("modality_mix", MODALITIES), ("instance_forms", INSTANCE_FORMS)):
-            mix = getattr(self, field)
-            bad = sorted(set(mix) - set(allowed))
-            if bad:
-                raise ValueError(f"{field}: unknown key {bad[0]!r} (allowed: {', '.join(allowed)})")
-            if not mix or any(v < 0 for v in mix.values()) or sum(mix.values()) <= 0:
-                raise ValueError(f"{field}: weights must be >= 0 with a positive sum")
+        check_mix("modality_mix", self.modality_mix, MODALITIES)
+        check_mix("instance_forms", self.instance_forms, INSTANCE_FORMS)
         ids = [s.scene for s in self.scenes]
         if len(set(ids)) != len(ids):
             raise ValueError(f"scenes: {next(i for i in ids if ids.count(i) > 1)!r} listed twice")

@@ -26,7 +26,6 @@ for the modality and form assignment, one per scene (DESIGN.md convention 1).
 
 from __future__ import annotations
 
-import gzip
 import hashlib
 import json
 import re
@@ -36,6 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from ..codec import DecodeError, decode, encode
+from ..fsutil import DamagedFileError, gzip_json, read_gzip_json, write_atomic
 from ..env.episodes import scene_by_id
 from ..env.instructions import (
     DEMANDS,
@@ -226,16 +226,12 @@ def source_hash(config: QueryBenchConfig) -> str:
 
 def queries_bytes(config: QueryBenchConfig, queries: tuple[BenchQuery, ...]) -> bytes:
     """The file's bytes: deterministic gzip (mtime 0, no name), so regeneration is byte-identical."""
-    payload = {"format": QUERIES_FORMAT, "name": config.name, "version": config.version,
-               "source": source_hash(config), "queries": [encode(q) for q in queries]}
-    data = json.dumps(payload, separators=(",", ":")).encode()
-    return gzip.compress(data, compresslevel=9, mtime=0)
+    return gzip_json({"format": QUERIES_FORMAT, "name": config.name, "version": config.version,
+                      "source": source_hash(config), "queries": [encode(q) for q in queries]})
 
 
 def save_queries(config: QueryBenchConfig, queries: tuple[BenchQuery, ...], path: Path) -> Path:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(queries_bytes(config, queries))
-    tmp.replace(path)
+    write_atomic(path, queries_bytes(config, queries))
     return path
 
 
@@ -245,9 +241,9 @@ def load_queries(config: QueryBenchConfig, path: Path) -> tuple[BenchQuery, ...]
     if not path.exists():
         raise QueryError(f"{path}: missing; run `openin-bench query generate {config.name}`")
     try:
-        payload = json.loads(gzip.decompress(path.read_bytes()))
-    except (OSError, EOFError, ValueError) as e:
-        raise QueryError(f"{path}: unreadable ({str(e).splitlines()[0] if str(e) else type(e).__name__}); {regen}") from None
+        payload = read_gzip_json(path)
+    except DamagedFileError as e:
+        raise QueryError(f"{path}: unreadable ({e}); {regen}") from None
     if not isinstance(payload, dict) or payload.get("format") != QUERIES_FORMAT:
         raise QueryError(f"{path}: field format: expected {QUERIES_FORMAT}; {regen}")
     for field, want in (("name", config.name), ("version", config.version), ("source", source_hash(config))):

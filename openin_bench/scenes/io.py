@@ -32,19 +32,56 @@ def scene_from_json(text: str, source: str = "<string>") -> Scene:
         scene = decode(Scene, data)
     except DecodeError as e:
         raise SceneFileError(f"{source}: field {str(e).removeprefix('$.')}") from None
-    _check_references(scene, source)
+    problem = next(_problems(scene), None)
+    if problem is not None:
+        raise SceneFileError(f"{source}: field {problem}")
     return scene
 
 
-def _check_references(scene: Scene, source: str) -> None:
+def _problems(scene: Scene):
+    """``field: why`` for every value a home cannot have: sizes <= 0, inverted or empty rectangles,
+    rooms outside the footprint, no rooms, unknown references."""
+    if min(scene.extent) <= 0:
+        yield f"extent: {list(scene.extent)} must be positive"
+    if scene.wall_height <= 0:
+        yield f"wall_height: {scene.wall_height} must be positive"
+    if not scene.rooms:
+        yield "rooms: a scene needs at least one room"
+    ex, ey = scene.extent
+    for i, r in enumerate(scene.rooms):
+        yield from _rect(f"rooms[{i}].bounds", r.bounds)
+        x0, y0, x1, y1 = r.bounds
+        if x0 < 0 or y0 < 0 or x1 > ex or y1 > ey:
+            yield f"rooms[{i}].bounds: {list(r.bounds)} lies outside the extent {list(scene.extent)}"
     room_ids = {r.id for r in scene.rooms}
-    carriers = {f.id for f in scene.furniture if f.is_carrier}
+    for i, d in enumerate(scene.doors):
+        if d.width <= 0:
+            yield f"doors[{i}].width: {d.width} must be positive"
+        if d.axis not in ("x", "y"):
+            yield f"doors[{i}].axis: {d.axis!r} is not x or y"
+        yield from (f"doors[{i}].rooms: unknown room {r!r}" for r in d.rooms if r not in room_ids)
+    for i, w in enumerate(scene.walls):
+        yield from _rect(f"walls[{i}].bounds", w.bounds)
     for i, f in enumerate(scene.furniture):
+        yield from _positive(f"furniture[{i}].size", f.size)
         if f.room_id not in room_ids:
-            raise SceneFileError(f"{source}: field furniture[{i}].room_id: unknown room {f.room_id!r}")
+            yield f"furniture[{i}].room_id: unknown room {f.room_id!r}"
+        if f.surface is not None:
+            yield from _rect(f"furniture[{i}].surface.bounds", f.surface.bounds)
+    carriers = {f.id for f in scene.furniture if f.is_carrier}
     for i, o in enumerate(scene.objects):
+        yield from _positive(f"objects[{i}].size", o.size)
         if o.carrier_id not in carriers:
-            raise SceneFileError(f"{source}: field objects[{i}].carrier_id: unknown carrier {o.carrier_id!r}")
+            yield f"objects[{i}].carrier_id: unknown carrier {o.carrier_id!r}"
+
+
+def _rect(field: str, bounds) -> list[str]:
+    x0, y0, x1, y1 = bounds
+    return [] if x0 < x1 and y0 < y1 else [f"{field}: {list(bounds)} is inverted or empty (need x0 < x1, y0 < y1)"]
+
+
+def _positive(field: str, values) -> list[str]:
+    return [] if min(values) > 0 else [f"{field}: {list(values)} must be positive"]
 
 
 def load_scene(path: str | Path) -> Scene:

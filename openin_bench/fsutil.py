@@ -78,3 +78,14 @@ def read_gzip_json(path: Path):
         raise DamagedFileError(f"truncated at {len(data)} bytes") from None
     except (gzip.BadGzipFile, zlib.error, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise DamagedFileError(f"corrupt: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
+
+
+def unusable_path(path: Path, directory: bool) -> str | None:
+    """Why ``path`` cannot be, or become, a directory (``directory``) or a regular file: it is the
+    other kind, or an existing parent is a file. None when it can."""
+    if path.exists():
+        if path.is_dir() != directory:
+            return f"{path} is a {'file' if directory else 'directory'}, not a {'directory' if directory else 'file'}"
+        return None
+    parent = next(p for p in path.parents if p.exists())
+    return None if parent.is_dir() else f"{parent} is a file, so {path} cannot be created"

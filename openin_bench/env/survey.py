@@ -5,7 +5,10 @@ At the navigable cell nearest each room's centre (and each door) the robot turns
 keeps its pose, RGB, depth and simulated detections. The floor plan
 (room names and rectangles, no objects) comes with it: the paper's prior-based room partition.
 Cached on disk per (scene, camera, detector noise) under ``$OPENIN_CACHE`` (default
-``~/.cache/openin-bench``), so a worker collects each scene's survey once.
+``~/.cache/openin-bench``), so a worker collects each scene's survey once. A cache file holds
+a sha256 of its content (meta and arrays), checked on every load; a truncated, corrupt or
+mismatching file is collected again and replaced atomically (temporary file, fsync, rename),
+with a warning, so a damaged entry heals on the next request instead of failing every run.
 """
 
 from __future__ import annotations
@@ -14,12 +17,16 @@ import hashlib
 import json
 import math
 import os
+import warnings
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from ..codec import decode, encode
+from ..fsutil import DamagedFileError, unusable_path
 from ..perception.detector import NOISE_VERSION, Detection, DetectorNoise, Detections, detect
 from ..scenes.io import scene_to_json
 from ..types import CameraConfig, Pose2D, Rect, Scene
@@ -28,7 +35,9 @@ from .tokens import opaque
 from .world import World
 
 TURNS = 12
-SURVEY_FORMAT = 3  # 2: per-home floors and walls, detector noise v2; 3: a view of every carrier's top
+SURVEY_FORMAT = 4  # 2: per-home floors and walls, detector noise v2; 3: a view of every carrier's top;
+# 4: the cache file carries a sha256 of its content (same frames as 3)
+_ARRAYS = ("rgb", "depth", "labels")
 CARRIER_VIEW_M = 1.2  # metres from a carrier's top centre to its survey view, within ...
 CARRIER_VIEW_MAX_M = 2.0  # ... this distance of the top (the issue's 'within about 2 m')
 
@@ -104,29 +113,54 @@ def cache_dir() -> Path:
     return Path(os.environ.get("OPENIN_CACHE", Path.home() / ".cache" / "openin-bench"))
 
 
+def cache_dir_problem() -> str | None:
+    """Why the survey cache cannot live in ``cache_dir()`` (one line naming ``$OPENIN_CACHE``), or None."""
+    problem = unusable_path(cache_dir(), directory=True)
+    source = "OPENIN_CACHE" if "OPENIN_CACHE" in os.environ else "the survey cache (~/.cache/openin-bench)"
+    return None if problem is None else f"{source}: {problem}"
+
+
 def survey_key(scene: Scene, camera: CameraConfig, noise: DetectorNoise) -> str:
     blob = json.dumps([SURVEY_FORMAT, NOISE_VERSION, scene_to_json(scene), encode(camera), encode(noise)])
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+def _checksum(meta: str, arrays: dict[str, np.ndarray]) -> str:
+    digest = hashlib.sha256(meta.encode())
+    for name in _ARRAYS:
+        digest.update(np.ascontiguousarray(arrays[name]))
+    return digest.hexdigest()
+
+
 def save_survey(survey: Survey, path: Path, scene_id: str) -> None:
-    meta = {"scene_id": scene_id, "camera": encode(survey.camera),
-            "poses": [encode(f.pose) for f in survey.frames],
-            "detections": [[encode(d) for d in f.detections.items] for f in survey.frames],
-            "floor_plan": [encode(r) for r in survey.floor_plan]}
+    """Write the cache file with its checksum via a temporary file, fsync and rename."""
+    meta = json.dumps({"format": SURVEY_FORMAT, "scene_id": scene_id, "camera": encode(survey.camera),
+                       "poses": [encode(f.pose) for f in survey.frames],
+                       "detections": [[encode(d) for d in f.detections.items] for f in survey.frames],
+                       "floor_plan": [encode(r) for r in survey.floor_plan]})
+    arrays = {"rgb": np.stack([f.rgb for f in survey.frames]), "depth": np.stack([f.depth for f in survey.frames]),
+              "labels": np.stack([f.detections.label_image for f in survey.frames])}
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.npz")
-    np.savez_compressed(tmp, meta=np.array(json.dumps(meta)),
-                        rgb=np.stack([f.rgb for f in survey.frames]),
-                        depth=np.stack([f.depth for f in survey.frames]),
-                        labels=np.stack([f.detections.label_image for f in survey.frames]))
+    with open(tmp, "wb") as f:
+        np.savez_compressed(f, meta=np.array(meta), sha256=np.array(_checksum(meta, arrays)), **arrays)
+        f.flush()
+        os.fsync(f.fileno())
     os.replace(tmp, path)
 
 
 def load_survey(path: Path) -> Survey:
-    with np.load(path) as data:
-        meta = json.loads(str(data["meta"]))
-        rgb, depth, labels = data["rgb"], data["depth"], data["labels"]
+    """A cached survey; ``DamagedFileError`` when the file is truncated, corrupt or fails its checksum."""
+    try:
+        with np.load(path) as data:
+            text, digest = str(data["meta"]), str(data["sha256"])
+            arrays = {name: data[name] for name in _ARRAYS}
+    except (OSError, EOFError, ValueError, KeyError, zipfile.BadZipFile, zlib.error) as e:
+        raise DamagedFileError(f"{type(e).__name__}: {e}") from None
+    if _checksum(text, arrays) != digest:
+        raise DamagedFileError("content does not match its sha256")
+    meta = json.loads(text)
+    rgb, depth, labels = arrays["rgb"], arrays["depth"], arrays["labels"]
     frames = tuple(
         SurveyFrame(decode(Pose2D, p), rgb[i], depth[i],
                     Detections(labels[i], tuple(decode(Detection, d) for d in dets)))
@@ -145,7 +179,10 @@ def cached_survey(scene: Scene, camera: CameraConfig, noise: DetectorNoise, worl
     """
     path = cache_dir() / "survey" / f"{scene.id}-{survey_key(scene, camera, noise)}.npz"
     if path.exists():
-        return load_survey(path)
+        try:
+            return load_survey(path)
+        except DamagedFileError as e:
+            warnings.warn(f"{path}: damaged survey cache ({e}); collecting it again", RuntimeWarning, stacklevel=2)
     world = world or World.build(scene, camera)
     survey = collect_survey(world, noise)
     if restore is not None:

@@ -2,7 +2,10 @@
 
 One table; WAL journal and a busy timeout so several worker processes can read and write
 the same file. Only the reply text is stored next to the key (plus model and method for
-inspection): no request headers, so no API key, ever reaches the file.
+inspection): no request headers, so no API key, ever reaches the file. Every write is one
+SQLite transaction (a row is there whole or not at all); a stored reply that no longer parses
+is asked again and replaced by the ``openai`` backend (``chat.ChatModel._damaged``). A path
+that is a directory or a file that is not SQLite is refused in one line, never overwritten.
 """
 
 from __future__ import annotations
@@ -14,7 +17,24 @@ import time
 from contextlib import closing
 from pathlib import Path
 
+from openin_bench.fsutil import unusable_path
+
 BUSY_TIMEOUT_S = 30.0
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+class ReplyCacheError(ValueError):
+    """A reply-cache path that cannot hold the cache; one line."""
+
+
+def cache_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot hold the reply cache (a directory, not SQLite, under a file), or None."""
+    problem = unusable_path(path, directory=False)
+    if problem is None and path.is_file() and path.stat().st_size:
+        with open(path, "rb") as f:
+            if f.read(len(SQLITE_HEADER)) != SQLITE_HEADER:
+                problem = f"{path} is not an SQLite database"
+    return problem
 
 
 def cache_key(model: str, messages: list[dict], params: dict) -> str:
@@ -29,6 +49,9 @@ class ReplyCache:
 
     def __init__(self, path: str | Path, create: bool = True) -> None:
         self.path = Path(path).expanduser()
+        problem = cache_file_problem(self.path)
+        if problem is not None:
+            raise ReplyCacheError(problem)
         if not create:
             if not self.path.is_file():
                 raise FileNotFoundError(f"LLM reply cache not found: {self.path}")

@@ -122,10 +122,19 @@ class ChatModel:
         reply = self.cache.get(key)
         if reply is None:
             return self._miss(method, messages, key, parse)
-        return parse(reply_object(method, reply))
+        try:
+            return parse(reply_object(method, reply))
+        except LLMReplyError as error:
+            return self._damaged(method, messages, key, parse, error)
 
     def _miss(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T]) -> T:
         raise NotImplementedError
+
+    def _damaged(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T],
+                 error: LLMReplyError) -> T:
+        """A cached reply that does not parse (edited, or from an older parser): asked again, and the
+        row replaced by what ``_miss`` stores."""
+        return self._miss(method, messages, key, parse)
 
     def is_carrier(self, label: str) -> float:
         user = (f"Object label: {json.dumps(label)}.\nIs this a piece of furniture or a surface on which small "

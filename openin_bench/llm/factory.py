@@ -2,6 +2,8 @@
 
 Unknown keys and bad values are rejected with one line naming the field. The cache file
 defaults to $XDG_CACHE_HOME/openin-bench/llm-replies.sqlite (~/.cache when unset).
+``check_config`` finds, before a run, what would fail its first question: a cache path that is
+a directory or not SQLite, a replay cache that is missing, an unset ``api_key_env`` variable.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
-from openin_bench.llm.cache import ReplyCache
+from openin_bench.llm.cache import ReplyCache, ReplyCacheError, cache_file_problem
 from openin_bench.llm.protocol import LanguageModel
 from openin_bench.validation import first_error
 
@@ -43,7 +45,7 @@ class _ChatConfig(_Config):
 class OpenAIConfig(_ChatConfig):
     backend: Literal["openai"]
     base_url: str = "https://api.openai.com/v1"
-    api_key_env: str = "OPENAI_API_KEY"  # the variable's name; the key itself never enters a config
+    api_key_env: str | None = "OPENAI_API_KEY"  # the variable's name (null: a server without keys); never the key
     timeout_s: float = Field(default=60.0, gt=0)
     max_attempts: int = Field(default=5, ge=1)
     backoff_s: float = Field(default=1.0, ge=0)
@@ -74,6 +76,22 @@ def parse_config(config: dict | None) -> OfflineConfig | OpenAIConfig | ReplayCo
         raise LLMConfigError(f"llm config: {first_error(error, skip=1)} (backend {data['backend']!r})") from None
 
 
+def check_config(config: dict | None) -> None:
+    """``LLMConfigError`` (one line) for a config whose model would fail at its first question."""
+    cfg = parse_config(config)
+    if isinstance(cfg, OfflineConfig):
+        return
+    path = Path(cfg.cache).expanduser()
+    problem = cache_file_problem(path)
+    if problem is None and isinstance(cfg, ReplayConfig) and not path.is_file():
+        problem = f"LLM reply cache not found: {path}"
+    if problem is not None:
+        raise LLMConfigError(f"llm config: cache: {problem}")
+    if isinstance(cfg, OpenAIConfig) and cfg.api_key_env and not os.environ.get(cfg.api_key_env):
+        raise LLMConfigError(f"llm config: api_key_env: ${cfg.api_key_env} is not set (set it, or api_key_env: "
+                             f"null for a server that needs no key)")
+
+
 def make_language_model(config: dict | None = None) -> LanguageModel:
     """The language model a config describes (default: the offline Housekeep + SBERT model)."""
     cfg = parse_config(config)
@@ -85,13 +103,16 @@ def make_language_model(config: dict | None = None) -> LanguageModel:
     if isinstance(cfg, ReplayConfig):
         from openin_bench.llm.replay import ReplayModel
 
-        try:
-            cache = ReplyCache(cfg.cache, create=False)
-        except FileNotFoundError as error:
-            raise LLMConfigError(f"llm config: cache: {error}") from None
-        return ReplayModel(cache=cache, **chat)
+        return ReplayModel(cache=_cache(cfg.cache, create=False), **chat)
     from openin_bench.llm.openai_backend import OpenAIModel
 
-    return OpenAIModel(cache=ReplyCache(cfg.cache), base_url=cfg.base_url, api_key_env=cfg.api_key_env,
+    return OpenAIModel(cache=_cache(cfg.cache), base_url=cfg.base_url, api_key_env=cfg.api_key_env,
                        timeout_s=cfg.timeout_s, max_attempts=cfg.max_attempts, backoff_s=cfg.backoff_s,
                        max_backoff_s=cfg.max_backoff_s, **chat)
+
+
+def _cache(path: str, create: bool = True) -> ReplyCache:
+    try:
+        return ReplyCache(path, create=create)
+    except (FileNotFoundError, ReplyCacheError) as error:
+        raise LLMConfigError(f"llm config: cache: {error}") from None

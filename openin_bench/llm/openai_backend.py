@@ -4,8 +4,15 @@ Plain HTTP (urllib): POST {base_url}/chat/completions with JSON, temperature 0. 
 (429), server errors (5xx), connection failures and malformed replies are retried with
 exponential backoff up to ``max_attempts`` requests; other HTTP errors fail at once. Every
 valid reply is cached (``ReplyCache``), so a rerun asks nothing twice. The API key is read
-from the environment variable named ``api_key_env`` at each request, sent only in the
-Authorization header, and masked in every error message.
+from the environment variable named ``api_key_env`` at each request (``None``: no key, for a
+local server), sent only in the Authorization header, and masked in every error message.
+
+Retries are bounded: at most ``max_attempts`` requests (default 5), sleeping
+``min(max_backoff_s, backoff_s * 2**(k-1))`` before retry k (1, 2, 4, 8 s by default; a 429's
+Retry-After wins), each request waiting at most ``timeout_s`` (60 s) for the reply, so one
+question costs at most ``max_attempts * timeout_s`` plus the sleeps. Then the question raises
+``LLMRequestError`` or ``LLMReplyError``; in a run that ends the job as an error (its traceback
+recorded) and the run goes on with the next job.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ class OpenAIModel(ChatModel):
     """``LanguageModel`` answered by a chat-completions endpoint, through the reply cache."""
 
     def __init__(self, model: str, cache: ReplyCache, base_url: str = "https://api.openai.com/v1",
-                 api_key_env: str = "OPENAI_API_KEY", timeout_s: float = 60.0, max_attempts: int = 5,
+                 api_key_env: str | None = "OPENAI_API_KEY", timeout_s: float = 60.0, max_attempts: int = 5,
                  backoff_s: float = 1.0, max_backoff_s: float = 30.0, json_mode: bool = True,
                  max_tokens: int | None = 512, sleep: Callable[[float], None] = time.sleep) -> None:
         super().__init__(model, cache, json_mode, max_tokens)
@@ -72,7 +79,7 @@ class OpenAIModel(ChatModel):
     def _post(self, body: bytes) -> str:
         """One request; the reply's message content. _Transient for retryable failures."""
         headers = {"Content-Type": "application/json"}
-        api_key = os.environ.get(self.api_key_env)
+        api_key = self._key()
         if api_key:
             headers["Authorization"] = f"Bearer {api_key}"
         request = urllib.request.Request(self.url, data=body, headers=headers, method="POST")
@@ -84,7 +91,7 @@ class OpenAIModel(ChatModel):
             reason = f"HTTP {error.code} {error.reason}: {detail}"
             if error.code in RETRY_STATUS:
                 raise _Transient(reason, _seconds(error.headers.get("Retry-After"))) from None
-            hint = f"; is ${self.api_key_env} set and valid?" if error.code in (401, 403) else ""
+            hint = f"; is ${self.api_key_env} set and valid?" if error.code in (401, 403) and self.api_key_env else ""
             raise LLMRequestError(f"POST {self.url}: {reason}{hint}") from None
         except (urllib.error.URLError, HTTPException, OSError) as error:
             raise _Transient(self._mask(f"{type(error).__name__}: {error}")) from None
@@ -97,8 +104,11 @@ class OpenAIModel(ChatModel):
             raise LLMReplyError(f"POST {self.url}: message content is {content!r}, not text")
         return content
 
+    def _key(self) -> str | None:
+        return os.environ.get(self.api_key_env) if self.api_key_env else None
+
     def _mask(self, text: str) -> str:
-        api_key = os.environ.get(self.api_key_env)
+        api_key = self._key()
         return text.replace(api_key, "***") if api_key else text
 
 

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from typing import TypeVar
 
 from openin_bench.llm.chat import ChatModel
-from openin_bench.llm.protocol import CacheMissError
+from openin_bench.llm.protocol import CacheMissError, LLMReplyError
 
 T = TypeVar("T")
 
@@ -21,3 +21,8 @@ class ReplayModel(ChatModel):
     def _miss(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T]) -> T:
         raise CacheMissError(f"replay: no cached reply for {method} (model {self.model}, key {key[:12]}) "
                              f"in {self.cache.path}")
+
+    def _damaged(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T],
+                 error: LLMReplyError) -> T:
+        raise CacheMissError(f"replay: the cached reply for {method} (key {key[:12]}) in {self.cache.path} "
+                             f"does not parse ({error}); record it again with the openai backend")

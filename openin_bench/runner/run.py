@@ -13,6 +13,7 @@ from ..agents.registry import AgentConfig
 from ..fsutil import out_dir
 from .jobs import Job, make_jobs
 from .pictures import DEFAULT_PER_SCENE, save_pictures
+from .preflight import preflight
 from .progress import RunProgress
 from .provenance import provenance
 from .schedule import execute
@@ -53,6 +54,7 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
     out_dir(out)
     agents = list({a.hash: a for a in agents}.values())
     jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
+    preflight(agents)
     store = ResultStore(out)
     console = console or Console(stderr=True)
     with store.writer() as writer:

@@ -7,12 +7,20 @@ import json
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pytest
+from test_llm import ChatServer, Reply
 from typer.testing import CliRunner
 
+from openin_bench.agents.registry import AgentConfig
 from openin_bench.cli import app
 from openin_bench.env import episodes
 from openin_bench.env.suite import SCENES_DIR, TASKS_DIR
+from openin_bench.llm import CacheMissError, LLMReplyError, LLMRequestError, make_language_model
+from openin_bench.llm.cache import ReplyCache
+from openin_bench.llm.openai_backend import OpenAIModel
+from openin_bench.runner.preflight import PreflightError
+from openin_bench.runner.run import run_suite
 
 SMOKE_YAML = TASKS_DIR / "smoke-v0.yaml"
 SMOKE_EPISODES = TASKS_DIR / "smoke-v0.json.gz"
@@ -27,9 +35,14 @@ def one_line_error(args: list[str], needle: str, exit_code: int = 2) -> str:
     return lines[0]
 
 
-def snapshot(root: Path) -> dict[str, bytes]:
-    """Every file under ``root`` with its bytes: compared before and after a refused command."""
-    return {str(p.relative_to(root)): p.read_bytes() for p in sorted(root.rglob("*")) if p.is_file()}
+def snapshot(path: Path):
+    """What is at ``path`` (a file's bytes, a directory's files with their bytes, or None), compared
+    before and after a refused command."""
+    if path.is_file():
+        return path.read_bytes()
+    if path.is_dir():
+        return {str(p.relative_to(path)): p.read_bytes() for p in sorted(path.rglob("*")) if p.is_file()}
+    return None
 
 
 @pytest.fixture
@@ -172,3 +185,154 @@ def test_a_scene_without_a_navigable_cell_is_refused_when_episodes_are_made(scen
     before = snapshot(suite.parent)
     one_line_error(["episodes", "generate", suite], "scene_2.json: no navigable cell")
     assert snapshot(suite.parent) == before
+
+
+# ---------------------------------------------------------------- caches: checked before a run, healed when damaged
+
+
+def _vlfm_with(llm: dict) -> AgentConfig:
+    return AgentConfig("vlfm-llm", "vlfm", {"llm": llm})
+
+
+def test_openin_cache_naming_a_file_is_one_line_before_the_run(tmp_path, run_dir):
+    cache = tmp_path / "cache-file"
+    cache.write_text("not a directory")
+    before = snapshot(run_dir)
+    res = CliRunner().invoke(app, ["run", "suite", "smoke-v0", "--agents", "oracle", "--out", str(run_dir)],
+                             env={"OPENIN_CACHE": str(cache)})
+    assert res.exit_code == 2 and res.output.strip() == f"error: OPENIN_CACHE: {cache} is a file, not a directory"
+    assert snapshot(run_dir) == before and cache.read_text() == "not a directory"
+
+
+@pytest.mark.parametrize("make, llm, needle", [
+    (lambda p: p.mkdir(), {"backend": "openai", "model": "m", "api_key_env": None},
+     "llm config: cache: {p} is a directory, not a file"),
+    (lambda p: p.write_text("my notes, not a database"), {"backend": "openai", "model": "m", "api_key_env": None},
+     "llm config: cache: {p} is not an SQLite database"),
+    (lambda p: None, {"backend": "replay", "model": "m"}, "llm config: cache: LLM reply cache not found: {p}"),
+    (lambda p: None, {"backend": "openai", "model": "m", "api_key_env": "OPENIN_TEST_UNSET_KEY"},
+     "llm config: api_key_env: $OPENIN_TEST_UNSET_KEY is not set"),
+])
+def test_a_language_model_that_would_fail_is_one_line_before_the_run(tmp_path, run_dir, monkeypatch, make, llm,
+                                                                     needle):
+    monkeypatch.delenv("OPENIN_TEST_UNSET_KEY", raising=False)
+    path = tmp_path / "replies.sqlite"
+    make(path)
+    before = snapshot(run_dir), snapshot(path)
+    with pytest.raises(PreflightError) as error:
+        run_suite("smoke-v0", [AgentConfig("oracle", "oracle", {}), _vlfm_with({**llm, "cache": str(path)})], run_dir)
+    assert str(error.value) == f"agent vlfm-llm: {needle.format(p=path)}" + (
+        " (set it, or api_key_env: null for a server that needs no key)" if "api_key_env" in needle else "")
+    assert (snapshot(run_dir), snapshot(path)) == before
+
+
+def test_a_damaged_survey_cache_entry_is_rebuilt_atomically(tmp_path, monkeypatch):
+    from openin_bench.env.survey import cached_survey, load_survey
+    from openin_bench.env.world import World
+    from openin_bench.perception.detector import DetectorNoise
+    from openin_bench.types import CameraConfig
+
+    monkeypatch.setenv("OPENIN_CACHE", str(tmp_path))
+    scene, camera, noise = episodes.scene_by_id("scene_1"), CameraConfig(width=64, height=48), DetectorNoise()
+    world = World.build(scene, camera)
+    first = cached_survey(scene, camera, noise, world=world)
+    (path,) = (tmp_path / "survey").glob("*.npz")
+    good = path.read_bytes()
+    flipped = bytearray(good)
+    flipped[len(good) // 2] ^= 0xFF
+    for damaged in (good[: len(good) // 3], bytes(flipped)):  # truncated, one byte flipped
+        path.write_bytes(damaged)
+        with pytest.warns(RuntimeWarning, match=f"{path}: damaged survey cache"):
+            again = cached_survey(scene, camera, noise, world=world)
+        assert path.read_bytes() == good  # rebuilt whole: the same frames give the same file
+        assert all(np.array_equal(a.rgb, b.rgb) and a.detections.items == b.detections.items
+                   for a, b in zip(first.frames, again.frames)) and len(first.frames) == len(again.frames)
+    assert sorted(p.name for p in path.parent.iterdir()) == [path.name]  # no temporary file left
+    assert len(load_survey(path).frames) == len(first.frames)
+
+
+def test_a_cached_reply_that_no_longer_parses_is_asked_again_or_reported(tmp_path):
+    import sqlite3
+
+    server = ChatServer()
+    try:
+        cache = ReplyCache(tmp_path / "replies.sqlite")
+        model = OpenAIModel("m", cache, base_url=server.url, api_key_env=None, max_attempts=2, sleep=lambda s: None)
+        assert model.is_carrier("shelf") == 0.9
+        with sqlite3.connect(cache.path) as con:
+            con.execute("UPDATE replies SET reply = 'truncated {\"probab'")
+        replay = make_language_model({"backend": "replay", "model": "m", "cache": str(cache.path)})
+        with pytest.raises(CacheMissError, match="does not parse"):
+            replay.is_carrier("shelf")
+        server.default = '{"probability": 0.3}'
+        assert model.is_carrier("shelf") == 0.3 and len(server.requests) == 2
+        assert replay.is_carrier("shelf") == 0.3 and len(cache) == 1  # the row was replaced
+    finally:
+        server.close()
+
+
+# ---------------------------------------------------------------- the language-model backend under faults
+
+
+@pytest.fixture
+def chat(tmp_path):
+    server = ChatServer()
+    sleeps: list[float] = []
+    model = OpenAIModel("m", ReplyCache(tmp_path / "replies.sqlite"), base_url=server.url, api_key_env=None,
+                        timeout_s=0.5, max_attempts=3, backoff_s=0.25, max_backoff_s=0.4, sleep=sleeps.append)
+    yield server, model, sleeps
+    server.close()
+
+
+def test_a_500_is_retried_with_bounded_backoff(chat):
+    server, model, sleeps = chat
+    server.queue.extend([Reply(500, "boom"), Reply(502, "bad gateway")])
+    assert model.is_carrier("shelf") == 0.9
+    assert len(server.requests) == 3 and sleeps == [0.25, 0.4]  # 0.25 * 2 capped at max_backoff_s
+
+
+def test_a_timeout_is_retried_then_one_error(chat):
+    server, model, sleeps = chat
+    server.default = Reply(delay_s=1.5)
+    with pytest.raises(LLMRequestError) as error:
+        model.is_carrier("shelf")
+    assert len(server.requests) == 3 and len(sleeps) == 2
+    assert "failed 3 times" in str(error.value) and "timed out" in str(error.value) and "\n" not in str(error.value)
+
+
+def test_a_slow_reply_within_the_timeout_is_taken_once(chat):
+    server, model, sleeps = chat
+    server.queue.append(Reply(content='{"probability": 0.7}', delay_s=0.3))
+    assert model.is_carrier("shelf") == 0.7 and len(server.requests) == 1 and sleeps == []
+
+
+def test_malformed_json_is_retried_then_one_error(chat):
+    server, model, sleeps = chat
+    server.queue.extend([Reply(content='{"choices": [', raw=True), Reply(content="<html>busy</html>", raw=True)])
+    assert model.is_carrier("shelf") == 0.9 and len(server.requests) == 3
+    server.default = Reply(content="{not json at all", raw=True)
+    with pytest.raises(LLMReplyError, match="not a chat-completions response.*after 3 attempts"):
+        model.is_carrier("table")
+    assert len(model.cache) == 1  # only the good reply was stored
+
+
+def test_a_failing_language_model_ends_its_job_as_an_error_and_the_run_goes_on(tmp_path, copied_suite):
+    suite = copied_suite(lambda t: t.replace("  - {scene: scene_2, sequences: 2}\n", "").replace(
+        "{scene: scene_1, sequences: 2}", "{scene: scene_1, sequences: 1}"), episodes_bytes=b"")
+    res = CliRunner().invoke(app, ["episodes", "generate", str(suite)])
+    assert res.exit_code == 0, res.output
+    server = ChatServer()
+    server.default = Reply(500, "the model is down")
+    try:
+        llm = {"backend": "openai", "model": "m", "base_url": server.url, "api_key_env": None,
+               "cache": str(tmp_path / "replies.sqlite"), "max_attempts": 2, "backoff_s": 0.0}
+        summary = run_suite(str(suite), [_vlfm_with(llm), AgentConfig("oracle", "oracle", {})], tmp_path / "out")
+    finally:
+        server.close()
+    lines = [json.loads(line) for line in (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()]
+    by_agent = {line["agent_label"]: line for line in lines}
+    assert (summary.total, summary.failed) == (2, 1) and len(lines) == 2
+    assert by_agent["oracle"]["status"] == "ok"
+    assert by_agent["vlfm-llm"]["status"] == "error"
+    assert "LLMRequestError" in by_agent["vlfm-llm"]["error"] and "failed 2 times" in by_agent["vlfm-llm"]["error"]
+    assert len(server.requests) % 2 == 0 and server.requests  # every question asked exactly max_attempts times

@@ -9,7 +9,9 @@ import json
 import subprocess
 import sys
 import threading
+import time
 from collections import deque
+from dataclasses import dataclass, field
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
 import numpy as np
@@ -36,37 +38,54 @@ KEY = "sk-test-9f8e7d6c5b4a39281706"
 # ---------------------------------------------------------------- a real chat-completions server
 
 
+@dataclass(frozen=True)
+class Reply:
+    """One answer of the test server: ``content`` as the assistant message of a 200 (the raw body
+    when ``raw`` or another status), after ``delay_s`` seconds."""
+
+    status: int = 200
+    content: str = '{"probability": 0.9}'
+    headers: dict = field(default_factory=dict)
+    delay_s: float = 0.0
+    raw: bool = False
+
+
 class ChatServer:
     """OpenAI chat-completions on 127.0.0.1 (random port): records requests, replays queued answers.
 
-    Queue items are (status, content) or (status, content, headers): a 200 wraps ``content``
-    as the assistant message; any other status sends ``content`` as the error body. An empty
-    queue answers ``default``.
+    Queue items are ``Reply``s or (status, content) / (status, content, headers) tuples; an empty
+    queue answers ``default`` (a content string or a ``Reply``).
     """
 
     def __init__(self) -> None:
         self.requests: list[dict] = []
-        self.queue: deque[tuple] = deque()
-        self.default = '{"probability": 0.9}'
+        self.queue: deque = deque()
+        self.default: str | Reply = '{"probability": 0.9}'
         server = self
 
         class Handler(BaseHTTPRequestHandler):
             def do_POST(self):
                 body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
                 server.requests.append({"path": self.path, "headers": dict(self.headers), "body": body})
-                status, content, *headers = server.queue.popleft() if server.queue else (200, server.default)
-                if status == 200:
+                reply = server.queue.popleft() if server.queue else server.default
+                reply = reply if isinstance(reply, Reply) else Reply(*reply) if isinstance(reply, tuple) else Reply(content=reply)
+                content = reply.content
+                if reply.status == 200 and not reply.raw:
                     content = json.dumps({"id": "x", "object": "chat.completion", "model": body["model"],
                                           "choices": [{"index": 0, "finish_reason": "stop",
                                                        "message": {"role": "assistant", "content": content}}]})
                 data = content.encode()
-                self.send_response(status)
-                self.send_header("Content-Type", "application/json")
-                self.send_header("Content-Length", str(len(data)))
-                for name, value in (headers[0] if headers else {}).items():
-                    self.send_header(name, value)
-                self.end_headers()
-                self.wfile.write(data)
+                time.sleep(reply.delay_s)
+                try:
+                    self.send_response(reply.status)
+                    self.send_header("Content-Type", "application/json")
+                    self.send_header("Content-Length", str(len(data)))
+                    for name, value in reply.headers.items():
+                        self.send_header(name, value)
+                    self.end_headers()
+                    self.wfile.write(data)
+                except (BrokenPipeError, ConnectionResetError):  # the client timed out and left
+                    pass
 
             def log_message(self, *args):
                 pass

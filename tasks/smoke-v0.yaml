@@ -8,3 +8,4 @@ scenes:
 goals_per_sequence: [3, 3]
 camera: {width: 160, height: 120}
 max_steps_per_goal: 500
+instruction_grammar: 1  # "Where is a keys?": these episodes and their results predate grammar 2

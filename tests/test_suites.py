@@ -5,7 +5,9 @@ from __future__ import annotations
 import math
 import subprocess
 import sys
+from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from openin_bench.env.episodes import episodes_path, generate_episodes, load_episodes, save_episodes
@@ -120,3 +122,31 @@ def test_consecutive_goals_are_apart_so_no_goal_is_trivial():
             apart += gap >= config.min_goal_separation
             assert not set(a.target_ids) & set(b.target_ids)
     assert apart / pairs >= 0.9
+
+
+def test_semantic_instructions_agree_with_their_noun():
+    from openin_bench.env.instructions import indefinite, semantic_goal
+
+    assert indefinite("cup") == ("a cup", "is") and indefinite("apple") == ("an apple", "is")
+    assert indefinite("keys") == ("some keys", "are") and indefinite("keys", grammar=1) == ("a keys", "is")
+    rng = np.random.default_rng(0)
+    texts = {semantic_goal(0, "keys", (), rng).instruction for _ in range(30)}
+    assert texts == {"Find some keys.", "Go to some keys.", "Where are some keys?"}
+    old = {semantic_goal(0, "keys", (), rng, grammar=1).instruction for _ in range(30)}
+    assert old == {"Find a keys.", "Go to a keys.", "Where is a keys?"}
+
+
+def test_grammar_2_changes_only_the_wording_of_plural_goals():
+    """The committed suites pin grammar 1; grammar 2 would reword their plural-noun goals and nothing else."""
+    config = load_suite("paper-v0")
+    assert config.instruction_grammar == 1 and load_suite("smoke-v0").instruction_grammar == 1
+    old, new = generate_episodes(config), generate_episodes(config.model_copy(update={"instruction_grammar": 2}))
+    reworded = 0
+    for a, b in zip(old, new):
+        assert (a.id, a.start, a.objects) == (b.id, b.start, b.objects)
+        for g, h in zip(a.goals, b.goals, strict=True):
+            assert replace(g, instruction=h.instruction) == h
+            if g.instruction != h.instruction:
+                reworded += 1
+                assert "a keys" in g.instruction and "some keys" in h.instruction
+    assert reworded >= 1

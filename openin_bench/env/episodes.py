@@ -37,7 +37,7 @@ from .suite import SuiteConfig, SuiteError
 
 EPISODES_FORMAT = 2  # 2: the ``source`` fingerprint
 EPISODE_FIELDS = ("name", "seed", "scenes", "goals_per_sequence", "instruction_mix", "modality_mix",
-                  "relocation", "min_goal_separation")  # what ``generate_episodes`` reads of a suite
+                  "relocation", "min_goal_separation", "instruction_grammar")  # what ``generate_episodes`` reads
 GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before taking the best
 
 
@@ -142,7 +142,8 @@ def _draw_goal(suite: SuiteConfig, index: int, objects, contested, used: set[str
                              choose(rng, suite.modality_mix), carriers, rng)
     if kind == "semantic":
         categories = sorted({o.category for o in objects})
-        return semantic_goal(index, categories[int(rng.integers(len(categories)))], objects, rng)
+        return semantic_goal(index, categories[int(rng.integers(len(categories)))], objects, rng,
+                             suite.instruction_grammar)
     demands = available_demands(objects)
     return demand_goal(index, demands[int(rng.integers(len(demands)))], objects)
 

@@ -3,12 +3,17 @@
 The target set of a goal is every instance that satisfies it: every cup for "a cup", every
 black cup for "the black cup", every cup, mug and bottle for "I'm thirsty". Image goals show
 one instance (``Goal.image_target_id``); they are instance goals by nature.
+
+Grammar (a suite's ``instruction_grammar``): 1 puts "a" before every category ("Where is a
+keys?"), as the committed smoke-v0 and paper-v0 episodes were made; 2 makes the article and
+verb agree with the noun ("Where are some keys?", "Find an apple.").
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..scenes.catalog import SMALL_OBJECTS
 from ..types import Furniture, Goal, SmallObject
 
 # Demand -> categories that serve it (the paper's demand-driven instructions).
@@ -25,7 +30,8 @@ DEMANDS: dict[str, tuple[str, ...]] = {
     "Something green would cheer up my desk.": ("plant",),
 }
 
-SEMANTIC_TEMPLATES = ("Find a {category}.", "Go to a {category}.", "Where is a {category}?")
+SEMANTIC_TEMPLATES = ("Find {noun}.", "Go to {noun}.", "Where {be} {noun}?")
+GRAMMARS = (1, 2)
 INSTANCE_TEMPLATES = ("Find the {color} {category}.", "Go to the {color} {category}.",
                       "Take me to the {color} {category}.")
 INSTANCE_ON_TEMPLATE = "Find the {color} {category} on the {carrier}."
@@ -35,9 +41,20 @@ def _pick(rng: np.random.Generator, items):
     return items[int(rng.integers(len(items)))]
 
 
-def semantic_goal(index: int, category: str, objects: tuple[SmallObject, ...], rng) -> Goal:
+def indefinite(category: str, grammar: int = 2) -> tuple[str, str]:
+    """(noun phrase, verb) for a category: ("a cup", "is"), ("an apple", "is"), ("some keys", "are");
+    grammar 1: ("a <category>", "is") whatever the noun."""
+    if grammar == 1:
+        return f"a {category}", "is"
+    if category in SMALL_OBJECTS and SMALL_OBJECTS[category].plural:
+        return f"some {category}", "are"
+    return ("an " if category[:1] in "aeiou" else "a ") + category, "is"
+
+
+def semantic_goal(index: int, category: str, objects: tuple[SmallObject, ...], rng, grammar: int = 2) -> Goal:
     targets = tuple(o.id for o in objects if o.category == category)
-    text = _pick(rng, SEMANTIC_TEMPLATES).format(category=category)
+    noun, be = indefinite(category, grammar)
+    text = _pick(rng, SEMANTIC_TEMPLATES).format(noun=noun, be=be)
     return Goal(index=index, kind="semantic", modality="text", instruction=text, target_ids=targets)
 
 

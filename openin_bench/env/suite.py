@@ -58,6 +58,7 @@ class SuiteConfig(_Strict):
     max_steps_per_goal: int = Field(500, ge=1)
     success_distance: float = Field(1.0, gt=0)
     min_goal_separation: float = Field(4.0, ge=0)  # metres between consecutive goals' targets
+    instruction_grammar: int = Field(2, ge=1, le=2)  # env.instructions: 1 "Where is a keys?", 2 "Where are some keys?"
     _source: Path | None = PrivateAttr(default=None)  # the YAML file it was read from (``load_suite``)
 
     @property

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -97,11 +96,6 @@ def apportion(weights: dict[str, float], n: int, order: tuple[str, ...]) -> list
     return [k for k in keys for _ in range(counts[k])]
 
 
-def _plural_article(text: str) -> str:
-    """ "Find a keys." -> "Find some keys." (the semantic templates assume a singular noun)."""
-    return re.sub(r"\ba (keys)\b", r"some \1", text)
-
-
 def _scene(scene_id: str) -> Scene:
     try:
         return scene_by_id(scene_id)
@@ -142,7 +136,7 @@ def _scene_queries(scene: Scene, spec, slots, rng) -> list[BenchQuery]:
         raise QueryError(f"scene {scene.id}: {spec.semantic} semantic queries asked, {len(categories)} categories")
     for i in rng.permutation(len(categories))[: spec.semantic]:
         goal = semantic_goal(0, categories[int(i)], scene.objects, rng)
-        out.append(BenchQuery(qid(), scene.id, "semantic", "text", "semantic", _plural_article(goal.instruction),
+        out.append(BenchQuery(qid(), scene.id, "semantic", "text", "semantic", goal.instruction,
                               (categories[int(i)],), None, None, goal.target_ids))
 
     pools = _instance_pools(scene)

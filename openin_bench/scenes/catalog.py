@@ -91,6 +91,7 @@ class ObjectCategory:
     procthor_type: str
     colors: tuple[str, ...]
     max_dimension: float  # ProcTHOR assets larger than this (m) are not used for this category
+    plural: bool = False  # the name is a plural noun ("keys"): "some keys", "Where are ..."
 
 
 SMALL_OBJECTS: dict[str, ObjectCategory] = {
@@ -107,7 +108,7 @@ SMALL_OBJECTS: dict[str, ObjectCategory] = {
         ObjectCategory("laptop", "Laptop", ("grey", "black", "white"), 0.45),
         ObjectCategory("plant", "HousePlant", ("green",), 0.45),
         ObjectCategory("phone", "CellPhone", ("black", "white", "blue", "pink"), 0.2),
-        ObjectCategory("keys", "KeyChain", ("yellow", "grey", "red"), 0.15),
+        ObjectCategory("keys", "KeyChain", ("yellow", "grey", "red"), 0.15, plural=True),
     )
 }
 

@@ -102,8 +102,9 @@ def test_episodes_made_from_another_suite_file_are_refused(copied_suite, run_dir
     suite = copied_suite(lambda t: t.replace("seed: 7", "seed: 8"))
     before = snapshot(run_dir)
     one_line_error(["run", "suite", suite, "--agents", "oracle", "--out", run_dir],
-                   f"{suite.with_name('my.json.gz')} was made from another my.yaml (seed, scenes, mixes, "
-                   f"relocation or goal fields differ): run `openin-bench episodes generate {suite}`")
+                   f"{suite.with_name('my.json.gz')} was made from another my.yaml (one of name, seed, scenes, "
+                   f"goals_per_sequence, instruction_mix, modality_mix, relocation, min_goal_separation, "
+                   f"instruction_grammar differs): run `openin-bench episodes generate {suite}`")
     assert snapshot(run_dir) == before
 
 
@@ -279,7 +280,7 @@ def chat(tmp_path):
     server = ChatServer()
     sleeps: list[float] = []
     model = OpenAIModel("m", ReplyCache(tmp_path / "replies.sqlite"), base_url=server.url, api_key_env=None,
-                        timeout_s=0.5, max_attempts=3, backoff_s=0.25, max_backoff_s=0.4, sleep=sleeps.append)
+                        timeout_s=20.0, max_attempts=3, backoff_s=0.25, max_backoff_s=0.4, sleep=sleeps.append)
     yield server, model, sleeps
     server.close()
 
@@ -293,7 +294,7 @@ def test_a_500_is_retried_with_bounded_backoff(chat):
 
 def test_a_timeout_is_retried_then_one_error(chat):
     server, model, sleeps = chat
-    server.default = Reply(delay_s=1.5)
+    model.timeout_s, server.default = 0.5, Reply(delay_s=3.0)
     with pytest.raises(LLMRequestError) as error:
         model.is_carrier("shelf")
     assert len(server.requests) == 3 and len(sleeps) == 2
@@ -302,7 +303,7 @@ def test_a_timeout_is_retried_then_one_error(chat):
 
 def test_a_slow_reply_within_the_timeout_is_taken_once(chat):
     server, model, sleeps = chat
-    server.queue.append(Reply(content='{"probability": 0.7}', delay_s=0.3))
+    server.queue.append(Reply(content='{"probability": 0.7}', delay_s=1.5))  # slow, within timeout_s
     assert model.is_carrier("shelf") == 0.7 and len(server.requests) == 1 and sleeps == []
 
 

@@ -205,8 +205,8 @@ def _check_source(path: Path, source, suite: SuiteConfig, regen: str) -> None:
     now = fingerprint(suite)
     source = source if isinstance(source, dict) else {}
     if source.get("suite") != now["suite"]:
-        raise SuiteError(f"{path} was made from another {suite.source.name} (seed, scenes, mixes, relocation or "
-                         f"goal fields differ): {regen}")
+        raise SuiteError(f"{path} was made from another {suite.source.name} (one of {', '.join(EPISODE_FIELDS)} "
+                         f"differs): {regen}")
     made = source.get("scenes") if isinstance(source.get("scenes"), dict) else {}
     for scene_id, digest in now["scenes"].items():
         if made.get(scene_id) != digest:

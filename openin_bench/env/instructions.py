@@ -31,7 +31,6 @@ DEMANDS: dict[str, tuple[str, ...]] = {
 }
 
 SEMANTIC_TEMPLATES = ("Find {noun}.", "Go to {noun}.", "Where {be} {noun}?")
-GRAMMARS = (1, 2)
 INSTANCE_TEMPLATES = ("Find the {color} {category}.", "Go to the {color} {category}.",
                       "Take me to the {color} {category}.")
 INSTANCE_ON_TEMPLATE = "Find the {color} {category} on the {carrier}."

@@ -81,13 +81,13 @@ def check_config(config: dict | None) -> None:
     cfg = parse_config(config)
     if isinstance(cfg, OfflineConfig):
         return
-    path = Path(cfg.cache).expanduser()
-    problem = cache_file_problem(path)
-    if problem is None and isinstance(cfg, ReplayConfig) and not path.is_file():
-        problem = f"LLM reply cache not found: {path}"
+    if isinstance(cfg, ReplayConfig):
+        _cache(cfg.cache, create=False)  # a check only: creates and reads nothing
+        return
+    problem = cache_file_problem(Path(cfg.cache).expanduser())
     if problem is not None:
         raise LLMConfigError(f"llm config: cache: {problem}")
-    if isinstance(cfg, OpenAIConfig) and cfg.api_key_env and not os.environ.get(cfg.api_key_env):
+    if cfg.api_key_env and not os.environ.get(cfg.api_key_env):
         raise LLMConfigError(f"llm config: api_key_env: ${cfg.api_key_env} is not set (set it, or api_key_env: "
                              f"null for a server that needs no key)")
 

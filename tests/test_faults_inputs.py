@@ -1,5 +1,6 @@
 """Bad inputs and damaged caches, through the command line and the API: each is one line naming
-the file and field, exit code 2 (the CLI's user-error code), and nothing already written changes."""
+the file and field, exit code ``USER_ERROR_EXIT`` (2, the CLI's user-error code), and nothing already
+written changes."""
 
 from __future__ import annotations
 
@@ -14,6 +15,7 @@ from typer.testing import CliRunner
 
 from openin_bench.agents.registry import AgentConfig
 from openin_bench.cli import app
+from openin_bench.cli.errors import USER_ERROR_EXIT
 from openin_bench.env import episodes
 from openin_bench.env.suite import SCENES_DIR, TASKS_DIR
 from openin_bench.llm import CacheMissError, LLMReplyError, LLMRequestError, make_language_model
@@ -26,7 +28,7 @@ SMOKE_YAML = TASKS_DIR / "smoke-v0.yaml"
 SMOKE_EPISODES = TASKS_DIR / "smoke-v0.json.gz"
 
 
-def one_line_error(args: list[str], needle: str, exit_code: int = 2) -> str:
+def one_line_error(args: list[str], needle: str, exit_code: int = USER_ERROR_EXIT) -> str:
     """Run the CLI in-process; assert the exit code and a single output line containing ``needle``."""
     res = CliRunner().invoke(app, [str(a) for a in args])
     lines = res.output.strip().splitlines()
@@ -113,7 +115,8 @@ def test_episodes_made_from_another_scene_file_are_refused(scenes_dir, run_dir):
                                                                      d["furniture"][0]["center"][1]]))
     before, committed = snapshot(run_dir), SMOKE_EPISODES.read_bytes()
     one_line_error(["run", "suite", "smoke-v0", "--agents", "oracle", "--out", run_dir],
-                   f"{SMOKE_EPISODES} was made from another scene_1.json: run `openin-bench episodes generate smoke-v0`")
+                   f"{SMOKE_EPISODES} was made from another scene_1.json: "
+                   "run `openin-bench episodes generate smoke-v0`")
     assert snapshot(run_dir) == before and SMOKE_EPISODES.read_bytes() == committed
 
 
@@ -159,10 +162,12 @@ def _first_room_bounds(d, bounds):
 
 
 @pytest.mark.parametrize("change, needle", [
-    (lambda d: d["furniture"][1].update(size=[0.5, -0.4, 0.8]), "field furniture[1].size: [0.5, -0.4, 0.8] must be positive"),
+    (lambda d: d["furniture"][1].update(size=[0.5, -0.4, 0.8]),
+     "field furniture[1].size: [0.5, -0.4, 0.8] must be positive"),
     (lambda d: d["objects"][2].update(size=[0.1, 0.0, 0.1]), "field objects[2].size: [0.1, 0.0, 0.1] must be positive"),
     (lambda d: _first_room_bounds(d, [4.0, 0.0, 1.0, 3.0]), "field rooms[0].bounds: [4.0, 0.0, 1.0, 3.0] is inverted"),
-    (lambda d: _first_room_bounds(d, [0.0, 0.0, 99.0, 3.0]), "field rooms[0].bounds: [0.0, 0.0, 99.0, 3.0] lies outside"),
+    (lambda d: _first_room_bounds(d, [0.0, 0.0, 99.0, 3.0]),
+     "field rooms[0].bounds: [0.0, 0.0, 99.0, 3.0] lies outside"),
     (lambda d: d.update(wall_height=-2.5), "field wall_height: -2.5 must be positive"),
     (lambda d: d.update(extent=[0, 9.0]), "field extent: [0.0, 9.0] must be positive"),
     (lambda d: d.update(rooms=[]), "field rooms: a scene needs at least one room"),
@@ -201,7 +206,8 @@ def test_openin_cache_naming_a_file_is_one_line_before_the_run(tmp_path, run_dir
     before = snapshot(run_dir)
     res = CliRunner().invoke(app, ["run", "suite", "smoke-v0", "--agents", "oracle", "--out", str(run_dir)],
                              env={"OPENIN_CACHE": str(cache)})
-    assert res.exit_code == 2 and res.output.strip() == f"error: OPENIN_CACHE: {cache} is a file, not a directory"
+    assert res.exit_code == USER_ERROR_EXIT
+    assert res.output.strip() == f"error: OPENIN_CACHE: {cache} is a file, not a directory"
     assert snapshot(run_dir) == before and cache.read_text() == "not a directory"
 
 

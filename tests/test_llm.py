@@ -68,7 +68,8 @@ class ChatServer:
                 body = json.loads(self.rfile.read(int(self.headers["Content-Length"])))
                 server.requests.append({"path": self.path, "headers": dict(self.headers), "body": body})
                 reply = server.queue.popleft() if server.queue else server.default
-                reply = reply if isinstance(reply, Reply) else Reply(*reply) if isinstance(reply, tuple) else Reply(content=reply)
+                if not isinstance(reply, Reply):
+                    reply = Reply(*reply) if isinstance(reply, tuple) else Reply(content=reply)
                 content = reply.content
                 if reply.status == 200 and not reply.raw:
                     content = json.dumps({"id": "x", "object": "chat.completion", "model": body["model"],

@@ -338,7 +338,8 @@ def test_a_failing_language_model_ends_its_job_as_an_error_and_the_run_goes_on(t
         server.close()
     lines = [json.loads(line) for line in (tmp_path / "out" / "episodes.jsonl").read_text().splitlines()]
     by_agent = {line["agent_label"]: line for line in lines}
-    assert (summary.total, summary.failed) == (2, 1) and len(lines) == 2
+    errors = [line.get("error", "")[-400:] for line in lines]  # shown if this fails
+    assert (summary.total, summary.failed) == (2, 1) and len(lines) == 2, errors
     assert by_agent["oracle"]["status"] == "ok"
     assert by_agent["vlfm-llm"]["status"] == "error"
     assert "LLMRequestError" in by_agent["vlfm-llm"]["error"] and "failed 2 times" in by_agent["vlfm-llm"]["error"]

@@ -17,13 +17,14 @@ from openin_bench.agents.registry import AgentConfig
 from openin_bench.cli import app
 from openin_bench.cli.errors import USER_ERROR_EXIT
 from openin_bench.env import episodes
-from openin_bench.env.suite import SCENES_DIR, TASKS_DIR
+from openin_bench.datadirs import shipped_dir
 from openin_bench.llm import CacheMissError, LLMReplyError, LLMRequestError, make_language_model
 from openin_bench.llm.cache import ReplyCache
 from openin_bench.llm.openai_backend import OpenAIModel
 from openin_bench.runner.preflight import PreflightError
 from openin_bench.runner.run import run_suite
 
+SCENES_DIR, TASKS_DIR = shipped_dir("scenes"), shipped_dir("suites")
 SMOKE_YAML = TASKS_DIR / "smoke-v0.yaml"
 SMOKE_EPISODES = TASKS_DIR / "smoke-v0.json.gz"
 
@@ -72,10 +73,10 @@ def copied_suite(tmp_path):
 
 @pytest.fixture
 def scenes_dir(tmp_path, monkeypatch):
-    """A copy of the committed scenes that the episode code reads instead (``edit(id, data)`` changes one)."""
+    """A copy of the committed scenes first on the scenes search path (``edit(id, change)`` changes one)."""
     root = tmp_path / "scenes"
     shutil.copytree(SCENES_DIR, root)
-    monkeypatch.setattr(episodes, "SCENES_DIR", root)
+    monkeypatch.setenv("OPENIN_SCENES_DIR", str(root))
     episodes.scene_by_id.cache_clear()
 
     def edit(scene_id: str, change) -> Path:

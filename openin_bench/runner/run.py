@@ -51,10 +51,10 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
     if address and executor != "ray":
         raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
+    preflight(agents)
     out_dir(out)
     agents = list({a.hash: a for a in agents}.values())
     jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
-    preflight(agents)
     store = ResultStore(out)
     console = console or Console(stderr=True)
     with store.writer() as writer:

@@ -14,8 +14,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-_DIRS = {"suites": ("tasks", "OPENIN_SUITES_DIR"), "scenes": ("scenes", "OPENIN_SCENES_DIR"),
-         "baselines": ("baselines", "OPENIN_BASELINES_DIR")}
+_DIRS = {
+    "suites": ("tasks", "OPENIN_SUITES_DIR"),
+    "scenes": ("scenes", "OPENIN_SCENES_DIR"),
+    "baselines": ("baselines", "OPENIN_BASELINES_DIR"),
+}
 SHIPPED = "shipped"  # the package directory the wheel holds the shipped files in
 
 

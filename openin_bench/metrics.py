@@ -40,14 +40,16 @@ def spl(record: GoalRecord) -> float:
 def goal_columns(episodes: Sequence[EpisodeRecord]) -> dict[str, np.ndarray]:
     """``goal_table``'s columns as arrays (what the summaries read; cheaper than a DataFrame)."""
     goals = [(n, g) for n, ep in enumerate(episodes) for g in ep.goals]
-    return {"sequence": np.array([n for n, _ in goals], dtype=int),
-            "goal": np.array([g.index + 1 for _, g in goals], dtype=int),
-            "kind": np.array([g.kind for _, g in goals], dtype=object),
-            "modality": np.array([g.modality for _, g in goals], dtype=object),
-            "success": np.array([bool(g.success) for _, g in goals], dtype=bool),
-            "spl": np.array([spl(g) for _, g in goals], dtype=float),
-            "steps": np.array([math.nan if g.failure == ERROR else g.steps for _, g in goals], dtype=float),
-            "failure": np.array([g.failure for _, g in goals], dtype=object)}
+    return {
+        "sequence": np.array([n for n, _ in goals], dtype=int),
+        "goal": np.array([g.index + 1 for _, g in goals], dtype=int),
+        "kind": np.array([g.kind for _, g in goals], dtype=object),
+        "modality": np.array([g.modality for _, g in goals], dtype=object),
+        "success": np.array([bool(g.success) for _, g in goals], dtype=bool),
+        "spl": np.array([spl(g) for _, g in goals], dtype=float),
+        "steps": np.array([math.nan if g.failure == ERROR else g.steps for _, g in goals], dtype=float),
+        "failure": np.array([g.failure for _, g in goals], dtype=object),
+    }
 
 
 def goal_table(episodes: Sequence[EpisodeRecord]) -> pd.DataFrame:
@@ -65,8 +67,9 @@ def _summary_keys(indices) -> list[str]:
     return keys + [f"fail[{c}]" for c in FAILURES]
 
 
-def sequence_terms(goals, sequence: str = "sequence",
-                   sequences: Sequence | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
+def sequence_terms(
+    goals, sequence: str = "sequence", sequences: Sequence | None = None
+) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """(numerators, denominators) arrays of shape (sequence, key) and the keys: every summary key
     summed per sequence (rows sorted, or in the order of ``sequences``, which may hold sequences
     without goals), each sequence's goals in index order (sums are sequential, as a hand sum is).
@@ -131,8 +134,14 @@ def summarize_table(goals, sequence: str = "sequence", sequences: Sequence | Non
     return out
 
 
-def bootstrap_table(goals, sequence: str = "sequence", sequences: Sequence | None = None,
-                    n_resamples: int = 1000, seed: int = 0, level: float = 0.95) -> dict[str, tuple[float, float]]:
+def bootstrap_table(
+    goals,
+    sequence: str = "sequence",
+    sequences: Sequence | None = None,
+    n_resamples: int = 1000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> dict[str, tuple[float, float]]:
     """``bootstrap_summary`` of a goal table: per-sequence sums times a resample-count matrix."""
     num, den, keys = sequence_terms(goals, sequence, sequences)
     if len(num) == 0:
@@ -147,8 +156,12 @@ def _resampled(num: np.ndarray, den: np.ndarray, weights: np.ndarray) -> np.ndar
 
 
 def paired_difference(
-    a: Sequence[EpisodeRecord], b: Sequence[EpisodeRecord], metrics: Sequence[str] = ("SR", "SPL"),
-    n_resamples: int = 1000, seed: int = 0, level: float = 0.95,
+    a: Sequence[EpisodeRecord],
+    b: Sequence[EpisodeRecord],
+    metrics: Sequence[str] = ("SR", "SPL"),
+    n_resamples: int = 1000,
+    seed: int = 0,
+    level: float = 0.95,
 ) -> dict[str, tuple[float, float, float]]:
     """``metric(a) - metric(b)`` over the sequences both agents ran, with a paired percentile-bootstrap
     interval: (difference, low, high) per metric.
@@ -188,8 +201,9 @@ def bootstrap_summary(
 ) -> dict[str, tuple[float, float]]:
     """Percentile-bootstrap interval of every ratio metric of ``summarize`` (all but the counts
     ``episodes`` and ``goals``), resampling whole sequences; NaN intervals for no sequences."""
-    return bootstrap_table(goal_columns(episodes), sequences=range(len(episodes)), n_resamples=n_resamples,
-                           seed=seed, level=level)
+    return bootstrap_table(
+        goal_columns(episodes), sequences=range(len(episodes)), n_resamples=n_resamples, seed=seed, level=level
+    )
 
 
 def _indexed(episodes: Sequence[EpisodeRecord], metric: str) -> dict[int, float]:
@@ -229,8 +243,11 @@ def _by_group(episodes: Sequence[EpisodeRecord], column: str, groups: tuple[str,
     table = goal_columns(episodes)
     summary = summarize_table(table, sequences=range(len(episodes)))
     counts = Counter(table[column].tolist())
-    return {g: {"SR": summary[f"SR[{g}]"], "SPL": summary[f"SPL[{g}]"], "goals": float(counts[g])}
-            for g in groups if g in counts}
+    return {
+        g: {"SR": summary[f"SR[{g}]"], "SPL": summary[f"SPL[{g}]"], "goals": float(counts[g])}
+        for g in groups
+        if g in counts
+    }
 
 
 def by_kind(episodes: Sequence[EpisodeRecord]) -> dict[str, dict[str, float]]:

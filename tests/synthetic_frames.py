@@ -53,8 +53,9 @@ class Box:
         return 0.5 * (np.array(self.lo) + np.array(self.hi))
 
 
-def render(pose: Pose2D, boxes: list[Box], camera: CameraConfig = CAMERA, confidence: float = 0.8,
-           background: int = 200) -> Frame:
+def render(
+    pose: Pose2D, boxes: list[Box], camera: CameraConfig = CAMERA, confidence: float = 0.8, background: int = 200
+) -> Frame:
     """The frame seen from ``pose`` (pitch 0): z-depth of the nearest box per pixel, its colour, and
     one detection (caption, label, ``confidence``) per visible box."""
     right, up = pixel_offsets(camera)
@@ -81,6 +82,13 @@ def render(pose: Pose2D, boxes: list[Box], camera: CameraConfig = CAMERA, confid
         rgb[mask] = box.color
         ys, xs = np.nonzero(mask)
         label_image[mask] = len(items)
-        items.append(Detection(box.caption, box.label, confidence,
-                               (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1), int(mask.sum())))
+        items.append(
+            Detection(
+                box.caption,
+                box.label,
+                confidence,
+                (int(xs.min()), int(ys.min()), int(xs.max()) + 1, int(ys.max()) + 1),
+                int(mask.sum()),
+            )
+        )
     return Frame(pose, rgb, depth, Detections(label_image, tuple(items)))

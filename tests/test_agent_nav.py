@@ -67,7 +67,7 @@ def test_backproject_mask_stride_and_range():
     assert len(backproject(depth, pose, CAM, stride=2)) == (CAM.height // 2) * (CAM.width // 2) - 2
     mask = np.zeros(depth.shape, bool)
     mask[5, 3] = True
-    (x, y, z), = backproject(depth, pose, CAM, mask=mask)
+    ((x, y, z),) = backproject(depth, pose, CAM, mask=mask)
     right, up = pixel_offsets(CAM)
     assert (x, y, z) == pytest.approx((3.0, -3.0 * right[3], CAM.mount_height + 3.0 * up[5]), abs=1e-5)
 
@@ -168,8 +168,10 @@ def test_spin_map_agrees_with_the_gt_navgrid_within_3m(spun):
     los_free = grid.free[gy, gx] & sight
     free_recall = (los_free & ours_free).sum() / los_free.sum()
     free_precision = (ours_free & grid.free[gy, gx]).sum() / ours_free.sum()
-    print(f"obstacle precision {precision:.3f} recall {recall:.3f}; free recall {free_recall:.3f} "
-          f"precision {free_precision:.3f}")
+    print(
+        f"obstacle precision {precision:.3f} recall {recall:.3f}; free recall {free_recall:.3f} "
+        f"precision {free_precision:.3f}"
+    )
     assert precision > 0.9 and recall > 0.8 and boundary.sum() > 100
     assert free_recall > 0.85 and free_precision > 0.98 and los_free.sum() > 2000
     # what the map calls navigable the GT robot can stand on
@@ -277,9 +279,9 @@ def test_explored_dilation_closes_one_cell_gaps_along_walls():
 def test_follower_reached_and_unreachable_on_a_hand_made_map():
     occ = OccupancyMap(CAM, Pose2D(5.0, 5.0, 0.0), size=10.0)
     ty, tx = occ.world_to_cell(7.0, 5.0)
-    occ.obstacle[ty - 10:ty + 11, tx - 10:tx + 11] = True
-    occ.obstacle[ty - 8:ty + 9, tx - 8:tx + 9] = False  # a closed box around the target
-    occ.explored[ty - 8:ty + 9, tx - 8:tx + 9] = True
+    occ.obstacle[ty - 10 : ty + 11, tx - 10 : tx + 11] = True
+    occ.obstacle[ty - 8 : ty + 9, tx - 8 : tx + 9] = False  # a closed box around the target
+    occ.explored[ty - 8 : ty + 9, tx - 8 : tx + 9] = True
     follower = PathFollower(occ)
     assert follower.step(Pose2D(5.0, 5.0, 0.0), (7.0, 5.0)).status == UNREACHABLE
     assert follower.step(Pose2D(5.0, 5.0, 0.0), (5.1, 5.0)).status == REACHED

@@ -22,9 +22,19 @@ def user_dirs(tmp_path, monkeypatch):
     suites, baselines = tmp_path / "suites", tmp_path / "baselines"
     suites.mkdir()
     baselines.mkdir()
-    (suites / "tiny-v0.yaml").write_text(yaml.safe_dump({
-        "name": "tiny-v0", "version": 0, "seed": 7, "goals_per_sequence": [2, 2], "max_steps_per_goal": 3,
-        "scenes": [{"scene": "scene_1", "sequences": 1}], "camera": {"width": 64, "height": 48}}))
+    (suites / "tiny-v0.yaml").write_text(
+        yaml.safe_dump(
+            {
+                "name": "tiny-v0",
+                "version": 0,
+                "seed": 7,
+                "goals_per_sequence": [2, 2],
+                "max_steps_per_goal": 3,
+                "scenes": [{"scene": "scene_1", "sequences": 1}],
+                "camera": {"width": 64, "height": 48},
+            }
+        )
+    )
     return suites, baselines
 
 
@@ -65,17 +75,23 @@ class _OffTheMap:
 
 
 def test_check_agent_names_what_an_agent_breaks(short_env):
-    with pytest.raises(AgentCheckError, match="name must be a str, got 3; uses_survey must be a bool, got 'yes'; "
-                                              r"no act\(\) method"):
+    with pytest.raises(
+        AgentCheckError,
+        match="name must be a str, got 3; uses_survey must be a bool, got 'yes'; "
+        r"no act\(\) method",
+    ):
         check_agent(_NoAct())
     with pytest.raises(AgentCheckError, match="agent off: action 9 is not in Discrete"):
         check_agent(_OffTheMap(), env=short_env)
 
 
-@pytest.mark.parametrize("params, message", [
-    ({"turns": "many"}, "field params.turns: Input should be a valid integer"),
-    ({"spins": 2}, "field params.spins: Extra inputs are not permitted"),
-])
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        ({"turns": "many"}, "field params.turns: Input should be a valid integer"),
+        ({"spins": 2}, "field params.spins: Extra inputs are not permitted"),
+    ],
+)
 def test_agent_parameters_are_checked_when_the_config_is_read(plugin, user_dirs, monkeypatch, params, message):
     _, baselines = user_dirs
     path = baselines / "my-turner.yaml"
@@ -94,8 +110,10 @@ def test_a_plugin_with_a_user_config_runs_from_the_cli_and_a_fixed_config_resume
     assert cli(*dirs, "episodes", "generate", "tiny-v0")[0] == 0
     (baselines / "my-turner.yaml").write_text("agent: turner\nparams: {turns: 1.5}\n")
     code, err = cli(*dirs, "run", "suite", "tiny-v0", "--agents", "my-turner,random", "--out", out)
-    assert code == 2 and err.strip() == (f"error: {baselines / 'my-turner.yaml'}: field params.turns: "
-                                         "Input should be a valid integer, got a number with a fractional part")
+    assert code == 2 and err.strip() == (
+        f"error: {baselines / 'my-turner.yaml'}: field params.turns: "
+        "Input should be a valid integer, got a number with a fractional part"
+    )
     assert not out.exists()  # nothing started
     (baselines / "my-turner.yaml").write_text("agent: turner\nparams: {turns: 1}\n")
     code, text = cli(*dirs, "run", "suite", "tiny-v0", "--agents", "my-turner", "--out", out, "--pictures", 0)
@@ -114,5 +132,3 @@ def test_an_unknown_user_directory_is_one_line(tmp_path):
 def test_every_registered_agent_runs_one_short_episode(short_env, name):
     record = check_agent(resolve_agents(name)[0].build(), env=short_env, episode="scene_1/00")
     assert len(record.goals) == 3 and all(g.steps <= 3 for g in record.goals)
-
-

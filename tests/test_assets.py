@@ -12,8 +12,9 @@ from openin_bench.scenes.colors import OBJECT_COLORS
 from openin_bench.types import Furniture, SmallObject
 
 YAWS = (0.0, math.pi / 2, math.pi, -math.pi / 2)
-KENNEY = sorted(p.name[:-4] for p in resources.files("openin_bench.data").joinpath("kenney").iterdir()
-                if p.name.endswith(".glb"))
+KENNEY = sorted(
+    p.name[:-4] for p in resources.files("openin_bench.data").joinpath("kenney").iterdir() if p.name.endswith(".glb")
+)
 
 
 def _vertices(parts) -> np.ndarray:

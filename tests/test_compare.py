@@ -19,8 +19,19 @@ ORACLE = AgentConfig("oracle", "oracle", {})
 def row(agent="a", version=1, hash_="h1", episodes=4, goals=12, errors=0, **rates):
     """A leaderboard row; every rate NaN unless given as ``name=(value, lo, hi)``."""
     out = {c: math.nan for c in COLUMNS}
-    out.update({"suite": "smoke-v0", "suite_version": version, "agent": agent, "agent_hash": hash_, "scene": "all",
-                "privileged": False, "episodes": episodes, "goals": goals, "errors": errors})
+    out.update(
+        {
+            "suite": "smoke-v0",
+            "suite_version": version,
+            "agent": agent,
+            "agent_hash": hash_,
+            "scene": "all",
+            "privileged": False,
+            "episodes": episodes,
+            "goals": goals,
+            "errors": errors,
+        }
+    )
     for name, (value, lo, hi) in rates.items():
         out.update({name: value, f"{name}_lo": lo, f"{name}_hi": hi})
     return out
@@ -71,7 +82,8 @@ def test_agents_on_one_side_only():
 
 def test_fewer_episodes_another_suite_or_nothing_fails():
     assert compare([row(episodes=3, goals=9)], [row()], 0.0).problems == (
-        "a: 3 episodes (9 goals) in new, 4 (12 goals) in old",)
+        "a: 3 episodes (9 goals) in new, 4 (12 goals) in old",
+    )
     other = dict(row(), suite="paper-v0")
     assert compare([other], [row()], 0.0).problems == ("new ran suite paper-v0, old smoke-v0",)
     assert compare([], [row()], 0.0).problems == ("new has no results",)
@@ -92,8 +104,9 @@ def test_cli_an_empty_new_run_and_a_missing_agent_exit_1(tmp_path):
     res = CliRunner().invoke(app, ["compare", str(tmp_path / "empty"), "--against", str(old)])
     assert res.exit_code == 1 and "not comparable: new has no results" in res.output
     assert "no regression" not in res.output
-    other = write_run(tmp_path / "other", [(AgentConfig("random", "random", {}), "scene_1/00",
-                                             record("scene_1/00", [True]), False)])
+    other = write_run(
+        tmp_path / "other", [(AgentConfig("random", "random", {}), "scene_1/00", record("scene_1/00", [True]), False)]
+    )
     res = CliRunner().invoke(app, ["compare", str(other), "--against", str(old)])
     assert res.exit_code == 1 and "not comparable: missing in new: oracle" in res.output
     assert CliRunner().invoke(app, ["compare", str(old), "--against", str(old)]).exit_code == 0

@@ -48,8 +48,9 @@ def test_score_counts_a_wrong_edge_as_wrong(built):
     scene = scene_by_id("scene_1")
     obj, carrier = crsg.carried[0]
     other = next(c for c in crsg.carriers if c != carrier)
-    broken = type(crsg)(crsg.name, crsg.instances, crsg.rooms, crsg.carriers,
-                        ((obj, other),) + crsg.carried[1:], crsg.others)
+    broken = type(crsg)(
+        crsg.name, crsg.instances, crsg.rooms, crsg.carriers, ((obj, other),) + crsg.carried[1:], crsg.others
+    )
     assert score(broken, scene)["carried_precision"] < score(crsg, scene)["carried_precision"]
 
 
@@ -62,4 +63,3 @@ def test_show_prints_layers_and_rejects_a_bad_file(built, tmp_path):
     assert res.exit_code == 2 and len(res.output.strip().splitlines()) == 1 and "bad.json" in res.output
     res = CliRunner().invoke(app, ["crsg", "build", "scene_99", "--out", str(tmp_path)])
     assert res.exit_code == 2 and "scene_99" in res.output
-

@@ -56,7 +56,9 @@ def test_oracle_scores_sr_1_and_spl_095_on_smoke(env):
 
 
 def test_random_agent_is_near_zero(env):
-    records = [run_episode(env, RandomAgent(stop_prob=0.05), ep, seed=1) for ep in list(env.unwrapped.episodes.values())[:2]]
+    records = [
+        run_episode(env, RandomAgent(stop_prob=0.05), ep, seed=1) for ep in list(env.unwrapped.episodes.values())[:2]
+    ]
     assert success_rate(records) <= 0.34
 
 
@@ -84,15 +86,26 @@ def test_no_agent_visible_field_carries_a_ground_truth_id(env):
     id_like = re.compile(r"\b[of]\d+\b")
     for _ in range(6):
         assert set(obs) == set(env.observation_space.spaces)
-        texts = [obs["instruction"]] + [d["caption"] for d in obs["detections"]] + [d["label"] for d in obs["detections"]]
+        texts = (
+            [obs["instruction"]] + [d["caption"] for d in obs["detections"]] + [d["label"] for d in obs["detections"]]
+        )
         assert not any(id_like.search(t) for t in texts)
         assert not any(t in ids for t in texts)
         assert all(set(d) == {"caption", "label", "confidence", "box"} for d in obs["detections"])
         # the label image indexes this frame's list, not scene ids
         assert obs["detection_labels"].max() < max(1, len(obs["detections"]))
         obs = env.step(TURN_LEFT)[0]
-    assert set(info) == {"episode_id", "goal_index", "distance_to_goal", "path_length", "steps", "stop_called",
-                         "collided", "goal_ended", "goal_success"}
+    assert set(info) == {
+        "episode_id",
+        "goal_index",
+        "distance_to_goal",
+        "path_length",
+        "steps",
+        "stop_called",
+        "collided",
+        "goal_ended",
+        "goal_success",
+    }
 
 
 def test_info_keys_are_the_same_every_step(env):
@@ -121,7 +134,18 @@ def test_image_goal_shows_the_target(env):
     assert 0.01 < (~background).mean() < 0.6
     (det,) = obs["goal_detections"]
     target = next(o for o in episode.objects if o.id == goal.image_target_id)
-    assert det["label"] in (target.category, "cup", "mug", "bowl", "bottle", "vase", "remote", "phone", "book", "laptop")
+    assert det["label"] in (
+        target.category,
+        "cup",
+        "mug",
+        "bowl",
+        "bottle",
+        "vase",
+        "remote",
+        "phone",
+        "book",
+        "laptop",
+    )
     assert ((labels == 0) <= ~background).all() and (labels == 0).sum() == (~background).sum()
     assert env.unwrapped.w.grid.goal_region([footprint(target)], 1.0).any()
 
@@ -130,8 +154,11 @@ def test_goal_image_does_not_depend_on_where_the_target_stands(env):
     episode = next(e for e in env.unwrapped.episodes.values() if any(g.image_target_id for g in e.goals))
     goal = next(g for g in episode.goals if g.image_target_id)
     target = next(o for o in episode.objects if o.id == goal.image_target_id)
-    moved = replace(target, position=(target.position[0] + 1.0, target.position[1] - 0.5, target.position[2] + 0.3),
-                    carrier_id="elsewhere")
+    moved = replace(
+        target,
+        position=(target.position[0] + 1.0, target.position[1] - 0.5, target.position[2] + 0.3),
+        carrier_id="elsewhere",
+    )
     here = render_goal_image(env.unwrapped.w, episode.objects, episode.id, target.id)
     there = render_goal_image(env.unwrapped.w, (moved,), episode.id, target.id)
     assert np.array_equal(here.rgb, there.rgb)

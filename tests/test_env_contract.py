@@ -45,8 +45,9 @@ def test_the_wrappers_change_no_observation(env):
         assert wrapped.keys() == plain.keys()
         for key in wrapped:
             if key in ("detections", "goal_detections"):
-                assert [{k: np.asarray(v).tolist() for k, v in d.items()} for d in wrapped[key]] == \
-                       [{k: np.asarray(v).tolist() for k, v in d.items()} for d in plain[key]]
+                assert [{k: np.asarray(v).tolist() for k, v in d.items()} for d in wrapped[key]] == [
+                    {k: np.asarray(v).tolist() for k, v in d.items()} for d in plain[key]
+                ]
             else:
                 assert np.array_equal(wrapped[key], plain[key]), key
 
@@ -78,8 +79,13 @@ def test_an_action_outside_the_action_space_raises_and_counts_nothing(env, actio
     assert env.step(np.int64(MOVE_FORWARD))[4]["steps"] == 1  # numpy integers are actions too
 
 
-@pytest.mark.parametrize("options, message", [({"episode": "scene_9/00"}, "unknown episode 'scene_9/00'"),
-                                              ({"episode": "scene_1/00", "seed": 3}, "unknown option 'seed'")])
+@pytest.mark.parametrize(
+    "options, message",
+    [
+        ({"episode": "scene_9/00"}, "unknown episode 'scene_9/00'"),
+        ({"episode": "scene_1/00", "seed": 3}, "unknown option 'seed'"),
+    ],
+)
 def test_a_bad_reset_raises_and_leaves_the_env_usable(env, options, message):
     env.reset(seed=0, options={"episode": "scene_1/01"})
     before = env.unwrapped.episode
@@ -169,8 +175,10 @@ def test_a_goal_ended_by_the_limit_is_never_seen_exactly_when_no_target_came_int
 def _facing_away(env) -> Pose2D:
     """The start pose turned away from the first goal's nearest target."""
     goal, start = env.unwrapped.goal, env.unwrapped.pose
-    target = min((o for o in env.unwrapped.episode.objects if o.id in goal.spec.target_ids),
-                 key=lambda o: math.dist(o.position[:2], (start.x, start.y)))
+    target = min(
+        (o for o in env.unwrapped.episode.objects if o.id in goal.spec.target_ids),
+        key=lambda o: math.dist(o.position[:2], (start.x, start.y)),
+    )
     away = math.atan2(start.y - target.position[1], start.x - target.position[0])
     return Pose2D(start.x, start.y, away)
 
@@ -204,8 +212,9 @@ def test_the_reward_constants_are_habitat_labs():
 def test_spl_with_l_0_and_p_above_0_is_s():
     here = Pose2D(0.0, 0.0, 0.0)
     for success in (True, False):
-        record = GoalRecord(0, "semantic", "text", success, True, 4, 1.0, 0.0,
-                            None if success else "stopped_elsewhere", here, here)
+        record = GoalRecord(
+            0, "semantic", "text", success, True, 4, 1.0, 0.0, None if success else "stopped_elsewhere", here, here
+        )
         assert spl(record) == float(success)
 
 

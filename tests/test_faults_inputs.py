@@ -61,13 +61,16 @@ def run_dir(tmp_path) -> Path:
 @pytest.fixture
 def copied_suite(tmp_path):
     """``my.yaml`` + ``my.json.gz``: smoke-v0 and its committed episodes copied, the YAML edited by ``edit``."""
+
     def make(edit=lambda text: text, episodes_bytes: bytes | None = None) -> Path:
         path = tmp_path / "suite" / "my.yaml"
         path.parent.mkdir(exist_ok=True)
         path.write_text(edit(SMOKE_YAML.read_text()))
-        path.with_name("my.json.gz").write_bytes(SMOKE_EPISODES.read_bytes() if episodes_bytes is None
-                                                 else episodes_bytes)
+        path.with_name("my.json.gz").write_bytes(
+            SMOKE_EPISODES.read_bytes() if episodes_bytes is None else episodes_bytes
+        )
         return path
+
     return make
 
 
@@ -86,6 +89,7 @@ def scenes_dir(tmp_path, monkeypatch):
         path.write_text(json.dumps(data))
         episodes.scene_by_id.cache_clear()
         return path
+
     yield edit
     episodes.scene_by_id.cache_clear()
 
@@ -96,28 +100,37 @@ def scenes_dir(tmp_path, monkeypatch):
 def test_a_copied_suite_naming_a_missing_scene_does_not_run_the_committed_episodes(copied_suite, run_dir):
     suite = copied_suite(lambda t: t.replace("scene: scene_2", "scene: scene_9"))
     before = snapshot(run_dir)
-    one_line_error(["run", "suite", suite, "--agents", "oracle", "--out", run_dir],
-                   f"{suite}: field scenes.1.scene: {SCENES_DIR / 'scene_9.json'}: cannot read")
+    one_line_error(
+        ["run", "suite", suite, "--agents", "oracle", "--out", run_dir],
+        f"{suite}: field scenes.1.scene: {SCENES_DIR / 'scene_9.json'}: cannot read",
+    )
     assert snapshot(run_dir) == before
 
 
 def test_episodes_made_from_another_suite_file_are_refused(copied_suite, run_dir):
     suite = copied_suite(lambda t: t.replace("seed: 7", "seed: 8"))
     before = snapshot(run_dir)
-    one_line_error(["run", "suite", suite, "--agents", "oracle", "--out", run_dir],
-                   f"{suite.with_name('my.json.gz')} was made from another my.yaml (one of name, seed, scenes, "
-                   f"goals_per_sequence, instruction_mix, modality_mix, relocation, min_goal_separation, "
-                   f"instruction_grammar differs): run `openin-bench episodes generate {suite}`")
+    one_line_error(
+        ["run", "suite", suite, "--agents", "oracle", "--out", run_dir],
+        f"{suite.with_name('my.json.gz')} was made from another my.yaml (one of name, seed, scenes, "
+        f"goals_per_sequence, instruction_mix, modality_mix, relocation, min_goal_separation, "
+        f"instruction_grammar differs): run `openin-bench episodes generate {suite}`",
+    )
     assert snapshot(run_dir) == before
 
 
 def test_episodes_made_from_another_scene_file_are_refused(scenes_dir, run_dir):
-    scenes_dir("scene_1", lambda d: d["furniture"][0].update(center=[d["furniture"][0]["center"][0] + 0.1,
-                                                                     d["furniture"][0]["center"][1]]))
+    scenes_dir(
+        "scene_1",
+        lambda d: d["furniture"][0].update(
+            center=[d["furniture"][0]["center"][0] + 0.1, d["furniture"][0]["center"][1]]
+        ),
+    )
     before, committed = snapshot(run_dir), SMOKE_EPISODES.read_bytes()
-    one_line_error(["run", "suite", "smoke-v0", "--agents", "oracle", "--out", run_dir],
-                   f"{SMOKE_EPISODES} was made from another scene_1.json: "
-                   "run `openin-bench episodes generate smoke-v0`")
+    one_line_error(
+        ["run", "suite", "smoke-v0", "--agents", "oracle", "--out", run_dir],
+        f"{SMOKE_EPISODES} was made from another scene_1.json: run `openin-bench episodes generate smoke-v0`",
+    )
     assert snapshot(run_dir) == before and SMOKE_EPISODES.read_bytes() == committed
 
 
@@ -130,11 +143,14 @@ def test_run_time_fields_need_no_regeneration_and_a_fresh_file_loads(copied_suit
     assert episodes.episodes_path(config) == suite.with_name("my.json.gz") and config.ref == str(suite)
 
 
-@pytest.mark.parametrize("damage, needle", [
-    (lambda b: b[: len(b) // 2], "unreadable (truncated at"),
-    (lambda b: b[:10] + bytes(len(b) - 10), "unreadable (corrupt:"),
-    (lambda b: b"not gzip at all", "unreadable (corrupt: Not a gzipped file"),
-])
+@pytest.mark.parametrize(
+    "damage, needle",
+    [
+        (lambda b: b[: len(b) // 2], "unreadable (truncated at"),
+        (lambda b: b[:10] + bytes(len(b) - 10), "unreadable (corrupt:"),
+        (lambda b: b"not gzip at all", "unreadable (corrupt: Not a gzipped file"),
+    ],
+)
 def test_a_damaged_episodes_file_is_one_line_naming_it(copied_suite, run_dir, damage, needle):
     suite = copied_suite(episodes_bytes=damage(SMOKE_EPISODES.read_bytes()))
     before = snapshot(run_dir)
@@ -146,11 +162,14 @@ def test_a_damaged_episodes_file_is_one_line_naming_it(copied_suite, run_dir, da
 # ---------------------------------------------------------------- suites and scenes that cannot be
 
 
-@pytest.mark.parametrize("extra, needle", [
-    ("instruction_mix: {semantic: 0.5, instance: 0.6, demand: 0.3}", "instruction_mix: weights sum to 1.4, not 1"),
-    ("modality_mix: {text: 0.6, image: 0.2}", "modality_mix: weights sum to 0.8, not 1"),
-    ("modality_mix: {text: 1.2, image: -0.2}", "modality_mix.image: weight -0.2 is negative"),
-])
+@pytest.mark.parametrize(
+    "extra, needle",
+    [
+        ("instruction_mix: {semantic: 0.5, instance: 0.6, demand: 0.3}", "instruction_mix: weights sum to 1.4, not 1"),
+        ("modality_mix: {text: 0.6, image: 0.2}", "modality_mix: weights sum to 0.8, not 1"),
+        ("modality_mix: {text: 1.2, image: -0.2}", "modality_mix.image: weight -0.2 is negative"),
+    ],
+)
 def test_a_mix_that_is_not_a_distribution_is_one_line(copied_suite, extra, needle):
     suite = copied_suite(lambda t: t + extra + "\n")
     before = snapshot(suite.parent)
@@ -162,18 +181,31 @@ def _first_room_bounds(d, bounds):
     d["rooms"][0]["bounds"] = bounds
 
 
-@pytest.mark.parametrize("change, needle", [
-    (lambda d: d["furniture"][1].update(size=[0.5, -0.4, 0.8]),
-     "field furniture[1].size: [0.5, -0.4, 0.8] must be positive"),
-    (lambda d: d["objects"][2].update(size=[0.1, 0.0, 0.1]), "field objects[2].size: [0.1, 0.0, 0.1] must be positive"),
-    (lambda d: _first_room_bounds(d, [4.0, 0.0, 1.0, 3.0]), "field rooms[0].bounds: [4.0, 0.0, 1.0, 3.0] is inverted"),
-    (lambda d: _first_room_bounds(d, [0.0, 0.0, 99.0, 3.0]),
-     "field rooms[0].bounds: [0.0, 0.0, 99.0, 3.0] lies outside"),
-    (lambda d: d.update(wall_height=-2.5), "field wall_height: -2.5 must be positive"),
-    (lambda d: d.update(extent=[0, 9.0]), "field extent: [0.0, 9.0] must be positive"),
-    (lambda d: d.update(rooms=[]), "field rooms: a scene needs at least one room"),
-    (lambda d: d["doors"][0].update(width=0), "field doors[0].width: 0.0 must be positive"),
-])
+@pytest.mark.parametrize(
+    "change, needle",
+    [
+        (
+            lambda d: d["furniture"][1].update(size=[0.5, -0.4, 0.8]),
+            "field furniture[1].size: [0.5, -0.4, 0.8] must be positive",
+        ),
+        (
+            lambda d: d["objects"][2].update(size=[0.1, 0.0, 0.1]),
+            "field objects[2].size: [0.1, 0.0, 0.1] must be positive",
+        ),
+        (
+            lambda d: _first_room_bounds(d, [4.0, 0.0, 1.0, 3.0]),
+            "field rooms[0].bounds: [4.0, 0.0, 1.0, 3.0] is inverted",
+        ),
+        (
+            lambda d: _first_room_bounds(d, [0.0, 0.0, 99.0, 3.0]),
+            "field rooms[0].bounds: [0.0, 0.0, 99.0, 3.0] lies outside",
+        ),
+        (lambda d: d.update(wall_height=-2.5), "field wall_height: -2.5 must be positive"),
+        (lambda d: d.update(extent=[0, 9.0]), "field extent: [0.0, 9.0] must be positive"),
+        (lambda d: d.update(rooms=[]), "field rooms: a scene needs at least one room"),
+        (lambda d: d["doors"][0].update(width=0), "field doors[0].width: 0.0 must be positive"),
+    ],
+)
 def test_a_scene_that_cannot_be_is_one_line_naming_file_and_field(tmp_path, change, needle):
     data = json.loads((SCENES_DIR / "scene_1.json").read_text())
     change(data)
@@ -185,8 +217,15 @@ def test_a_scene_that_cannot_be_is_one_line_naming_file_and_field(tmp_path, chan
 
 def test_a_scene_without_a_navigable_cell_is_refused_when_episodes_are_made(scenes_dir, copied_suite):
     def shrink(d):  # one 0.3 m room: the 0.18 m robot footprint fits nowhere
-        d.update(extent=[0.3, 0.3], doors=[], walls=[], furniture=[], objects=[],
-                 rooms=[{**d["rooms"][0], "bounds": [0.0, 0.0, 0.3, 0.3]}])
+        d.update(
+            extent=[0.3, 0.3],
+            doors=[],
+            walls=[],
+            furniture=[],
+            objects=[],
+            rooms=[{**d["rooms"][0], "bounds": [0.0, 0.0, 0.3, 0.3]}],
+        )
+
     scenes_dir("scene_2", shrink)
     suite = copied_suite()
     before = snapshot(suite.parent)
@@ -205,24 +244,36 @@ def test_openin_cache_naming_a_file_is_one_line_before_the_run(tmp_path, run_dir
     cache = tmp_path / "cache-file"
     cache.write_text("not a directory")
     before = snapshot(run_dir)
-    res = CliRunner().invoke(app, ["run", "suite", "smoke-v0", "--agents", "oracle", "--out", str(run_dir)],
-                             env={"OPENIN_CACHE": str(cache)})
+    res = CliRunner().invoke(
+        app, ["run", "suite", "smoke-v0", "--agents", "oracle", "--out", str(run_dir)], env={"OPENIN_CACHE": str(cache)}
+    )
     assert res.exit_code == USER_ERROR_EXIT
     assert res.output.strip() == f"error: OPENIN_CACHE: {cache} is a file, not a directory"
     assert snapshot(run_dir) == before and cache.read_text() == "not a directory"
 
 
-@pytest.mark.parametrize("make, llm, needle", [
-    (lambda p: p.mkdir(), {"backend": "openai", "model": "m", "api_key_env": None},
-     "llm config: cache: {p} is a directory, not a file"),
-    (lambda p: p.write_text("my notes, not a database"), {"backend": "openai", "model": "m", "api_key_env": None},
-     "llm config: cache: {p} is not an SQLite database"),
-    (lambda p: None, {"backend": "replay", "model": "m"}, "llm config: cache: LLM reply cache not found: {p}"),
-    (lambda p: None, {"backend": "openai", "model": "m", "api_key_env": "OPENIN_TEST_UNSET_KEY"},
-     "llm config: api_key_env: $OPENIN_TEST_UNSET_KEY is not set"),
-])
-def test_a_language_model_that_would_fail_is_one_line_before_the_run(tmp_path, run_dir, monkeypatch, make, llm,
-                                                                     needle):
+@pytest.mark.parametrize(
+    "make, llm, needle",
+    [
+        (
+            lambda p: p.mkdir(),
+            {"backend": "openai", "model": "m", "api_key_env": None},
+            "llm config: cache: {p} is a directory, not a file",
+        ),
+        (
+            lambda p: p.write_text("my notes, not a database"),
+            {"backend": "openai", "model": "m", "api_key_env": None},
+            "llm config: cache: {p} is not an SQLite database",
+        ),
+        (lambda p: None, {"backend": "replay", "model": "m"}, "llm config: cache: LLM reply cache not found: {p}"),
+        (
+            lambda p: None,
+            {"backend": "openai", "model": "m", "api_key_env": "OPENIN_TEST_UNSET_KEY"},
+            "llm config: api_key_env: $OPENIN_TEST_UNSET_KEY is not set",
+        ),
+    ],
+)
+def test_a_language_model_that_would_fail_is_one_line_before_the_run(tmp_path, run_dir, monkeypatch, make, llm, needle):
     monkeypatch.delenv("OPENIN_TEST_UNSET_KEY", raising=False)
     path = tmp_path / "replies.sqlite"
     make(path)
@@ -230,7 +281,8 @@ def test_a_language_model_that_would_fail_is_one_line_before_the_run(tmp_path, r
     with pytest.raises(PreflightError) as error:
         run_suite("smoke-v0", [AgentConfig("oracle", "oracle", {}), _vlfm_with({**llm, "cache": str(path)})], run_dir)
     assert str(error.value) == f"agent vlfm-llm: {needle.format(p=path)}" + (
-        " (set it, or api_key_env: null for a server that needs no key)" if "api_key_env" in needle else "")
+        " (set it, or api_key_env: null for a server that needs no key)" if "api_key_env" in needle else ""
+    )
     assert (snapshot(run_dir), snapshot(path)) == before
 
 
@@ -253,8 +305,10 @@ def test_a_damaged_survey_cache_entry_is_rebuilt_atomically(tmp_path, monkeypatc
         with pytest.warns(RuntimeWarning, match=f"{path}: damaged survey cache"):
             again = cached_survey(scene, camera, noise, world=world)
         assert path.read_bytes() == good  # rebuilt whole: the same frames give the same file
-        assert all(np.array_equal(a.rgb, b.rgb) and a.detections.items == b.detections.items
-                   for a, b in zip(first.frames, again.frames)) and len(first.frames) == len(again.frames)
+        assert all(
+            np.array_equal(a.rgb, b.rgb) and a.detections.items == b.detections.items
+            for a, b in zip(first.frames, again.frames)
+        ) and len(first.frames) == len(again.frames)
     assert sorted(p.name for p in path.parent.iterdir()) == [path.name]  # no temporary file left
     assert len(load_survey(path).frames) == len(first.frames)
 
@@ -286,8 +340,17 @@ def test_a_cached_reply_that_no_longer_parses_is_asked_again_or_reported(tmp_pat
 def chat(tmp_path):
     server = ChatServer()
     sleeps: list[float] = []
-    model = OpenAIModel("m", ReplyCache(tmp_path / "replies.sqlite"), base_url=server.url, api_key_env=None,
-                        timeout_s=20.0, max_attempts=3, backoff_s=0.25, max_backoff_s=0.4, sleep=sleeps.append)
+    model = OpenAIModel(
+        "m",
+        ReplyCache(tmp_path / "replies.sqlite"),
+        base_url=server.url,
+        api_key_env=None,
+        timeout_s=20.0,
+        max_attempts=3,
+        backoff_s=0.25,
+        max_backoff_s=0.4,
+        sleep=sleeps.append,
+    )
     yield server, model, sleeps
     server.close()
 
@@ -325,15 +388,26 @@ def test_malformed_json_is_retried_then_one_error(chat):
 
 
 def test_a_failing_language_model_ends_its_job_as_an_error_and_the_run_goes_on(tmp_path, copied_suite):
-    suite = copied_suite(lambda t: t.replace("  - {scene: scene_2, sequences: 2}\n", "").replace(
-        "{scene: scene_1, sequences: 2}", "{scene: scene_1, sequences: 1}"), episodes_bytes=b"")
+    suite = copied_suite(
+        lambda t: t.replace("  - {scene: scene_2, sequences: 2}\n", "").replace(
+            "{scene: scene_1, sequences: 2}", "{scene: scene_1, sequences: 1}"
+        ),
+        episodes_bytes=b"",
+    )
     res = CliRunner().invoke(app, ["episodes", "generate", str(suite)])
     assert res.exit_code == 0, res.output
     server = ChatServer()
     server.default = Reply(500, "the model is down")
     try:
-        llm = {"backend": "openai", "model": "m", "base_url": server.url, "api_key_env": None,
-               "cache": str(tmp_path / "replies.sqlite"), "max_attempts": 2, "backoff_s": 0.0}
+        llm = {
+            "backend": "openai",
+            "model": "m",
+            "base_url": server.url,
+            "api_key_env": None,
+            "cache": str(tmp_path / "replies.sqlite"),
+            "max_attempts": 2,
+            "backoff_s": 0.0,
+        }
         summary = run_suite(str(suite), [_vlfm_with(llm), AgentConfig("oracle", "oracle", {})], tmp_path / "out")
     finally:
         server.close()

@@ -48,11 +48,14 @@ def append(path: Path, data: bytes) -> None:
 # ---------------------------------------------------------------- damaged run directories
 
 
-@pytest.mark.parametrize("damage, message", [
-    (b'{"hello": "world"}\n', "line 2: not a record (no job_id); set aside"),
-    (b"[1, 2]\n", "line 2: not a record (not a JSON object); set aside"),
-    (b"not json at all\n", "line 2: not JSON; set aside"),
-])
+@pytest.mark.parametrize(
+    "damage, message",
+    [
+        (b'{"hello": "world"}\n', "line 2: not a record (no job_id); set aside"),
+        (b"[1, 2]\n", "line 2: not a record (not a JSON object); set aside"),
+        (b"not json at all\n", "line 2: not JSON; set aside"),
+    ],
+)
 def test_a_foreign_line_is_reported_and_set_aside(tmp_path, damage, message):
     run = two_episode_run(tmp_path / "run")
     append(run / "episodes.jsonl", damage)
@@ -70,8 +73,11 @@ def test_a_torn_last_line_is_reported_and_plot_and_report_go_on(tmp_path):
     run = two_episode_run(tmp_path / "run")
     append(run / "episodes.jsonl", b'{"job_id":"0123456789abcdef","status":"ok","rec')
     before = snapshot(run)
-    for command, out in (["plot", tmp_path / "plots"], ["report", tmp_path / "report.html"],
-                         ["leaderboard", tmp_path / "lb.csv"]):
+    for command, out in (
+        ["plot", tmp_path / "plots"],
+        ["report", tmp_path / "report.html"],
+        ["leaderboard", tmp_path / "lb.csv"],
+    ):
         res = CliRunner().invoke(app, [command, str(run), "--out", str(out)])
         assert res.exit_code == 0, res.output
         assert res.output.count("line 2: incomplete (a run killed mid-write, or writing now); set aside") == 1
@@ -87,8 +93,13 @@ def test_resume_goes_on_past_a_truncated_config_and_a_foreign_line(tmp_path):
     (run / "config.json").write_bytes(config[: len(config) // 2])
     append(run / "episodes.jsonl", b'{"note": "hand-written"}\n')
     lines = (run / "episodes.jsonl").read_bytes()
-    res = subprocess.run(CLI + ["run", "suite", "smoke-v0", "--agents", "oracle,random", "--out", str(run)],
-                         cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
+    res = subprocess.run(
+        CLI + ["run", "suite", "smoke-v0", "--agents", "oracle,random", "--out", str(run)],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=HANG_GUARD_S,
+    )
     assert res.returncode == 0, res.stderr
     assert "8 jobs, 8 already finished, 0 ran, 0 failed" in res.stdout
     assert f"warning: {run / 'config.json'}: line 1: not valid JSON" in res.stderr
@@ -103,17 +114,25 @@ def test_resume_goes_on_past_a_truncated_config_and_a_foreign_line(tmp_path):
 # ---------------------------------------------------------------- user errors: one line, exit 2
 
 
-@pytest.mark.parametrize("args, message", [
-    (["run", "suite", "smoke-v0", "--agents", "oracle", "--out", "{file}"], "{file}: is a file, not a directory"),
-    (["run", "suite", "smoke-v0", "--agents", "", "--out", "{tmp}/run2"], "no agents to run (--agents is empty): name baselines or agents, or all"),
-    (["run", "episode", "smoke-v0", "scene_1/00", "--agent", "oracle,random"],
-     "--agent 'oracle,random': takes one agent, got 2 (`run suite --agents` runs several)"),
-    (["leaderboard", "{run}", "--out", "{dir}"], "{dir}: is a directory, not a file"),
-    (["report", "{run}", "--out", "{dir}"], "{dir}: is a directory, not a file"),
-    (["plot", "{run}", "--out", "{file}"], "{file}: is a file, not a directory"),
-    (["scenes", "generate", "--seed", "3", "--out", "{dir}"], "{dir}: is a directory, not a file"),
-    (["compare", "{run}", "--against", "{tmp}/bad.csv"], "{tmp}/bad.csv: line 2: column SR: 'abc' is not a number"),
-])
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        (["run", "suite", "smoke-v0", "--agents", "oracle", "--out", "{file}"], "{file}: is a file, not a directory"),
+        (
+            ["run", "suite", "smoke-v0", "--agents", "", "--out", "{tmp}/run2"],
+            "no agents to run (--agents is empty): name baselines or agents, or all",
+        ),
+        (
+            ["run", "episode", "smoke-v0", "scene_1/00", "--agent", "oracle,random"],
+            "--agent 'oracle,random': takes one agent, got 2 (`run suite --agents` runs several)",
+        ),
+        (["leaderboard", "{run}", "--out", "{dir}"], "{dir}: is a directory, not a file"),
+        (["report", "{run}", "--out", "{dir}"], "{dir}: is a directory, not a file"),
+        (["plot", "{run}", "--out", "{file}"], "{file}: is a file, not a directory"),
+        (["scenes", "generate", "--seed", "3", "--out", "{dir}"], "{dir}: is a directory, not a file"),
+        (["compare", "{run}", "--against", "{tmp}/bad.csv"], "{tmp}/bad.csv: line 2: column SR: 'abc' is not a number"),
+    ],
+)
 def test_user_errors_are_one_line_exit_2_and_write_nothing(tmp_path, args, message):
     run = two_episode_run(tmp_path / "run")
     (tmp_path / "file").write_text("mine\n")
@@ -131,20 +150,31 @@ def test_user_errors_are_one_line_exit_2_and_write_nothing(tmp_path, args, messa
     assert snapshot(tmp_path) == before  # no temporary file left behind either
 
 
-@pytest.mark.parametrize("args, where", [(["leaderboard", "{run}", "--out", "{ro}/lb.csv"], "{ro}"),
-                                         (["scenes", "generate", "--seed", "3", "--out", "{ro}/home.json"], "{ro}"),
-                                         (["run", "suite", "smoke-v0", "--agents", "oracle", "--out", "{ro}/run"],
-                                          "{ro}/run")])
+@pytest.mark.parametrize(
+    "args, where",
+    [
+        (["leaderboard", "{run}", "--out", "{ro}/lb.csv"], "{ro}"),
+        (["scenes", "generate", "--seed", "3", "--out", "{ro}/home.json"], "{ro}"),
+        (["run", "suite", "smoke-v0", "--agents", "oracle", "--out", "{ro}/run"], "{ro}/run"),
+    ],
+)
 def test_a_read_only_file_system_is_one_line(tmp_path, args, where):
     """A real read-only mount (tmpfs, in a private mount namespace of the child only)."""
     run = two_episode_run(tmp_path / "run")
     ro = tmp_path / "ro"
     ro.mkdir()
     command = [a.format(run=run, ro=ro) for a in args]
-    res = subprocess.run(["unshare", "-m", "sh", "-c", 'mount -t tmpfs -o ro,size=1m tmpfs "$0" && exec "$@"',
-                          str(ro), *CLI, *command], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        ["unshare", "-m", "sh", "-c", 'mount -t tmpfs -o ro,size=1m tmpfs "$0" && exec "$@"', str(ro), *CLI, *command],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 2, res.stderr
-    assert res.stderr.strip().splitlines() == [f"error: {where.format(ro=ro)}: cannot write here (Read-only file system)"]
+    assert res.stderr.strip().splitlines() == [
+        f"error: {where.format(ro=ro)}: cannot write here (Read-only file system)"
+    ]
     assert list(ro.iterdir()) == []
 
 
@@ -160,8 +190,9 @@ def _command(out: Path) -> list[str]:
 
 
 def _start(out: Path) -> subprocess.Popen:
-    return subprocess.Popen(_command(out), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+    return subprocess.Popen(
+        _command(out), cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True
+    )
 
 
 def _wait_for_lines(proc: subprocess.Popen, path: Path, n: int) -> bool:
@@ -196,8 +227,9 @@ def test_ctrl_c_stops_the_run_in_one_line_and_resume_finishes_it(tmp_path):
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
     kept = _complete_lines(out / "episodes.jsonl")
     (line,) = [x for x in stderr.splitlines() if x.startswith("interrupted:")]
-    assert line == (f"interrupted: {out} keeps {kept} of {ORACLE_JOBS} jobs finished; run the same command again "
-                    f"to resume")
+    assert line == (
+        f"interrupted: {out} keeps {kept} of {ORACLE_JOBS} jobs finished; run the same command again to resume"
+    )
     assert (out / "episodes.jsonl").read_bytes().startswith(written)
     res = subprocess.run(_command(out), cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert res.returncode == 0, res.stderr

@@ -108,8 +108,11 @@ def test_l_corridor_bends_round_the_inflated_corner():
     c, r = (4.5, 0.5), 0.18
     arc_from = math.atan2(start[1] - c[1], start[0] - c[0]) + math.acos(r / math.dist(start, c))
     arc_to = math.atan2(end[1] - c[1], end[0] - c[0]) - math.acos(r / math.dist(end, c))
-    continuous = math.sqrt(math.dist(start, c) ** 2 - r**2) + math.sqrt(math.dist(end, c) ** 2 - r**2) \
+    continuous = (
+        math.sqrt(math.dist(start, c) ** 2 - r**2)
+        + math.sqrt(math.dist(end, c) ** 2 - r**2)
         + r * abs(arc_to - arc_from)
+    )
     assert 0.0 < continuous - d < 0.05
 
 
@@ -146,7 +149,8 @@ def test_start_inside_blocked_start_and_unreachable():
     assert grid.any_angle_distance(4.76, 4.81, region) == 0.0
     blocked = (2.0, 2.0)  # outside the corridor: measured from the nearest navigable cell centre
     assert grid.any_angle_distance(*blocked, region) == pytest.approx(
-        grid.any_angle_distance(*grid.nearest_navigable(*blocked), region))
+        grid.any_angle_distance(*grid.nearest_navigable(*blocked), region)
+    )
     sealed = np.ones((40, 80), dtype=bool)
     sealed[:, 40:42] = False
     grid = NavGrid.from_masks(sealed, RES, THIN)

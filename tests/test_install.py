@@ -32,15 +32,26 @@ def installed(tmp_path_factory):
             shutil.copytree(ROOT / name, src / name, ignore=shutil.ignore_patterns("__pycache__"))
         else:
             shutil.copy2(ROOT / name, src / name)
-    build = run(sys.executable, "-c", "from setuptools import build_meta; print(build_meta.build_wheel('../dist'))",
-                cwd=src)
+    build = run(
+        sys.executable, "-c", "from setuptools import build_meta; print(build_meta.build_wheel('../dist'))", cwd=src
+    )
     assert build.returncode == 0, build.stderr
     venv = tmp / "venv"
     assert run(sys.executable, "-m", "venv", "--without-pip", venv).returncode == 0
     (next(venv.glob("lib/python*/site-packages")) / "borrowed.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
     wheel = tmp / "dist" / build.stdout.split()[-1]
-    install = run(sys.executable, "-m", "pip", "--python", venv / "bin" / "python", "install", "--no-deps",
-                  "--no-index", "-q", wheel)
+    install = run(
+        sys.executable,
+        "-m",
+        "pip",
+        "--python",
+        venv / "bin" / "python",
+        "install",
+        "--no-deps",
+        "--no-index",
+        "-q",
+        wheel,
+    )
     assert install.returncode == 0, install.stderr
     return venv, build.stdout + build.stderr
 
@@ -57,16 +68,31 @@ def test_the_installed_wheel_runs_a_suite_and_a_plugin_from_anywhere(installed, 
     plugin = write_plugin(tmp_path / "site")
     env = {k: v for k, v in os.environ.items() if not k.startswith("OPENIN_") and k != "PYTHONPATH"}
     env["PYTHONPATH"] = str(plugin)
-    where = run(venv / "bin" / "python", "-c", "import openin_bench; print(openin_bench.__file__)", cwd=elsewhere, env=env)
+    where = run(
+        venv / "bin" / "python", "-c", "import openin_bench; print(openin_bench.__file__)", cwd=elsewhere, env=env
+    )
     assert Path(where.stdout.strip()).is_relative_to(venv), where.stdout + where.stderr
     listed = run(venv / "bin" / "openin-bench", "agents", cwd=elsewhere, env=env)
     assert listed.returncode == 0 and any(line.startswith("turner ") for line in listed.stdout.splitlines())
     assert "oracle" in listed.stdout.splitlines()[-1]  # the shipped baseline configs
     out = tmp_path / "x"
-    ran = run(venv / "bin" / "openin-bench", "run", "suite", "smoke-v0", "--agents", "oracle,turner", "--out", out,
-              "--pictures", "0", cwd=elsewhere, env=env)
+    ran = run(
+        venv / "bin" / "openin-bench",
+        "run",
+        "suite",
+        "smoke-v0",
+        "--agents",
+        "oracle,turner",
+        "--out",
+        out,
+        "--pictures",
+        "0",
+        cwd=elsewhere,
+        env=env,
+    )
     assert ran.returncode == 0, ran.stdout + ran.stderr
     lines = [json.loads(line) for line in (out / "episodes.jsonl").read_text().splitlines()]
     assert sorted((line["agent_label"], line["status"]) for line in lines) == (
-        [("oracle", "ok")] * 4 + [("turner", "ok")] * 4)
+        [("oracle", "ok")] * 4 + [("turner", "ok")] * 4
+    )
     assert all(g["success"] for line in lines if line["agent_label"] == "oracle" for g in line["record"]["goals"])

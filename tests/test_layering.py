@@ -73,16 +73,22 @@ def _layer(part: str) -> int:
 
 
 def test_every_part_of_the_package_has_a_layer():
-    parts = {p.stem for p in PACKAGE.iterdir() if (p.suffix == ".py" and p.stem != "__init__")
-             or (p / "__init__.py").exists()} - {"data"}
+    parts = {
+        p.stem
+        for p in PACKAGE.iterdir()
+        if (p.suffix == ".py" and p.stem != "__init__") or (p / "__init__.py").exists()
+    } - {"data"}
     assert parts <= set().union(*LAYERS), f"parts without a layer: {sorted(parts - set().union(*LAYERS))}"
 
 
 def test_no_part_imports_a_layer_above_its_own():
-    bad = sorted(f"{file}: {source} -> {target}" for source, target, file in _edges()
-                 if _layer(target) > _layer(source)
-                 or (_layer(target) == _layer(source) and (source, target) not in PEERS)
-                 or target in NEVER.get(source, ()))
+    bad = sorted(
+        f"{file}: {source} -> {target}"
+        for source, target, file in _edges()
+        if _layer(target) > _layer(source)
+        or (_layer(target) == _layer(source) and (source, target) not in PEERS)
+        or target in NEVER.get(source, ())
+    )
     assert not bad, "imports against DESIGN.md's layering:\n" + "\n".join(bad)
 
 

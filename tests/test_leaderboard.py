@@ -16,20 +16,30 @@ ORACLE, RANDOM = AgentConfig("oracle", "oracle", {}), AgentConfig("random", "ran
 BOOT = ("", "_lo", "_hi")
 EXPECTED_COLUMNS = (
     ["suite", "suite_version", "agent", "agent_hash", "scene", "privileged", "episodes", "goals"]
-    + [m + b for m in ["SR", "SPL"] + [f"{k}({i})" for k in ("SR", "Tasks_SR", "SPL") for i in range(1, 6)]
-       + [f"SR[{g}]" for g in ("semantic", "instance", "demand", "text", "image", "both")] + ["mean_steps"]
-       for b in BOOT]
-    + ["errors", "package_version", "git_sha"])
+    + [
+        m + b
+        for m in ["SR", "SPL"]
+        + [f"{k}({i})" for k in ("SR", "Tasks_SR", "SPL") for i in range(1, 6)]
+        + [f"SR[{g}]" for g in ("semantic", "instance", "demand", "text", "image", "both")]
+        + ["mean_steps"]
+        for b in BOOT
+    ]
+    + ["errors", "package_version", "git_sha"]
+)
 
 
 def oracle_entries(first=(True, True, True, True)):
-    return [(ORACLE, "scene_1/00", record("scene_1/00", list(first)), True),
-            (ORACLE, "scene_1/01", record("scene_1/01", [True, False, True, True]), True),
-            (ORACLE, "scene_2/00", record("scene_2/00", [False, True, True, True, True]), True)]
+    return [
+        (ORACLE, "scene_1/00", record("scene_1/00", list(first)), True),
+        (ORACLE, "scene_1/01", record("scene_1/01", [True, False, True, True]), True),
+        (ORACLE, "scene_2/00", record("scene_2/00", [False, True, True, True, True]), True),
+    ]
 
 
-RANDOM_ENTRIES = [(RANDOM, "scene_1/00", record("scene_1/00", [False] * 4), False),
-                  (RANDOM, "scene_1/01", "Traceback (most recent call last):\nRuntimeError: boom", False)]
+RANDOM_ENTRIES = [
+    (RANDOM, "scene_1/00", record("scene_1/00", [False] * 4), False),
+    (RANDOM, "scene_1/01", "Traceback (most recent call last):\nRuntimeError: boom", False),
+]
 
 
 @pytest.fixture
@@ -44,24 +54,51 @@ def test_columns_are_fixed():
 def test_values_by_hand(run_dir):
     oracle, rand = leaderboard_rows(load(run_dir))
     assert (oracle["agent"], oracle["privileged"], oracle["episodes"], oracle["goals"]) == ("oracle", True, 3, 13)
-    expected = {"SR": 11 / 13, "SPL": 0.5 * 11 / 13, "SR(1)": 2 / 3, "SR(2)": 2 / 3, "SR(3)": 1.0, "SR(5)": 1.0,
-                "Tasks_SR(1)": 2 / 3, "Tasks_SR(2)": 1 / 3, "Tasks_SR(4)": 1 / 3, "Tasks_SR(5)": 0.0,
-                "SPL(4)": 0.5, "SR[semantic]": 3 / 4, "SR[instance]": 5 / 6, "SR[demand]": 1.0, "SR[text]": 6 / 7,
-                "SR[image]": 2 / 3, "SR[both]": 1.0, "mean_steps": 10.0}
+    expected = {
+        "SR": 11 / 13,
+        "SPL": 0.5 * 11 / 13,
+        "SR(1)": 2 / 3,
+        "SR(2)": 2 / 3,
+        "SR(3)": 1.0,
+        "SR(5)": 1.0,
+        "Tasks_SR(1)": 2 / 3,
+        "Tasks_SR(2)": 1 / 3,
+        "Tasks_SR(4)": 1 / 3,
+        "Tasks_SR(5)": 0.0,
+        "SPL(4)": 0.5,
+        "SR[semantic]": 3 / 4,
+        "SR[instance]": 5 / 6,
+        "SR[demand]": 1.0,
+        "SR[text]": 6 / 7,
+        "SR[image]": 2 / 3,
+        "SR[both]": 1.0,
+        "mean_steps": 10.0,
+    }
     assert {k: oracle[k] for k in expected} == pytest.approx(expected)
     for m in expected:
         assert oracle[f"{m}_lo"] <= oracle[m] <= oracle[f"{m}_hi"]
     assert (oracle["SR_lo"], oracle["SR_hi"]) < (11 / 13, 1.0)  # a real spread over three sequences
     # the errored job counts: its 4 goals failed (SR and SPL 0), one error
-    assert (rand["agent"], rand["episodes"], rand["goals"], rand["errors"], rand["SR"], rand["SR_lo"], rand["SR_hi"],
-            rand["SPL"]) == ("random", 2, 8, 1, 0.0, 0.0, 0.0, 0.0)
+    assert (
+        rand["agent"],
+        rand["episodes"],
+        rand["goals"],
+        rand["errors"],
+        rand["SR"],
+        rand["SR_lo"],
+        rand["SR_hi"],
+        rand["SPL"],
+    ) == ("random", 2, 8, 1, 0.0, 0.0, 0.0, 0.0)
     assert math.isnan(rand["Tasks_SR(5)"]) and oracle["errors"] == 0 and oracle["git_sha"] == rand["git_sha"]
 
 
 def test_by_scene_rows(run_dir):
     rows = leaderboard_rows(load(run_dir), by_scene=True)
     assert [(r["scene"], r["agent"], r["episodes"], r["errors"]) for r in rows] == [
-        ("scene_1", "oracle", 2, 0), ("scene_1", "random", 2, 1), ("scene_2", "oracle", 1, 0)]
+        ("scene_1", "oracle", 2, 0),
+        ("scene_1", "random", 2, 1),
+        ("scene_2", "oracle", 1, 0),
+    ]
     assert rows[0]["SR"] == pytest.approx(7 / 8)
 
 
@@ -98,8 +135,12 @@ def test_compare_exits_1_on_a_regression_and_0_within_tol(run_dir, tmp_path):
     csv_path = tmp_path / "old.csv"
     assert cli.invoke(app, ["leaderboard", str(run_dir), "--out", str(csv_path)]).exit_code == 0
     assert cli.invoke(app, ["compare", str(new), "--against", str(csv_path), "--metrics", "SR"]).exit_code == 1
-    assert cli.invoke(app, ["compare", str(new), "--against", str(csv_path), "--metrics", "SR,SPL",
-                            "--tol", "0.08"]).exit_code == 0
+    assert (
+        cli.invoke(
+            app, ["compare", str(new), "--against", str(csv_path), "--metrics", "SR,SPL", "--tol", "0.08"]
+        ).exit_code
+        == 0
+    )
 
 
 def test_results_load_is_one_row_per_goal(run_dir):

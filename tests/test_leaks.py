@@ -54,7 +54,7 @@ def test_materials_never_tell_a_carrier():
         facts = front_end(scene, scene.objects, CameraConfig()).facts
         for f in scene.furniture:
             fact = facts[f.id]
-            text = caption(fact.category, fact.color, fact.material).split()[1:-len(fact.category.split())]
+            text = caption(fact.category, fact.color, fact.material).split()[1 : -len(fact.category.split())]
             words[f.is_carrier].append(set(text))
     vocabulary = set().union(*words[True], *words[False])
     for word in vocabulary:  # no word is in every caption of one class and none of the other

@@ -72,9 +72,20 @@ class ChatServer:
                     reply = Reply(*reply) if isinstance(reply, tuple) else Reply(content=reply)
                 content = reply.content
                 if reply.status == 200 and not reply.raw:
-                    content = json.dumps({"id": "x", "object": "chat.completion", "model": body["model"],
-                                          "choices": [{"index": 0, "finish_reason": "stop",
-                                                       "message": {"role": "assistant", "content": content}}]})
+                    content = json.dumps(
+                        {
+                            "id": "x",
+                            "object": "chat.completion",
+                            "model": body["model"],
+                            "choices": [
+                                {
+                                    "index": 0,
+                                    "finish_reason": "stop",
+                                    "message": {"role": "assistant", "content": content},
+                                }
+                            ],
+                        }
+                    )
                 data = content.encode()
                 time.sleep(reply.delay_s)
                 try:
@@ -116,8 +127,15 @@ def sleeps() -> list[float]:
 @pytest.fixture
 def client(server, tmp_path, monkeypatch, sleeps) -> OpenAIModel:
     monkeypatch.setenv(KEY_ENV, KEY)
-    return OpenAIModel("test-model", ReplyCache(tmp_path / "llm.sqlite"), base_url=server.url,
-                       api_key_env=KEY_ENV, max_attempts=3, backoff_s=0.5, sleep=sleeps.append)
+    return OpenAIModel(
+        "test-model",
+        ReplyCache(tmp_path / "llm.sqlite"),
+        base_url=server.url,
+        api_key_env=KEY_ENV,
+        max_attempts=3,
+        backoff_s=0.5,
+        sleep=sleeps.append,
+    )
 
 
 def user_text(request: dict) -> str:
@@ -139,11 +157,13 @@ def test_request_is_openai_chat_json(server, client):
 
 
 def test_typed_replies_are_parsed(server, client):
-    server.queue.extend([
-        (200, '{"scores": [0.8, 0.1, 0.8]}'),
-        (200, '```json\n{"kind": "instance", "categories": ["Mug"], "color": "Black", "carrier": "desk"}\n```'),
-        (200, '{"probability": 0.25}'),
-    ])
+    server.queue.extend(
+        [
+            (200, '{"scores": [0.8, 0.1, 0.8]}'),
+            (200, '```json\n{"kind": "instance", "categories": ["Mug"], "color": "Black", "carrier": "desk"}\n```'),
+            (200, '{"probability": 0.25}'),
+        ]
+    )
     rooms = {"counter": "kitchen", "toilet": "bathroom", "mug": "kitchen"}
     assert client.rank_carriers("mug", ["counter", "toilet", "counter"], rooms) == [0.8, 0.1, 0.8]
     listing = user_text(server.requests[0])
@@ -216,8 +236,14 @@ def test_connection_refused_is_retried(tmp_path, sleeps):
     probe = ThreadingHTTPServer(("127.0.0.1", 0), BaseHTTPRequestHandler)
     port = probe.server_address[1]
     probe.server_close()  # nothing listens there now
-    model = OpenAIModel("m", ReplyCache(tmp_path / "c.sqlite"), base_url=f"http://127.0.0.1:{port}/v1",
-                        max_attempts=2, backoff_s=0.1, sleep=sleeps.append)
+    model = OpenAIModel(
+        "m",
+        ReplyCache(tmp_path / "c.sqlite"),
+        base_url=f"http://127.0.0.1:{port}/v1",
+        max_attempts=2,
+        backoff_s=0.1,
+        sleep=sleeps.append,
+    )
     with pytest.raises(LLMRequestError, match="failed 2 times"):
         model.is_carrier("shelf")
     assert sleeps == [0.1]
@@ -229,15 +255,22 @@ def test_replies_are_cached_across_instances_and_processes(server, client, tmp_p
     assert len(server.requests) == 1
     again = OpenAIModel("test-model", ReplyCache(tmp_path / "llm.sqlite"), base_url=server.url, api_key_env=KEY_ENV)
     assert again.is_carrier("shelf") == 0.9 and len(server.requests) == 1
-    other_model = OpenAIModel("other-model", ReplyCache(tmp_path / "llm.sqlite"), base_url=server.url,
-                              api_key_env=KEY_ENV)
+    other_model = OpenAIModel(
+        "other-model", ReplyCache(tmp_path / "llm.sqlite"), base_url=server.url, api_key_env=KEY_ENV
+    )
     other_model.is_carrier("shelf")
     assert len(server.requests) == 2  # the model name is part of the key
-    code = ("from openin_bench.llm import make_language_model as m; import sys; "
-            f"lm = m({{'backend': 'openai', 'model': 'test-model', 'base_url': sys.argv[1], "
-            f"'api_key_env': '{KEY_ENV}', 'cache': sys.argv[2]}}); print(lm.is_carrier('shelf'))")
-    out = subprocess.run([sys.executable, "-c", code, server.url, str(tmp_path / "llm.sqlite")],
-                         capture_output=True, text=True, check=True)
+    code = (
+        "from openin_bench.llm import make_language_model as m; import sys; "
+        f"lm = m({{'backend': 'openai', 'model': 'test-model', 'base_url': sys.argv[1], "
+        f"'api_key_env': '{KEY_ENV}', 'cache': sys.argv[2]}}); print(lm.is_carrier('shelf'))"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code, server.url, str(tmp_path / "llm.sqlite")],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
     assert out.stdout.strip() == "0.9" and len(server.requests) == 2
     for path in tmp_path.glob("llm.sqlite*"):  # the database and its WAL
         assert KEY.encode() not in path.read_bytes()
@@ -245,8 +278,10 @@ def test_replies_are_cached_across_instances_and_processes(server, client, tmp_p
 
 def test_cache_is_safe_for_several_processes(tmp_path):
     path = str(tmp_path / "shared.sqlite")
-    code = ("import sys; from openin_bench.llm.cache import ReplyCache; c = ReplyCache(sys.argv[1]); "
-            "[c.put(f'{sys.argv[2]}-{i}', 'm', 'is_carrier', '{\"probability\": 0.5}') for i in range(40)]")
+    code = (
+        "import sys; from openin_bench.llm.cache import ReplyCache; c = ReplyCache(sys.argv[1]); "
+        "[c.put(f'{sys.argv[2]}-{i}', 'm', 'is_carrier', '{\"probability\": 0.5}') for i in range(40)]"
+    )
     procs = [subprocess.Popen([sys.executable, "-c", code, path, str(w)]) for w in range(4)]
     assert [p.wait() for p in procs] == [0, 0, 0, 0]
     assert len(ReplyCache(path)) == 160
@@ -265,14 +300,17 @@ def test_replay_answers_from_the_cache_and_fails_on_a_miss(server, client, tmp_p
         make_language_model({"backend": "replay", "model": "m", "cache": str(tmp_path / "missing.sqlite")})
 
 
-@pytest.mark.parametrize("config, field", [
-    ({"backend": "openai"}, "model"),
-    ({"backend": "openai", "model": "m", "api_key": "sk-x"}, "api_key"),
-    ({"backend": "offline", "temperature": 0.7}, "temperature"),
-    ({"backend": "openai", "model": "m", "max_attempts": 0}, "max_attempts"),
-    ({"backend": "claude"}, "backend"),
-    (["offline"], "mapping"),
-])
+@pytest.mark.parametrize(
+    "config, field",
+    [
+        ({"backend": "openai"}, "model"),
+        ({"backend": "openai", "model": "m", "api_key": "sk-x"}, "api_key"),
+        ({"backend": "offline", "temperature": 0.7}, "temperature"),
+        ({"backend": "openai", "model": "m", "max_attempts": 0}, "max_attempts"),
+        ({"backend": "claude"}, "backend"),
+        (["offline"], "mapping"),
+    ],
+)
 def test_factory_rejects_bad_configs_in_one_line(config, field):
     with pytest.raises(LLMConfigError) as error:
         make_language_model(config)
@@ -315,7 +353,8 @@ def test_offline_is_carrier(offline):
 
 def test_offline_parses_instructions(offline):
     assert offline.parse_instruction("Find the black mug on the desk.") == ParsedInstruction(
-        "instance", ("mug",), "black", "desk")
+        "instance", ("mug",), "black", "desk"
+    )
     assert offline.parse_instruction("Where is a cup?") == ParsedInstruction("semantic", ("cup",))
     assert offline.parse_instruction("Go to the gray laptop.") == ParsedInstruction("instance", ("laptop",), "grey")
     assert offline.parse_instruction("Where is my cellphone?").categories == ("phone",)
@@ -343,8 +382,10 @@ def test_offline_describes_from_the_most_confident_detection(offline):
     label_image = np.full((30, 30), -1, np.int16)
     label_image[8:20, 8:20] = 1
     label_image[0:3, 0:3] = 0
-    items = (Detection("a blue paper book", "book", 0.3, (0, 0, 3, 3), 9),
-             Detection("a red ceramic mug", "mug", 0.8, (8, 8, 20, 20), 144))
+    items = (
+        Detection("a blue paper book", "book", 0.3, (0, 0, 3, 3), 9),
+        Detection("a red ceramic mug", "mug", 0.8, (8, 8, 20, 20), 144),
+    )
     # the caption's colour and the label, errors and all (a cup labelled "mug" stays a mug)
     assert offline.describe_image(rgb, detections=Detections(label_image, items)) == "a red mug"
     # no colour word in the caption: the colour of that detection's pixels
@@ -398,7 +439,8 @@ def test_score_frontiers_asks_once_for_all_areas_openfmnav_style(server, client,
 
 def test_offline_scores_frontier_areas(offline):
     empty, toilet, shelf, target, mixed = offline.score_frontiers(
-        "book", [[], ["toilet"], ["shelf"], ["sofa", "book"], ["toilet", "shelf"]])
+        "book", [[], ["toilet"], ["shelf"], ["sofa", "book"], ["toilet", "shelf"]]
+    )
     assert empty == 0.5 and target == 1.0
     assert toilet < empty < shelf and mixed == shelf  # the most telling label of the area
     assert offline.score_frontiers("cup", []) == []

@@ -69,8 +69,10 @@ def _assert_same_view(env, renderer: SceneRenderer, pose: Pose2D) -> set[str]:
 
 
 def test_the_core_harness_never_imports_maniskill():
-    code = ("import sys, openin_bench.cli, openin_bench.runner.worker, openin_bench.env.rollout; "
-            "print([m for m in sys.modules if m.startswith(('mani_skill', 'openin_bench.maniskill'))])")
+    code = (
+        "import sys, openin_bench.cli, openin_bench.runner.worker, openin_bench.env.rollout; "
+        "print([m for m in sys.modules if m.startswith(('mani_skill', 'openin_bench.maniskill'))])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
 
@@ -79,8 +81,14 @@ def test_registered_with_maniskill():
     assert REGISTERED_SCENE_BUILDERS["OpenIN"].scene_builder_cls is oms.OpenINSceneBuilder
     assert REGISTERED_ENVS["OpenINNav-MS-v0"].cls is oms.OpenINNavMSEnv
     # ManiSkill's own scene env builds a committed home through the registry, Fetch at a navigable start
-    env = gym.make("SceneManipulation-v1", scene_builder_cls="OpenIN", robot_uids="fetch", build_config_idxs=[1],
-                   obs_mode="state", render_backend="cpu")
+    env = gym.make(
+        "SceneManipulation-v1",
+        scene_builder_cls="OpenIN",
+        robot_uids="fetch",
+        build_config_idxs=[1],
+        obs_mode="state",
+        render_backend="cpu",
+    )
     env.reset(seed=0)
     builder = env.unwrapped.scene_builder
     home = scene_by_id("scene_2")
@@ -92,8 +100,9 @@ def test_registered_with_maniskill():
 
 
 def test_dynamic_small_objects_rest_on_their_carriers():
-    env = gym.make("OpenINNav-MS-v0", suite=SUITE, episode=SMOKE, small_objects="dynamic", obs_mode="state",
-                   render_backend="cpu")
+    env = gym.make(
+        "OpenINNav-MS-v0", suite=SUITE, episode=SMOKE, small_objects="dynamic", obs_mode="state", render_backend="cpu"
+    )
     env.reset(seed=0)
     u = env.unwrapped
     assert {a.px_body_type for a in u.scene_builder.objects.values()} == {"dynamic"}
@@ -114,7 +123,10 @@ def test_scene_builder_matches_the_benchmark_renderer(env):
     assert builder.ids == tuple(f.id for f in home.furniture) + tuple(o.id for o in SMOKE.objects)
     for f in home.furniture:
         pose = builder.furniture[f.id].pose
-        assert np.allclose(pose.p[0].numpy(), (*f.center, 0.0), atol=1e-5) and builder.furniture[f.id].px_body_type == "static"
+        assert (
+            np.allclose(pose.p[0].numpy(), (*f.center, 0.0), atol=1e-5)
+            and builder.furniture[f.id].px_body_type == "static"
+        )
     for o in SMOKE.objects:
         actor, want = builder.objects[o.id], sapien_pose(o.position, o.yaw)
         assert np.allclose(actor.pose.p[0].numpy(), want.p, atol=1e-5)

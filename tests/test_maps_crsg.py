@@ -58,11 +58,21 @@ def box_points(lo, hi, step: float = 0.025) -> np.ndarray:
 def make_instance(i: int, lo, hi, caption: str, label: str, n_views: int = 5) -> Instance:
     points = box_points(lo, hi)
     return Instance(
-        id=i, captions=((caption, n_views),), labels=((label, n_views),),
+        id=i,
+        captions=((caption, n_views),),
+        labels=((label, n_views),),
         text_feature=get_encoder().encode([caption])[0].copy(),
-        histogram=np.full(24, 1 / 24, np.float32), crop=np.zeros((3, 4, 3), np.uint8), best_view=(0, 12),
-        points=points, box_min=tuple(float(v) for v in points.min(0)), box_max=tuple(float(v) for v in points.max(0)),
-        n_views=n_views, mean_confidence=0.8, mean_depth=2.0, frames=tuple(range(n_views)))
+        histogram=np.full(24, 1 / 24, np.float32),
+        crop=np.zeros((3, 4, 3), np.uint8),
+        best_view=(0, 12),
+        points=points,
+        box_min=tuple(float(v) for v in points.min(0)),
+        box_max=tuple(float(v) for v in points.max(0)),
+        n_views=n_views,
+        mean_confidence=0.8,
+        mean_depth=2.0,
+        frames=tuple(range(n_views)),
+    )
 
 
 TABLE = ((1.0, 1.0, 0.0), (2.2, 1.8, 0.75))
@@ -182,14 +192,22 @@ def gt_match(points: np.ndarray, scene, pad: float = 0.05) -> str | None:
     best, best_n = None, 0
     for o in scene.objects:
         r, (x, y, z) = o.radius, o.position
-        n = int(np.all((points >= (x - r - pad, y - r - pad, z - pad)) &
-                       (points <= (x + r + pad, y + r + pad, z + o.size[2] + pad)), axis=1).sum())
+        n = int(
+            np.all(
+                (points >= (x - r - pad, y - r - pad, z - pad))
+                & (points <= (x + r + pad, y + r + pad, z + o.size[2] + pad)),
+                axis=1,
+            ).sum()
+        )
         if n >= 0.5 * len(points):
             return o.id
     for fu in scene.furniture:
         x0, y0, x1, y1 = fu.footprint
-        n = int(np.all((points >= (x0 - pad, y0 - pad, -pad)) & (points <= (x1 + pad, y1 + pad, fu.size[2] + pad)),
-                       axis=1).sum())
+        n = int(
+            np.all(
+                (points >= (x0 - pad, y0 - pad, -pad)) & (points <= (x1 + pad, y1 + pad, fu.size[2] + pad)), axis=1
+            ).sum()
+        )
         if n > best_n:
             best, best_n = fu.id, n
     return best if best_n >= 0.5 * len(points) else None
@@ -222,10 +240,12 @@ def test_scene_1_survey_map_and_carrier_layer(scene_1):
     recall = len({match[c] for c in hits}) / len(carriers_gt)
     on = {o.id: o.carrier_id for o in scene.objects}
     right = sum(1 for o, c in g.carried if on.get(match[o]) == match[c])
-    print(f"\nscene_1 160x120: {len(survey.frames)} frames, {sum(len(f.detections.items) for f in survey.frames)} "
-          f"detections -> {len(g.instances)} instances (GT {n_gt}) in {seconds:.1f} s (fusion + CRSG); "
-          f"carriers {len(g.carriers)}: precision {precision:.2f} recall {recall:.2f}; "
-          f"carried edges {len(g.carried)}, correct {right}")
+    print(
+        f"\nscene_1 160x120: {len(survey.frames)} frames, {sum(len(f.detections.items) for f in survey.frames)} "
+        f"detections -> {len(g.instances)} instances (GT {n_gt}) in {seconds:.1f} s (fusion + CRSG); "
+        f"carriers {len(g.carriers)}: precision {precision:.2f} recall {recall:.2f}; "
+        f"carried edges {len(g.carried)}, correct {right}"
+    )
     assert n_gt / 2 <= len(g.instances) <= 2 * n_gt
     assert sum(m is not None for m in match.values()) >= 0.8 * len(g.instances)
     # measured: precision 0.95, recall 0.95 (the offline LLM rejects the tv stand and takes the fridge)

@@ -24,6 +24,7 @@ from openin_bench.perception.sbert import get_encoder
 from synthetic_frames import CAMERA, Box, Frame, Survey, render
 from openin_bench.types import CameraConfig, Pose2D
 
+
 def cup(x: float, y: float, caption: str = "a red ceramic cup") -> Box:
     return Box((x - 0.06, y - 0.06, 0.75), (x + 0.06, y + 0.06, 0.87), caption, "cup", (200, 30, 30))
 
@@ -50,9 +51,17 @@ def test_one_cup_seen_from_two_poses_is_one_instance_with_two_views():
     f1 = render(Pose2D(0.0, 0.0, 0.0), [box], confidence=0.9)
     f2 = render(Pose2D(1.5, -1.2, math.pi / 2), [box], confidence=0.7)  # from the side, 90 deg apart
     # same object, a different caption in the second view (colour confusion)
-    f2 = Frame(f2.pose, f2.rgb, f2.depth, Detections(
-        f2.detections.label_image, tuple(Detection("an orange ceramic cup", d.label, d.confidence, d.box, d.area_px)
-                                         for d in f2.detections.items)))
+    f2 = Frame(
+        f2.pose,
+        f2.rgb,
+        f2.depth,
+        Detections(
+            f2.detections.label_image,
+            tuple(
+                Detection("an orange ceramic cup", d.label, d.confidence, d.box, d.area_px) for d in f2.detections.items
+            ),
+        ),
+    )
     instances = fuse_instances([f1, f2], CAMERA, get_encoder())
     assert len(instances) == 1
     inst = instances[0]
@@ -94,7 +103,10 @@ def test_two_alike_cups_a_metre_apart_stay_two():
 
 def test_a_different_object_touching_the_cup_is_not_merged_into_it():
     book = Box((1.40, 0.06, 0.75), (1.62, 0.30, 0.79), "a blue paper book", "book", (30, 30, 200))
-    frames = [render(Pose2D(0.0, 0.0, 0.0), [cup(1.5, 0.0), book]), render(Pose2D(0.2, 0.3, -0.1), [cup(1.5, 0.0), book])]
+    frames = [
+        render(Pose2D(0.0, 0.0, 0.0), [cup(1.5, 0.0), book]),
+        render(Pose2D(0.2, 0.3, -0.1), [cup(1.5, 0.0), book]),
+    ]
     instances = fuse_instances(frames, CAMERA, get_encoder())
     assert sorted(i.label for i in instances) == ["book", "cup"]
 
@@ -143,6 +155,14 @@ def test_maps_never_import_the_ground_truth_layers():
             elif isinstance(node, ast.ImportFrom):
                 names = [("." * node.level) + (node.module or "")]
             for name in names:
-                assert not any(name.startswith(p) for p in (
-                    "openin_bench.sim", "openin_bench.scenes", "openin_bench.env", "..sim", "..scenes", "..env")), \
-                    f"{path.name} imports {name}"
+                assert not any(
+                    name.startswith(p)
+                    for p in (
+                        "openin_bench.sim",
+                        "openin_bench.scenes",
+                        "openin_bench.env",
+                        "..sim",
+                        "..scenes",
+                        "..env",
+                    )
+                ), f"{path.name} imports {name}"

@@ -20,7 +20,6 @@ from synthetic_frames import CAMERA, Box, PlanRoom, Survey, render
 from openin_bench.types import Pose2D
 
 
-
 TABLE = Box((1.0, 1.0, 0.0), (2.2, 1.8, 0.75), "a brown wooden dining table", "dining table", (120, 80, 40))
 RED_CUP = Box((1.54, 1.34, 0.75), (1.66, 1.46, 0.87), "a red ceramic cup", "cup", (200, 30, 30))  # on the table
 SHELF = Box((4.0, 1.0, 0.0), (4.4, 1.9, 0.8), "a white wooden shelf", "shelf", (230, 230, 230))
@@ -29,12 +28,22 @@ SLAB = Box((1.0, 3.5, 0.40), (2.0, 4.5, 0.45), "a brown wooden coffee table", "c
 GREEN_CUP = Box((1.44, 3.94, 0.0), (1.56, 4.06, 0.12), "a green ceramic cup", "cup", (30, 160, 30))  # under the slab
 
 POSES = (
-    Pose2D(1.6, -0.8, math.pi / 2), Pose2D(2.2, -0.9, math.pi / 2 + 0.3), Pose2D(3.0, -0.7, math.pi / 2),
-    Pose2D(4.2, -0.8, math.pi / 2), Pose2D(3.6, -0.6, math.pi / 2 + 0.4),
-    Pose2D(-0.5, 4.0, 0.0), Pose2D(-0.8, 3.8, 0.1), Pose2D(3.4, 4.0, math.pi), Pose2D(3.2, 4.3, math.pi - 0.1),
-    Pose2D(1.5, 6.2, -math.pi / 2), Pose2D(1.3, 6.0, -math.pi / 2 + 0.2),
+    Pose2D(1.6, -0.8, math.pi / 2),
+    Pose2D(2.2, -0.9, math.pi / 2 + 0.3),
+    Pose2D(3.0, -0.7, math.pi / 2),
+    Pose2D(4.2, -0.8, math.pi / 2),
+    Pose2D(3.6, -0.6, math.pi / 2 + 0.4),
+    Pose2D(-0.5, 4.0, 0.0),
+    Pose2D(-0.8, 3.8, 0.1),
+    Pose2D(3.4, 4.0, math.pi),
+    Pose2D(3.2, 4.3, math.pi - 0.1),
+    Pose2D(1.5, 6.2, -math.pi / 2),
+    Pose2D(1.3, 6.0, -math.pi / 2 + 0.2),
 )
-PLAN = (PlanRoom("kitchen", "kitchen", (-1.0, -1.0, 5.0, 2.5)), PlanRoom("living room", "living room", (-1.0, 2.5, 5.0, 7.0)))
+PLAN = (
+    PlanRoom("kitchen", "kitchen", (-1.0, -1.0, 5.0, 2.5)),
+    PlanRoom("living room", "living room", (-1.0, 2.5, 5.0, 7.0)),
+)
 
 
 def make_survey(boxes: list[Box]) -> Survey:
@@ -108,8 +117,11 @@ def test_vlmap_loses_the_cup_under_the_coffee_table(hand, llm):
     vl = maps["vlmap-like"]
     assert vl.vocabulary == ("coffee table", "cup", "dining table", "shelf", "other")
     # the green cup was seen (the 3D maps have it), but from above the table top covers it
-    seen = sum(int((f.detections.label_image >= 0).sum()) for f in survey.frames
-               if any(d.caption == GREEN_CUP.caption for d in f.detections.items))
+    seen = sum(
+        int((f.detections.label_image >= 0).sum())
+        for f in survey.frames
+        if any(d.caption == GREEN_CUP.caption for d in f.detections.items)
+    )
     assert seen > 0
     green_xy = GREEN_CUP.center[:2]
     cup_cells = vl.cells_of("cup")
@@ -121,8 +133,10 @@ def test_vlmap_loses_the_cup_under_the_coffee_table(hand, llm):
     # control: without the table top over it, the same cup is on the grid
     bare = VLMapLike.from_survey(make_survey([TABLE, RED_CUP, SHELF, BLUE_CUP, GREEN_CUP]), llm, get_encoder())
     assert np.min(np.linalg.norm(bare.cells_of("cup") - green_xy, axis=1)) < 0.05
-    assert any(np.linalg.norm(np.array(bare.cell_center(*np.argwhere(m).mean(0))) - green_xy) < 0.1
-               for m in bare.islands("cup"))
+    assert any(
+        np.linalg.norm(np.array(bare.cell_center(*np.argwhere(m).mean(0))) - green_xy) < 0.1
+        for m in bare.islands("cup")
+    )
 
 
 def goal_image(color: tuple[int, int, int], caption: str, label: str = "cup") -> tuple[np.ndarray, Detections]:
@@ -197,8 +211,10 @@ def test_scene_1_survey_queries(llm):
     for category in REAL_QUERIES:
         for name, m in maps.items():
             hits[name] += success(m.query(Query(f"Find a {category}.")).position, lambda o: o.category == category)
-    print(f"\nscene_1 semantic queries {REAL_QUERIES}: " + ", ".join(f"{n} {hits[n]}/{len(REAL_QUERIES)}"
-                                                                  for n in MAP_NAMES))
+    print(
+        f"\nscene_1 semantic queries {REAL_QUERIES}: "
+        + ", ".join(f"{n} {hits[n]}/{len(REAL_QUERIES)}" for n in MAP_NAMES)
+    )
     # measured: crsg 6/6, conceptgraphs-like 6/6, vlmap-like 4/6 (6/6 on the survey of the
     # previous detector noise: the vlmap-like regions of small objects are a few cells)
     assert hits["crsg"] > len(REAL_QUERIES) / 2
@@ -212,8 +228,10 @@ def test_scene_1_survey_queries(llm):
         "I'm thirsty.": lambda o: o.category in ("cup", "mug", "bottle"),
         "What time is it?": lambda o: o.category == "clock",
     }
-    hard = {name: sum(success(m.query(Query(text)).position, is_target) for text, is_target in harder.items())
-            for name, m in maps.items()}
+    hard = {
+        name: sum(success(m.query(Query(text)).position, is_target) for text, is_target in harder.items())
+        for name, m in maps.items()
+    }
     print("scene_1 instance and demand queries: " + ", ".join(f"{n} {hard[n]}/{len(harder)}" for n in MAP_NAMES))
     # measured: crsg 6/6, conceptgraphs-like 4/6, vlmap-like 1/6
     assert hard["crsg"] >= 4 and hard["crsg"] >= max(hard.values())

@@ -12,8 +12,19 @@ KIND_BY_INDEX = ("semantic", "instance", "demand", "semantic", "instance")
 
 
 def goal(index, success, path=1.0, shortest=1.0, kind="semantic", modality="text", failure=None, steps=10):
-    return GoalRecord(index, kind, modality, success, True, steps, path, shortest,
-                      None if success else (failure or "stopped_elsewhere"), ORIGIN, ORIGIN)
+    return GoalRecord(
+        index,
+        kind,
+        modality,
+        success,
+        True,
+        steps,
+        path,
+        shortest,
+        None if success else (failure or "stopped_elsewhere"),
+        ORIGIN,
+        ORIGIN,
+    )
 
 
 def episode(name, outcomes, modality, failures=None, spl_first=(1.0, 1.0)):
@@ -55,14 +66,21 @@ def test_sr_and_tasks_sr_by_index(eps):
 
 def test_breakdowns_and_failures(eps):
     kinds = m.by_kind(eps)
-    assert {k: v["SR"] for k, v in kinds.items()} == pytest.approx({"semantic": 5 / 6, "instance": 3 / 5, "demand": 1.0})
+    assert {k: v["SR"] for k, v in kinds.items()} == pytest.approx(
+        {"semantic": 5 / 6, "instance": 3 / 5, "demand": 1.0}
+    )
     assert kinds["semantic"]["goals"] == 6
     assert kinds["semantic"]["SPL"] == pytest.approx((5 - 0.5) / 6)
     modalities = m.by_modality(eps)
     assert {k: v["SR"] for k, v in modalities.items()} == pytest.approx({"text": 1.0, "image": 3 / 4, "both": 3 / 5})
     assert set(m.by_modality(eps[:1])) == {"text"}
-    assert m.failure_counts(eps) == {"wrong_instance": 1, "stopped_elsewhere": 0, "out_of_steps": 1, "never_seen": 1,
-                                   "error": 0}
+    assert m.failure_counts(eps) == {
+        "wrong_instance": 1,
+        "stopped_elsewhere": 0,
+        "out_of_steps": 1,
+        "never_seen": 1,
+        "error": 0,
+    }
 
 
 def test_summarize_flat_keys_and_nan(eps):
@@ -93,10 +111,14 @@ def test_bootstrap_contains_estimate_and_is_deterministic(eps):
 
 def test_bootstrap_vectorised_path_matches_callable(eps):
     data = eps * 3
-    for key, fn in [("SR", m.success_rate), ("SPL(1)", lambda e: m.spl_by_index(e)[1]),
-                    ("Tasks_SR(5)", lambda e: m.tasks_sr(e).get(5, math.nan))]:
+    for key, fn in [
+        ("SR", m.success_rate),
+        ("SPL(1)", lambda e: m.spl_by_index(e)[1]),
+        ("Tasks_SR(5)", lambda e: m.tasks_sr(e).get(5, math.nan)),
+    ]:
         assert m.bootstrap_ci(data, key, n_resamples=200, seed=3) == pytest.approx(
-            m.bootstrap_ci(data, fn, n_resamples=200, seed=3), abs=1e-12)
+            m.bootstrap_ci(data, fn, n_resamples=200, seed=3), abs=1e-12
+        )
     table = m.bootstrap_summary(data, n_resamples=200, seed=3)
     assert table["SR"] == m.bootstrap_ci(data, "SR", n_resamples=200, seed=3)
     assert "episodes" not in table and "SR[demand]" in table
@@ -138,7 +160,9 @@ def test_paired_difference_matches_sequences_by_id_and_handles_nothing_shared(ep
 def test_no_records_give_nan_never_an_exception():
     s, ci = m.summarize([]), m.bootstrap_summary([])
     assert s["episodes"] == s["goals"] == 0 and math.isnan(s["SR"]) and math.isnan(s["SPL"])
-    assert set(ci) == set(s) - {"episodes", "goals"} and all(math.isnan(lo) and math.isnan(hi) for lo, hi in ci.values())
+    assert set(ci) == set(s) - {"episodes", "goals"} and all(
+        math.isnan(lo) and math.isnan(hi) for lo, hi in ci.values()
+    )
     assert all(math.isnan(v) for v in m.bootstrap_ci([], m.success_rate))
 
 

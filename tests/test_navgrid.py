@@ -212,13 +212,24 @@ def two_room_scene() -> Scene:
         Room("r1", "kitchen", "kitchen", (4.0, 0.0, 8.0, 4.0)),
         Room("r2", "closet", "closet", (8.0, 0.0, 10.0, 4.0)),
     )
-    table = Furniture("f0", "table", "r1", (6.0, 3.0), 0.0, (1.0, 0.6, 0.75), "table.glb",
-                      Surface(0.75, (5.5, 2.7, 6.5, 3.3)))
-    shelf = Furniture("f1", "shelf", "r2", (9.4, 2.0), 0.0, (0.6, 0.4, 1.0), "shelf.glb",
-                      Surface(1.0, (9.1, 1.8, 9.7, 2.2)))
+    table = Furniture(
+        "f0", "table", "r1", (6.0, 3.0), 0.0, (1.0, 0.6, 0.75), "table.glb", Surface(0.75, (5.5, 2.7, 6.5, 3.3))
+    )
+    shelf = Furniture(
+        "f1", "shelf", "r2", (9.4, 2.0), 0.0, (0.6, 0.4, 1.0), "shelf.glb", Surface(1.0, (9.1, 1.8, 9.7, 2.2))
+    )
     sofa = Furniture("f2", "sofa", "r0", (2.0, 3.4), 0.0, (2.0, 0.8, 0.8), "sofa.glb")
-    return Scene("s0", 0, (10.5, 4.0), 2.5, rooms, (Door("d0", ("r0", "r1"), (4.0, 2.0), 1.0, "y"),),
-                 walls, (table, shelf, sofa), ())
+    return Scene(
+        "s0",
+        0,
+        (10.5, 4.0),
+        2.5,
+        rooms,
+        (Door("d0", ("r0", "r1"), (4.0, 2.0), 1.0, "y"),),
+        walls,
+        (table, shelf, sofa),
+        (),
+    )
 
 
 def test_from_scene_rasterises_walls_furniture_and_rooms():

@@ -20,13 +20,24 @@ EPISODE = "scene_1/01"  # goal 3 ("Go to a laptop.") succeeds at tau 0.4 with se
 
 
 def start(camera: CameraConfig, privileged=None) -> EpisodeStart:
-    return EpisodeStart(episode_token="t", num_goals=2, camera=camera, max_steps_per_goal=500,
-                        success_distance=1.0, rng=np.random.default_rng(0), privileged=privileged)
+    return EpisodeStart(
+        episode_token="t",
+        num_goals=2,
+        camera=camera,
+        max_steps_per_goal=500,
+        success_distance=1.0,
+        rng=np.random.default_rng(0),
+        privileged=privileged,
+    )
 
 
 def detection(label: str, confidence: float) -> dict:
-    return {"caption": f"a red {label}", "label": label, "confidence": np.array(confidence, np.float32),
-            "box": np.zeros(4, np.int32)}
+    return {
+        "caption": f"a red {label}",
+        "label": label,
+        "confidence": np.array(confidence, np.float32),
+        "box": np.zeros(4, np.int32),
+    }
 
 
 def test_detection_below_threshold_never_enters_the_semantic_grid():
@@ -35,8 +46,14 @@ def test_detection_below_threshold_never_enters_the_semantic_grid():
     labels = np.full((cam.height, cam.width), -1, np.int16)
     labels[8:14, 4:10] = 0  # a "mug" at 0.5 (below tau 0.55)
     labels[8:14, 20:26] = 1  # a "cup" at 0.6 (above)
-    obs = {"depth": depth, "pose": np.array([1.0, 2.0, 0.0], np.float32), "instruction": "", "goal_index": 0,
-           "detection_labels": labels, "detections": (detection("mug", 0.5), detection("cup", 0.6))}
+    obs = {
+        "depth": depth,
+        "pose": np.array([1.0, 2.0, 0.0], np.float32),
+        "instruction": "",
+        "goal_index": 0,
+        "detection_labels": labels,
+        "detections": (detection("mug", 0.5), detection("cup", 0.6)),
+    }
     agent = OFMAgent(threshold=0.55)
     agent.reset(start(cam))
     agent.act(obs)  # an image-only (empty) instruction: no LLM needed
@@ -150,9 +167,9 @@ def box_map(rows: tuple[int, int], cols: tuple[int, int]) -> OccupancyMap:
     occ = OccupancyMap(CameraConfig(32, 24), np.array(ROBOT, np.float32))
     occ.explored[:] = False
     (r0, r1), (c0, c1) = rows, cols
-    occ.obstacle[r0 - 1:r1 + 2, c0 - 1:c1 + 2] = True
-    occ.obstacle[r0:r1 + 1, c0:c1 + 1] = False
-    occ.explored[r0 - 1:r1 + 2, c0 - 1:c1 + 2] = True
+    occ.obstacle[r0 - 1 : r1 + 2, c0 - 1 : c1 + 2] = True
+    occ.obstacle[r0 : r1 + 1, c0 : c1 + 1] = False
+    occ.explored[r0 - 1 : r1 + 2, c0 - 1 : c1 + 2] = True
     return occ
 
 
@@ -214,8 +231,10 @@ def test_empty_area_ranks_between_an_unrelated_label_and_a_likely_carrier(llm):
     put(agent, "shelf", [(300, 368), (301, 368)])  # beyond the right end
     candidates = agent.frontier_candidates(pose)
     assert len(candidates) == 3
-    by_side = {("left" if f.centroid[0] < 12.5 else "right" if f.centroid[0] > 17.5 else "gap"): k
-               for k, (f, _) in enumerate(candidates)}
+    by_side = {
+        ("left" if f.centroid[0] < 12.5 else "right" if f.centroid[0] > 17.5 else "gap"): k
+        for k, (f, _) in enumerate(candidates)
+    }
     areas = [agent.labels_in_area(f) for f, _ in candidates]
     assert areas[by_side["left"]] == {"toilet"} and areas[by_side["right"]] == {"shelf"} and not areas[by_side["gap"]]
     scores = agent.score_candidates([f for f, _ in candidates])
@@ -241,6 +260,7 @@ def test_top_four_frontiers_by_size_within_half_to_five_metres():
     sizes = [f.size for f, _ in agent.frontier_candidates(np.array([15.0, 15.0, 0.0]))]
     assert sizes == [22, 18, 14, 10]
     from openin_bench.nav.frontiers import find_frontiers
+
     all_sizes = sorted((f.size for f in find_frontiers(occ)), reverse=True)
     assert all_sizes[0] > 30 and 24 in all_sizes and 6 in all_sizes  # present: out of range, too small
 

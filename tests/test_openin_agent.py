@@ -19,8 +19,14 @@ from openin_bench.perception.detector import Detections
 from openin_bench.runner.jobs import Job, job_id
 from openin_bench.runner.worker import Worker
 
-VARIANTS = ("openin-no-update", "openin-strategy-random", "openin-strategy-llm", "openin-no-vlm",
-            "openin-no-text", "openin-no-rgb")
+VARIANTS = (
+    "openin-no-update",
+    "openin-strategy-random",
+    "openin-strategy-llm",
+    "openin-no-vlm",
+    "openin-no-text",
+    "openin-no-rgb",
+)
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +45,16 @@ def short(smoke):
 def drive(env, agent, episode, transform=lambda obs: obs, survey=None):
     """``run_episode`` with each observation passed through ``transform`` (and a survey of choice)."""
     obs, _ = env.reset(seed=0, options={"episode": episode})
-    agent.reset(EpisodeStart("t", len(episode.goals), env.unwrapped.camera, env.unwrapped.suite.max_steps_per_goal,
-                             env.unwrapped.suite.success_distance, np.random.default_rng(0)))
+    agent.reset(
+        EpisodeStart(
+            "t",
+            len(episode.goals),
+            env.unwrapped.camera,
+            env.unwrapped.suite.max_steps_per_goal,
+            env.unwrapped.suite.success_distance,
+            np.random.default_rng(0),
+        )
+    )
     agent.prepare(survey or survey_for(env.unwrapped))
     done = False
     while not done:
@@ -70,8 +84,14 @@ def test_a_blank_image_only_goal_still_ends(short):
     env, episodes = short
 
     def blank(obs):
-        return {**obs, "instruction": "", "has_goal_image": 1, "goal_image": np.zeros_like(obs["goal_image"]),
-                "goal_detections": (), "goal_detection_labels": np.full_like(obs["goal_detection_labels"], -1)}
+        return {
+            **obs,
+            "instruction": "",
+            "has_goal_image": 1,
+            "goal_image": np.zeros_like(obs["goal_image"]),
+            "goal_detections": (),
+            "goal_detection_labels": np.full_like(obs["goal_detection_labels"], -1),
+        }
 
     record = drive(env, resolve_agents("openin")[0].build(), episodes["scene_1/00"], blank)
     assert len(record.goals) == 3
@@ -79,8 +99,12 @@ def test_a_blank_image_only_goal_still_ends(short):
 
 def test_a_target_nothing_in_the_graph_resembles_still_ends(short):
     env, episodes = short
-    record = drive(env, resolve_agents("openin")[0].build(), episodes["scene_1/01"],
-                   lambda obs: {**obs, "instruction": "Find the purple giraffe.", "has_goal_image": 0})
+    record = drive(
+        env,
+        resolve_agents("openin")[0].build(),
+        episodes["scene_1/01"],
+        lambda obs: {**obs, "instruction": "Find the purple giraffe.", "has_goal_image": 0},
+    )
     assert len(record.goals) == 3
 
 
@@ -89,7 +113,9 @@ def test_a_survey_without_carriers_stops_at_once(short):
     env.reset(seed=0, options={"episode": episodes["scene_1/00"]})
     survey = survey_for(env.unwrapped)
     empty = Detections(np.full_like(survey.frames[0].detections.label_image, -1), ())
-    bare = replace(survey, token=survey.token + "-bare", frames=tuple(replace(f, detections=empty) for f in survey.frames))
+    bare = replace(
+        survey, token=survey.token + "-bare", frames=tuple(replace(f, detections=empty) for f in survey.frames)
+    )
     agent = resolve_agents("openin")[0].build()
     record = drive(env, agent, episodes["scene_1/00"], survey=bare)
     assert agent.crsg.carriers == () and all(g.stop_called and g.steps == 1 for g in record.goals)
@@ -98,8 +124,13 @@ def test_a_survey_without_carriers_stops_at_once(short):
 def test_a_language_model_error_is_that_jobs_error(tmp_path, smoke):
     suite, _, episodes = smoke
     ReplyCache(tmp_path / "empty.sqlite")  # a replay cache with no replies: the first question misses
-    config = AgentConfig("openin-replay", "openin", {"llm": {"backend": "replay", "model": "m", "cache": str(tmp_path / "empty.sqlite")}})
+    config = AgentConfig(
+        "openin-replay", "openin", {"llm": {"backend": "replay", "model": "m", "cache": str(tmp_path / "empty.sqlite")}}
+    )
     episode = episodes["scene_1/00"]
-    result = Worker("smoke-v0").run(Job(job_id(suite.name, suite.version, config.hash, episode.id, 0),
-                                        suite.name, suite.version, config, episode, 0))
+    result = Worker("smoke-v0").run(
+        Job(
+            job_id(suite.name, suite.version, config.hash, episode.id, 0), suite.name, suite.version, config, episode, 0
+        )
+    )
     assert result["status"] == "error" and "CacheMissError" in result["error"]

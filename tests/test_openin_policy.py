@@ -84,7 +84,11 @@ def test_pi_stops_when_no_carrier_is_left_even_with_candidates():
 
 
 def test_pi_goes_to_the_candidate_with_the_largest_priority_rating():
-    CT = {10: cand(10, 1, ss=0.9, d_tilde=0.5), 11: cand(11, 2, ss=0.8, d_tilde=0.5), 12: cand(12, 3, ss=0.95, d_tilde=0.1)}
+    CT = {
+        10: cand(10, 1, ss=0.9, d_tilde=0.5),
+        11: cand(11, 2, ss=0.8, d_tilde=0.5),
+        12: cand(12, 3, ss=0.95, d_tilde=0.1),
+    }
     d = {10: 2.0, 11: 1.0, 12: 1.0}
     same_room = {10: False, 11: True, 12: True}
     # by hand: 10: 0.8*5*0.9*exp(-0.02)/3 = 1.176; 11: 5*0.8*exp(-0.02)/2 = 1.960; 12: 5*0.95*exp(-2)/2 = 0.321
@@ -113,8 +117,7 @@ def test_pi_explores_the_carrier_the_choose_function_returns():
 
 
 def start_state() -> State:
-    return State(CR=frozenset({1, 2, 3, 4}),
-                 CT={10: cand(10, 1), 11: cand(11, 1), 12: cand(12, 2), 13: cand(13, 3)})
+    return State(CR=frozenset({1, 2, 3, 4}), CT={10: cand(10, 1), 11: cand(11, 1), 12: cand(12, 2), 13: cand(13, 3)})
 
 
 def test_ct_star_drops_candidates_of_observed_carriers():
@@ -180,12 +183,21 @@ def unit(*xy: float) -> np.ndarray:
 
 def graph_object(i: int, carrier: int, ss: float, depth: float = 1.2, center=(1.0, 2.0, 0.8)):
     """A carried object whose T_F has cosine ``ss`` (float64: exact) to the target feature (1, 0, ...)."""
-    return SimpleNamespace(id=i, carrier=carrier, depth=depth, center=center, text_feature=unit(ss, math.sqrt(1 - ss * ss)), last_caption="")
+    return SimpleNamespace(
+        id=i,
+        carrier=carrier,
+        depth=depth,
+        center=center,
+        text_feature=unit(ss, math.sqrt(1 - ss * ss)),
+        last_caption="",
+    )
 
 
 def observe_with(agent: OpenINAgent, objects: dict, carriers: dict, seen: set, CR: set, CT: dict | None = None):
-    evidence = FrameEvidence(carriers={c: SimpleNamespace(distance=d, coverage=1.0) for c, d in carriers.items()},
-                             seen={o: (None, None) for o in seen})
+    evidence = FrameEvidence(
+        carriers={c: SimpleNamespace(distance=d, coverage=1.0) for c, d in carriers.items()},
+        seen={o: (None, None) for o in seen},
+    )
     agent.graph = FakeGraph(objects, evidence)
     # no captions in this frame: only the objects' latest captions ("": similar to nothing) are encoded
     agent.encoder = SimpleNamespace(encode=lambda texts: np.zeros((len(texts), DIM)) if set(texts) == {""} else never())
@@ -195,17 +207,26 @@ def observe_with(agent: OpenINAgent, objects: dict, carriers: dict, seen: set, C
     agent._evidence = None
     agent._target_feats = unit(1.0)[None, :]
     agent.state = State(CR=frozenset(CR), CT=dict(CT or {}))
-    observation = {"pose": (0.0, 0.0, 0.0), "rgb": np.zeros((120, 160, 3), np.uint8),
-                   "depth": np.zeros((120, 160), np.float32), "detection_labels": np.full((120, 160), -1, np.int16),
-                   "detections": []}
+    observation = {
+        "pose": (0.0, 0.0, 0.0),
+        "rgb": np.zeros((120, 160, 3), np.uint8),
+        "depth": np.zeros((120, 160), np.float32),
+        "detection_labels": np.full((120, 160), -1, np.int16),
+        "detections": [],
+    }
     assert agent._observe(observation) is evidence
     return agent.state
 
 
 def test_agent_ct_new_enters_above_sigma_1_only():
     agent = OpenINAgent(sigma_1=0.6, r=1.5)
-    objects = {10: graph_object(10, 1, 0.7), 11: graph_object(11, 1, 0.6), 12: graph_object(12, 2, 0.5),
-               13: graph_object(13, 5, 0.9), 14: graph_object(14, 4, 0.61)}
+    objects = {
+        10: graph_object(10, 1, 0.7),
+        11: graph_object(11, 1, 0.6),
+        12: graph_object(12, 2, 0.5),
+        13: graph_object(13, 5, 0.9),
+        14: graph_object(14, 4, 0.61),
+    }
     state = observe_with(agent, objects, carriers={1: 1.0, 2: 1.0, 4: 2.0}, seen={10, 11, 12, 13, 14}, CR={1, 2, 4})
     # 10 (0.7) and 14 (0.61) are above sigma_1; 11 sits exactly at it; 12 below; 13 on a carrier not in CR_t
     assert agent.ss(11) == 0.6 and agent.ss(14) > 0.6  # exactly at the threshold: not above it
@@ -230,7 +251,15 @@ def test_agent_ct_new_uses_the_agents_sigma_1_and_drops_candidates_gone_from_the
 
 def test_heading_half_plane_yaw_0():
     points = np.array([[1.0, 0.0], [2.0, 5.0], [0.0, 1.0], [0.0, -1.0], [-0.01, 3.0], [-1.0, 0.0], [-2.0, -2.0]])
-    assert in_heading_half_plane(Pose2D(0.0, 0.0, 0.0), points).tolist() == [True, True, True, True, False, False, False]
+    assert in_heading_half_plane(Pose2D(0.0, 0.0, 0.0), points).tolist() == [
+        True,
+        True,
+        True,
+        True,
+        False,
+        False,
+        False,
+    ]
     # the robot's own position counts relative to the pose
     shifted = in_heading_half_plane(Pose2D(1.0, 0.0, 0.0), points)
     assert shifted.tolist() == [True, True, False, False, False, False, False]
@@ -242,7 +271,10 @@ def test_heading_half_plane_yaw_pi_over_2():
     assert in_heading_half_plane(pose, points).tolist() == [True, True, True, True, False, False, False]
     # (-1, 0) lies exactly at -90 deg of the ideal heading, but float pi/2 is 6e-17 rad short of it:
     # cos(yaw) = 6.1e-17 > 0 puts it a hair behind (correct for the float heading; see the report)
-    assert in_heading_half_plane(Pose2D(2.0, -1.0, math.pi / 2), np.array([[2.0, -1.0], [2.5, -0.5]])).tolist() == [True, True]
+    assert in_heading_half_plane(Pose2D(2.0, -1.0, math.pi / 2), np.array([[2.0, -1.0], [2.5, -0.5]])).tolist() == [
+        True,
+        True,
+    ]
 
 
 # ============================================================================ target determination
@@ -296,7 +328,9 @@ def test_combined_criterion_holds_when_every_component_passes():
     target = Target(("a red cup",), color="red", histogram=HIST)
     v = d.judge(target, "cup", "a red ceramic cup", HIST)
     assert v.is_target
-    assert v.sim_sbert == pytest.approx(1.0, abs=1e-6) and v.sim_vlm == 0.9 and v.sim_rgb == pytest.approx(1.0, abs=1e-6)
+    assert (
+        v.sim_sbert == pytest.approx(1.0, abs=1e-6) and v.sim_vlm == 0.9 and v.sim_rgb == pytest.approx(1.0, abs=1e-6)
+    )
     assert d.llm.calls == [("a red cup", "a red cup", HIST, HIST)]  # image goal: both histograms
 
 
@@ -355,8 +389,13 @@ def test_unknown_component_is_rejected():
 # ============================================================================ CRSG adaptation
 
 E_TABLE, E_CUP, E_BOOK, E_OTHER = unit(1.0), unit(0.0, 1.0), unit(0.0, 0.0, 1.0), unit(0.0, 0.0, 0.0, 1.0)
-FEATURES = {"a brown wooden table": E_TABLE, "a red ceramic cup": E_CUP, "a blue paper book": E_BOOK,
-            "a grey cereal box": E_OTHER, "a brown wooden shelf": unit(0.2, 0.0, 0.0, 0.0, math.sqrt(0.96))}
+FEATURES = {
+    "a brown wooden table": E_TABLE,
+    "a red ceramic cup": E_CUP,
+    "a blue paper book": E_BOOK,
+    "a grey cereal box": E_OTHER,
+    "a brown wooden shelf": unit(0.2, 0.0, 0.0, 0.0, math.sqrt(0.96)),
+}
 
 TABLE_A = Box((1.0, -0.6, 0.0), (1.8, 0.6, 0.75), "a brown wooden table", "table", (120, 80, 40))
 TABLE_B = Box((1.0, 2.0, 0.0), (1.8, 3.0, 0.75), "a brown wooden table", "table", (120, 80, 40))
@@ -373,10 +412,21 @@ def is_carrier(label: str) -> float:
 def instance(i: int, box: Box, feature: np.ndarray) -> Instance:
     points = box_points(box.lo, box.hi)
     return Instance(
-        id=i, captions=((box.caption, 4),), labels=((box.label, 4),), text_feature=feature.astype(np.float32),
-        histogram=np.full(24, 1 / 24, np.float32), crop=np.zeros((3, 4, 3), np.uint8), best_view=(0, 12),
-        points=points, box_min=tuple(float(v) for v in points.min(0)), box_max=tuple(float(v) for v in points.max(0)),
-        n_views=4, mean_confidence=0.8, mean_depth=1.5, frames=(0, 1, 2, 3))
+        id=i,
+        captions=((box.caption, 4),),
+        labels=((box.label, 4),),
+        text_feature=feature.astype(np.float32),
+        histogram=np.full(24, 1 / 24, np.float32),
+        crop=np.zeros((3, 4, 3), np.uint8),
+        best_view=(0, 12),
+        points=points,
+        box_min=tuple(float(v) for v in points.min(0)),
+        box_max=tuple(float(v) for v in points.max(0)),
+        n_views=4,
+        mean_confidence=0.8,
+        mean_depth=1.5,
+        frames=(0, 1, 2, 3),
+    )
 
 
 ONE_MISS = AdaptParams(misses_to_remove=1)
@@ -432,7 +482,9 @@ def test_carrier_matching_needs_carrier_label_similar_caption_heading_and_points
     # a caption of another kind (SBERT cosine 0.2 < 0.3)
     assert g.adapt(frame, [obs(top, "a brown wooden shelf", "table")], FEATURES, CAMERA).carriers == {}
     # the same points 1 m above the table: neither in its box nor on its points
-    assert g.adapt(frame, [obs(top + [0.0, 0.0, 1.0], "a brown wooden table", "table")], FEATURES, CAMERA).carriers == {}
+    assert (
+        g.adapt(frame, [obs(top + [0.0, 0.0, 1.0], "a brown wooden table", "table")], FEATURES, CAMERA).carriers == {}
+    )
     # the carrier behind the robot is not in O-bar_sub
     behind = Pose2D(2.0, 0.0, 0.0)  # table A's centre (1.4, 0) is behind
     assert g.adapt(render(behind, []), [obs(top, "a brown wooden table", "table")], FEATURES, CAMERA).carriers == {}
@@ -445,7 +497,12 @@ def test_small_object_on_the_carrier_top_is_added_as_carried():
     assert ev.added == [3] and ev.removed == []  # the first free id after the instances 0..2
     assert set(ev.seen) == {2, 3} and set(g.carried_by(0)) == {2, 3}
     book = g.objects[3]
-    assert book.carrier == 0 and book.caption == "a blue paper book" and book.misses == 0 and book.last_caption == "a blue paper book"
+    assert (
+        book.carrier == 0
+        and book.caption == "a blue paper book"
+        and book.misses == 0
+        and book.last_caption == "a blue paper book"
+    )
     assert book.box_min[2] == pytest.approx(0.75, abs=0.03) and book.center[1] == pytest.approx(0.425, abs=0.05)
     assert np.allclose(book.text_feature, E_BOOK, atol=1e-6)
     assert book.histogram[[0, 8, 16 + 6]] == pytest.approx([1 / 3] * 3, abs=1e-6)  # its mask: all (30, 30, 200)
@@ -517,7 +574,9 @@ def test_carrier_beyond_update_range_is_not_updated():
     assert set(ev.carriers) == {0} and ev.carriers[0].distance == pytest.approx(3.5, abs=0.05)
     assert ev.removed == [] and g.carried_by(0) == [2]
     # wider ranges (and a smaller visibility floor: the cup covers ~9 px at 3.8 m) remove it from the same frame
-    assert live_graph(params=replace(ONE_MISS, update_range_m=5.0, remove_range_m=5.0, min_visible_px=5.0)).adapt(frame, observations, FEATURES, CAMERA).removed == [2]
+    assert live_graph(params=replace(ONE_MISS, update_range_m=5.0, remove_range_m=5.0, min_visible_px=5.0)).adapt(
+        frame, observations, FEATURES, CAMERA
+    ).removed == [2]
 
 
 def test_partial_view_guard_keeps_a_recorded_object_far_from_the_carrier_points_seen():
@@ -529,6 +588,8 @@ def test_partial_view_guard_keeps_a_recorded_object_far_from_the_carrier_points_
     ev = g.adapt(frame, [obs(seen, "a brown wooden table", "table")], FEATURES, CAMERA)
     assert set(ev.carriers) == {0} and ev.removed == [] and g.carried_by(0) == [2]
     # in view and unoccluded: a guard wider than its 0.63 m gap to the seen points removes it
-    g = live_graph((BOOK_ON_A,), replace(ONE_MISS, guard_m=1.0, min_visible_px=5.0))  # the flat book at grazing view: ~48 px
+    g = live_graph(
+        (BOOK_ON_A,), replace(ONE_MISS, guard_m=1.0, min_visible_px=5.0)
+    )  # the flat book at grazing view: ~48 px
     ev = g.adapt(frame, [obs(seen, "a brown wooden table", "table")], FEATURES, CAMERA)
     assert ev.removed == [2] and g.carried_by(0) == []

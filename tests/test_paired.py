@@ -15,8 +15,12 @@ def run(label, solved_of, privileged=False):
 
 
 def test_every_agent_against_the_best_by_spl_and_the_separation_flag():
-    runs = [run("oracle", lambda i: 5, privileged=True), run("strong", lambda i: i % 5 + 1),
-            run("weak", lambda i: i % 5), run("same", lambda i: i % 5 + 1)]
+    runs = [
+        run("oracle", lambda i: 5, privileged=True),
+        run("strong", lambda i: i % 5 + 1),
+        run("weak", lambda i: i % 5),
+        run("same", lambda i: i % 5 + 1),
+    ]
     rows = {r["agent"]: r for r in paired_rows(runs)}
     assert set(rows) == {"weak", "same"} and rows["weak"]["reference"] == "strong"  # the oracle is no reference
     assert rows["weak"]["dSR"] == pytest.approx(-0.2) and rows["weak"]["dSR_excludes_0"]

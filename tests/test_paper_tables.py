@@ -28,10 +28,12 @@ def rec(episode_id: str, outcomes, **kw):
 
 
 def table_ii_runs() -> list[AgentRun]:
-    return [run("openin", rec("scene_2/00", [T, T, T]), rec("scene_2/01", [F, T, T, T]), rec("scene_3/00", [T, F])),
-            run("oracle", rec("scene_2/00", [T, T, T]), privileged=True),  # not a Table II method
-            run("vlfm", rec("scene_2/00", [T, F, T]), rec("scene_2/01", [T, T, F, T]), rec("scene_3/00", [F, F])),
-            run("ofm-0.55", rec("scene_2/00", [F, F, F]), rec("scene_2/01", [T, F, F, F]))]
+    return [
+        run("openin", rec("scene_2/00", [T, T, T]), rec("scene_2/01", [F, T, T, T]), rec("scene_3/00", [T, F])),
+        run("oracle", rec("scene_2/00", [T, T, T]), privileged=True),  # not a Table II method
+        run("vlfm", rec("scene_2/00", [T, F, T]), rec("scene_2/01", [T, T, F, T]), rec("scene_3/00", [F, F])),
+        run("ofm-0.55", rec("scene_2/00", [F, F, F]), rec("scene_2/01", [T, F, F, F])),
+    ]
 
 
 def cells(rows, **where):
@@ -83,7 +85,7 @@ def test_ranks_reproduce_the_papers_highlighting():
     colour = {"tableone": 1, "tabletwo": 2}
     for row in _table_ii_tex():
         for s in range(4):
-            scene = row[5 * s:5 * s + 5]
+            scene = row[5 * s : 5 * s + 5]
             got = paper.ranks({k: v for k, (v, _) in enumerate(scene)})
             assert got == {k: colour[c] for k, (_, c) in enumerate(scene) if c}, scene
 
@@ -110,12 +112,14 @@ def test_table_ii_values_by_hand():
         for i in range(1, 5):
             assert cells(rows, scene="scene_2", metric="SR", index=i)[agent]["ours_pct"] == pytest.approx(sr[i - 1])
             assert cells(rows, scene="scene_2", metric="Tasks_SR", index=i)[agent]["ours_pct"] == pytest.approx(
-                tasks[i - 1])
+                tasks[i - 1]
+            )
     s3 = cells(rows, scene="scene_3", metric="SR", index=2)
     assert set(s3) == {"vlfm", "openin"} and s3["openin"]["ours_pct"] == 0.0  # ofm-0.55 never ran scene_3
     pooled = cells(rows, scene="all", metric="Tasks_SR", index=1)
     assert pooled["openin"]["ours_pct"] == pytest.approx(200 / 3) and pooled["vlfm"]["ours_pct"] == pytest.approx(
-        200 / 3)
+        200 / 3
+    )
     four = cells(rows, scene="scene_2", metric="SR", index=4)
     assert {a: r["sequences"] for a, r in four.items()} == {"vlfm": 1, "ofm-0.55": 1, "openin": 1}
     first = cells(rows, scene="scene_2", metric="SR", index=1)
@@ -161,8 +165,10 @@ def test_missing_agents_are_skipped(tmp_path):
 
 
 def test_table_iii_values_scene_filter_and_intervals():
-    runs = [run("openin", rec("scene_4/00", [T, T]), rec("scene_4/01", [T, F]), rec("scene_2/00", [F, F])),
-            run("openin-no-rgb", rec("scene_4/00", [F, T]), rec("scene_4/01", [T, T]), rec("scene_2/00", [T, T]))]
+    runs = [
+        run("openin", rec("scene_4/00", [T, T]), rec("scene_4/01", [T, F]), rec("scene_2/00", [F, F])),
+        run("openin-no-rgb", rec("scene_4/00", [F, T]), rec("scene_4/01", [T, T]), rec("scene_2/00", [T, T])),
+    ]
     everywhere = paper.table_iii(runs)
     assert cells(everywhere, index=1)["openin"]["SR_pct"] == pytest.approx(200 / 3)
     four = paper.table_iii(runs, scenes=["scene_4"])
@@ -182,8 +188,10 @@ def test_table_iii_values_scene_filter_and_intervals():
 
 
 def test_table_iv_mean_spl():
-    runs = [run("openin-strategy-random", rec("scene_2/00", [T, F], path=2.0), rec("scene_2/01", [T, T], path=4.0)),
-            run("openin", rec("scene_2/00", [T, T], path=1.0), rec("scene_2/01", [F, T], path=1.0))]
+    runs = [
+        run("openin-strategy-random", rec("scene_2/00", [T, F], path=2.0), rec("scene_2/01", [T, T], path=4.0)),
+        run("openin", rec("scene_2/00", [T, T], path=1.0), rec("scene_2/01", [F, T], path=1.0)),
+    ]
     rows = paper.table_iv(runs)
     assert [r["agent"] for r in rows] == ["openin-strategy-random", "openin"]
     rnd, ours = rows
@@ -216,8 +224,14 @@ def _run_dir(path: Path) -> Path:
         return AgentConfig(label, "random", {"label": label})  # distinct params: distinct agent hashes
 
     entries = []
-    outcomes = {"openin": [T, T, F], "vlfm": [F, T, F], "openin-no-vlm": [T, F, F], "openin-strategy-llm": [T, T, T],
-                "openin-no-update": [T, F, T], "oracle": [T, T, T]}
+    outcomes = {
+        "openin": [T, T, F],
+        "vlfm": [F, T, F],
+        "openin-no-vlm": [T, F, F],
+        "openin-strategy-llm": [T, T, T],
+        "openin-no-update": [T, F, T],
+        "oracle": [T, T, T],
+    }
     for label, out in outcomes.items():
         for eid in ("scene_1/00", "scene_2/00"):
             entries.append((cfg(label), eid, record(eid, out), label == "oracle"))
@@ -226,8 +240,7 @@ def _run_dir(path: Path) -> Path:
 
 def test_paper_tables_command_writes_the_files(tmp_path):
     run_dir = _run_dir(tmp_path / "run")
-    res = CliRunner().invoke(app, ["paper-tables", str(run_dir), "--out", str(tmp_path / "out"),
-                                   "--scene", "scene_2"])
+    res = CliRunner().invoke(app, ["paper-tables", str(run_dir), "--out", str(tmp_path / "out"), "--scene", "scene_2"])
     assert res.exit_code == 0, res.output
     out = tmp_path / "out"
     for name in paper.FILES.values():
@@ -251,8 +264,9 @@ def test_paper_tables_command_writes_the_files(tmp_path):
 
 
 def test_command_reports_what_it_skips(tmp_path):
-    run_dir = write_run(tmp_path / "run", [(AgentConfig("openin", "random", {}), "scene_1/00",
-                                            record("scene_1/00", [T, F]), False)])
+    run_dir = write_run(
+        tmp_path / "run", [(AgentConfig("openin", "random", {}), "scene_1/00", record("scene_1/00", [T, F]), False)]
+    )
     res = CliRunner().invoke(app, ["paper-tables", str(run_dir), "--out", str(tmp_path / "out")])
     assert res.exit_code == 0, res.output
     assert "skipped table_iv: no finished episodes of openin-strategy-random, openin-strategy-llm" in res.output
@@ -269,6 +283,7 @@ def test_report_has_a_paper_tables_section_only_with_the_agents(tmp_path):
     for src in re.findall(r"src='(report_files/paper/[^']+)'", page):
         assert (out.parent / src).stat().st_size > 0
     assert len(re.findall(r"src='report_files/paper/", page)) == 2
-    plain = write_run(tmp_path / "plain", [(AgentConfig("oracle", "oracle", {}), "scene_1/00",
-                                            record("scene_1/00", [T]), True)])
+    plain = write_run(
+        tmp_path / "plain", [(AgentConfig("oracle", "oracle", {}), "scene_1/00", record("scene_1/00", [T]), True)]
+    )
     assert "Paper tables" not in write_report(plain, tmp_path / "p" / "report.html", max_episodes=0).read_text()

@@ -129,8 +129,12 @@ def _frame(regions, shape=(240, 320), background_depth=3.0, pose=Pose2D(0.0, 0.0
 
 def _single(sid, box, depth, detector_seed, noise=DetectorNoise(), frame_seed=0) -> Detections:
     """One region seen by the detector whose identity is ``detector_seed``."""
-    return detect(_frame([(sid, box, depth)]), _front(), np.random.default_rng(frame_seed),
-                  dataclasses.replace(noise, seed=detector_seed))
+    return detect(
+        _frame([(sid, box, depth)]),
+        _front(),
+        np.random.default_rng(frame_seed),
+        dataclasses.replace(noise, seed=detector_seed),
+    )
 
 
 def _many_instances(n=15) -> Frame:
@@ -183,14 +187,17 @@ def test_errors_persist_per_view_bin_and_differ_across_bins():
     noise = dataclasses.replace(DetectorNoise(), label_confusion_near=0.5, color_confusion_near=0.5)
 
     def seen(pose, frame_seed):
-        dets = detect(_frame([("o9", (100, 80, 160, 160), 2.0)], pose=pose), front,
-                      np.random.default_rng(frame_seed), noise)
+        dets = detect(
+            _frame([("o9", (100, 80, 160, 160), 2.0)], pose=pose), front, np.random.default_rng(frame_seed), noise
+        )
         return [(d.label, d.caption) for d in dets.items]
 
     same_bin = [seen(Pose2D(1.6 + 0.05 * k, -0.02 * k, 0.0), k) for k in range(8)]  # one sector, one octave
     assert all(s == same_bin[0] for s in same_bin)  # nearby views repeat the same error
-    around = {tuple(seen(Pose2D(3.0 + 1.5 * np.cos(a), 1.5 * np.sin(a), 0.0), 0))
-              for a in np.linspace(0.2, 2 * np.pi, 8, endpoint=False)}
+    around = {
+        tuple(seen(Pose2D(3.0 + 1.5 * np.cos(a), 1.5 * np.sin(a), 0.0), 0))
+        for a in np.linspace(0.2, 2 * np.pi, 8, endpoint=False)
+    }
     assert len(around) > 1  # other sides of the object are judged afresh
 
 

@@ -29,9 +29,15 @@ GREY = 120
 
 def observation(detections=(), goal_image=False, pose=(5.0, 5.0, 0.0)) -> dict:
     rgb = np.full((120, 160, 3), GREY, np.uint8)
-    return {"rgb": rgb, "goal_image": np.full_like(rgb, 200) if goal_image else np.zeros_like(rgb),
-            "has_goal_image": int(goal_image), "instruction": "the red mug on the shelf", "goal_index": 0,
-            "detections": tuple(detections), "pose": np.array(pose, np.float32)}
+    return {
+        "rgb": rgb,
+        "goal_image": np.full_like(rgb, 200) if goal_image else np.zeros_like(rgb),
+        "has_goal_image": int(goal_image),
+        "instruction": "the red mug on the shelf",
+        "goal_index": 0,
+        "detections": tuple(detections),
+        "pose": np.array(pose, np.float32),
+    }
 
 
 MAP = np.full((480, 520, 3), 250, np.uint8)
@@ -181,9 +187,9 @@ def test_worker_returns_pictures_and_the_same_record(monkeypatch):
     from openin_bench.env.suite import load_suite
     from openin_bench.runner.worker import Worker
 
-    monkeypatch.setattr(reference.RandomAgent, "state_picture",
-                        lambda self, obs: np.full((40, 60, 3), 7, np.uint8),
-                        raising=False)
+    monkeypatch.setattr(
+        reference.RandomAgent, "state_picture", lambda self, obs: np.full((40, 60, 3), 7, np.uint8), raising=False
+    )
     suite = load_suite("smoke-v0")
     episode = next(e for e in load_episodes(suite) if e.id == "scene_1/00")
     agent = AgentConfig("random", "random", {"stop_prob": 0.3})
@@ -201,8 +207,13 @@ def test_worker_returns_pictures_and_the_same_record(monkeypatch):
 
 def test_report_shows_the_saved_pictures_beside_the_maps(tmp_path):
     agent, other = AgentConfig("random", "random", {}), AgentConfig("oracle", "oracle", {})
-    run = write_run(tmp_path / "run", [(agent, "scene_1/00", record("scene_1/00", [True, False]), False),
-                                       (other, "scene_1/00", record("scene_1/00", [True, True]), True)])
+    run = write_run(
+        tmp_path / "run",
+        [
+            (agent, "scene_1/00", record("scene_1/00", [True, False]), False),
+            (other, "scene_1/00", record("scene_1/00", [True, True]), True),
+        ],
+    )
     image = np.zeros((50, 80, 3), np.uint8)
     image[:, :40] = (255, 0, 0)
     from openin_bench.runner.pictures import encode_png

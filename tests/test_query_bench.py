@@ -69,9 +69,13 @@ def test_every_querys_targets_are_exactly_what_satisfies_it(bench):
     _, _, queries = bench
     for q in queries:
         scene = scene_by_id(q.scene_id)
-        want = {o.id for o in scene.objects if o.category in q.categories
-                and (q.color is None or o.color == q.color)
-                and (q.carrier is None or _carrier_kind(scene, o) == q.carrier)}
+        want = {
+            o.id
+            for o in scene.objects
+            if o.category in q.categories
+            and (q.color is None or o.color == q.color)
+            and (q.carrier is None or _carrier_kind(scene, o) == q.carrier)
+        }
         assert want and set(q.target_ids) == want, q
         if q.kind == "semantic":
             assert len(q.categories) == 1 and q.categories[0] in q.text and q.color is q.carrier is None
@@ -97,10 +101,20 @@ def test_instance_queries_need_the_carrier_or_the_colour(bench):
             continue
         scene = scene_by_id(q.scene_id)
         others = [o for o in scene.objects if o.category == q.categories[0] and o.id not in q.target_ids]
-        alike_elsewhere = [o for o in others if (q.color is None or o.color == q.color)
-                           and q.carrier is not None and _carrier_kind(scene, o) != q.carrier]
-        other_color = [o for o in others if q.color is not None and o.color != q.color
-                       and (q.carrier is None or _carrier_kind(scene, o) == q.carrier)]
+        alike_elsewhere = [
+            o
+            for o in others
+            if (q.color is None or o.color == q.color)
+            and q.carrier is not None
+            and _carrier_kind(scene, o) != q.carrier
+        ]
+        other_color = [
+            o
+            for o in others
+            if q.color is not None
+            and o.color != q.color
+            and (q.carrier is None or _carrier_kind(scene, o) == q.carrier)
+        ]
         assert q.needs_carrier == bool(alike_elsewhere), q
         assert q.needs_color == bool(other_color), q
         need_carrier += bool(alike_elsewhere) and q.modality != "image"
@@ -196,8 +210,10 @@ def test_a_missing_scene_is_one_line(tmp_path):
 
 
 def test_an_unknown_map_is_one_line(tmp_path):
-    _one_line_error(["query", "run", "query-v0", "--maps", "crsg,vlmap", "--out", str(tmp_path / "run")],
-                    "unknown map 'vlmap'; did you mean vlmap-like?")
+    _one_line_error(
+        ["query", "run", "query-v0", "--maps", "crsg,vlmap", "--out", str(tmp_path / "run")],
+        "unknown map 'vlmap'; did you mean vlmap-like?",
+    )
     assert not (tmp_path / "run").exists()
 
 
@@ -222,8 +238,12 @@ def test_a_damaged_or_stale_query_file_is_one_line(tmp_path):
 def test_a_small_run_writes_answers_table_and_figure(tmp_path):
     from openin_bench.maps.query import MAP_NAMES
 
-    path = _write_yaml(tmp_path, scenes=[{"scene": "scene_1", "semantic": 1, "instance": 2, "demand": 1}],
-                       camera={"width": 160, "height": 120}, bootstrap={"resamples": 200, "seed": 1})
+    path = _write_yaml(
+        tmp_path,
+        scenes=[{"scene": "scene_1", "semantic": 1, "instance": 2, "demand": 1}],
+        camera={"width": 160, "height": 120},
+        bootstrap={"resamples": 200, "seed": 1},
+    )
     res = CliRunner().invoke(app, ["query", "generate", str(path)])
     assert res.exit_code == 0, res.output
     config, _ = load_query_bench(str(path))

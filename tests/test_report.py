@@ -8,8 +8,17 @@ from typer.testing import CliRunner
 
 from openin_bench.cli import app
 
-CHROMIUM = ["/usr/bin/chromium", "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-            "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+CHROMIUM = [
+    "/usr/bin/chromium",
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+]
 
 
 def test_report_loads_in_chromium_with_one_row_per_agent(tmp_path):
@@ -17,8 +26,12 @@ def test_report_loads_in_chromium_with_one_row_per_agent(tmp_path):
     out = tmp_path / "site" / "report.html"
     res = CliRunner().invoke(app, ["report", str(run_dir), "--out", str(out)])
     assert res.exit_code == 0, res.output
-    dom = subprocess.run([*CHROMIUM, f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", out.as_uri()],
-                         capture_output=True, text=True, timeout=180).stdout
+    dom = subprocess.run(
+        [*CHROMIUM, f"--user-data-dir={tmp_path / 'profile'}", "--dump-dom", out.as_uri()],
+        capture_output=True,
+        text=True,
+        timeout=180,
+    ).stdout
     table = re.search(r'<table id="leaderboard">.*?<tbody>(.*?)</tbody>', dom, re.S).group(1)
     agents = re.findall(r"<tr><td>([\w-]+)", table)
     assert sorted(agents) == ["broken", "oracle", "random"]

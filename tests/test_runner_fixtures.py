@@ -27,8 +27,20 @@ SUITE, VERSION = "smoke-v0", 0
 
 
 def goal(index: int, success: bool, path: float = 2.0, shortest: float = 1.0, steps: int = 10) -> GoalRecord:
-    return GoalRecord(index, KINDS[index], MODALITIES[index], success, True, steps, path, shortest,
-                      None if success else "stopped_elsewhere", ORIGIN, ORIGIN, ((0.0, 0.0), (0.5, 0.5)))
+    return GoalRecord(
+        index,
+        KINDS[index],
+        MODALITIES[index],
+        success,
+        True,
+        steps,
+        path,
+        shortest,
+        None if success else "stopped_elsewhere",
+        ORIGIN,
+        ORIGIN,
+        ((0.0, 0.0), (0.5, 0.5)),
+    )
 
 
 def record(episode_id: str, outcomes: list[bool], **kw) -> EpisodeRecord:
@@ -38,8 +50,15 @@ def record(episode_id: str, outcomes: list[bool], **kw) -> EpisodeRecord:
 
 def job(agent: AgentConfig, episode_id: str, seed: int = 0, goals: int = 4) -> Job:
     """A job on a hand-made episode of ``goals`` goals (kinds and modalities as ``goal``'s)."""
-    episode = Episode(episode_id, SUITE, episode_id.split("/")[0], 0, ORIGIN, (), tuple(
-        Goal(i, KINDS[i], MODALITIES[i], "find it", ("x",)) for i in range(goals)))
+    episode = Episode(
+        episode_id,
+        SUITE,
+        episode_id.split("/")[0],
+        0,
+        ORIGIN,
+        (),
+        tuple(Goal(i, KINDS[i], MODALITIES[i], "find it", ("x",)) for i in range(goals)),
+    )
     return Job(job_id(SUITE, VERSION, agent.hash, episode_id, seed), SUITE, VERSION, agent, episode, seed)
 
 
@@ -51,8 +70,9 @@ def result(j: Job, outcome: EpisodeRecord | str, privileged: bool = False) -> di
     return {**out, "status": "ok", "record": encode(outcome)}
 
 
-def write_run(directory: Path, entries: list[tuple[AgentConfig, str, EpisodeRecord | str, bool]],
-              seed: int = 0) -> Path:
+def write_run(
+    directory: Path, entries: list[tuple[AgentConfig, str, EpisodeRecord | str, bool]], seed: int = 0
+) -> Path:
     """Append one line per (agent, episode id, record or error text, privileged) through the real writer."""
     meta = {"suite": SUITE, "suite_version": VERSION, "seed": seed, **provenance()}
     with ResultStore(directory).writer() as w:
@@ -79,5 +99,8 @@ def reference_run() -> tuple[Path, int, str]:
 
 def finished_records(directory: Path) -> dict[str, EpisodeRecord]:
     """job id -> record of every finished job in the final view."""
-    return {jid: decode(EpisodeRecord, line["record"]) for jid, line in ResultStore(directory).view().items()
-            if line["status"] == "ok"}
+    return {
+        jid: decode(EpisodeRecord, line["record"])
+        for jid, line in ResultStore(directory).view().items()
+        if line["status"] == "ok"
+    }

@@ -14,14 +14,35 @@ ORACLE, RANDOM = AgentConfig("oracle", "oracle", {}), AgentConfig("random", "ran
 
 
 def test_append_and_read_back(tmp_path):
-    write_run(tmp_path, [(ORACLE, "scene_1/00", record("scene_1/00", [True, True]), True),
-                         (RANDOM, "scene_1/00", record("scene_1/00", [False, True]), False)])
+    write_run(
+        tmp_path,
+        [
+            (ORACLE, "scene_1/00", record("scene_1/00", [True, True]), True),
+            (RANDOM, "scene_1/00", record("scene_1/00", [False, True]), False),
+        ],
+    )
     lines = ResultStore(tmp_path).lines()
-    assert [(x["agent_label"], x["status"], x["privileged"]) for x in lines] == [("oracle", "ok", True),
-                                                                                ("random", "ok", False)]
+    assert [(x["agent_label"], x["status"], x["privileged"]) for x in lines] == [
+        ("oracle", "ok", True),
+        ("random", "ok", False),
+    ]
     assert lines[0]["record"]["goals"][0]["trajectory"] == [[0.0, 0.0], [0.5, 0.5]]
-    assert {"job_id", "episode_id", "scene_id", "agent_name", "agent_params", "agent_hash", "episode_seed", "suite",
-            "suite_version", "seed", "package_version", "git_sha", "timing", "worker"} <= set(lines[0])
+    assert {
+        "job_id",
+        "episode_id",
+        "scene_id",
+        "agent_name",
+        "agent_params",
+        "agent_hash",
+        "episode_seed",
+        "suite",
+        "suite_version",
+        "seed",
+        "package_version",
+        "git_sha",
+        "timing",
+        "worker",
+    } <= set(lines[0])
 
 
 def test_torn_last_line_is_ignored_then_cut(tmp_path):
@@ -34,15 +55,22 @@ def test_torn_last_line_is_ignored_then_cut(tmp_path):
         assert len(store.lines()) == 1
     write_run(tmp_path, [(ORACLE, "scene_1/01", record("scene_1/01", [True]), True)])
     raw = store.path.read_bytes()
-    assert raw.endswith(b"\n") and [json.loads(x)["episode_id"] for x in raw.splitlines()] == ["scene_1/00",
-                                                                                             "scene_1/01"]
+    assert raw.endswith(b"\n") and [json.loads(x)["episode_id"] for x in raw.splitlines()] == [
+        "scene_1/00",
+        "scene_1/01",
+    ]
 
 
 def test_view_first_success_wins_and_errors_are_not_finished(tmp_path):
-    write_run(tmp_path, [(ORACLE, "scene_1/00", "Traceback ...\nRuntimeError: boom", True),
-                         (ORACLE, "scene_1/00", record("scene_1/00", [True]), True),
-                         (ORACLE, "scene_1/00", record("scene_1/00", [False]), True),
-                         (ORACLE, "scene_1/01", "Traceback ...\nRuntimeError: boom", True)])
+    write_run(
+        tmp_path,
+        [
+            (ORACLE, "scene_1/00", "Traceback ...\nRuntimeError: boom", True),
+            (ORACLE, "scene_1/00", record("scene_1/00", [True]), True),
+            (ORACLE, "scene_1/00", record("scene_1/00", [False]), True),
+            (ORACLE, "scene_1/01", "Traceback ...\nRuntimeError: boom", True),
+        ],
+    )
     store = ResultStore(tmp_path)
     view = store.view()
     ok, failed = job(ORACLE, "scene_1/00").id, job(ORACLE, "scene_1/01").id
@@ -62,9 +90,18 @@ def test_one_writer_at_a_time(tmp_path):
 def test_job_ids_and_seeds_are_stable_functions_of_their_inputs():
     jid = job_id("smoke-v0", 0, ORACLE.hash, "scene_1/00", 0)
     assert jid == job_id("smoke-v0", 0, ORACLE.hash, "scene_1/00", 0) and len(jid) == 16
-    assert len({jid, job_id("smoke-v0", 1, ORACLE.hash, "scene_1/00", 0),
-                job_id("smoke-v0", 0, RANDOM.hash, "scene_1/00", 0), job_id("smoke-v0", 0, ORACLE.hash, "scene_1/01", 0),
-                job_id("smoke-v0", 0, ORACLE.hash, "scene_1/00", 1)}) == 5
+    assert (
+        len(
+            {
+                jid,
+                job_id("smoke-v0", 1, ORACLE.hash, "scene_1/00", 0),
+                job_id("smoke-v0", 0, RANDOM.hash, "scene_1/00", 0),
+                job_id("smoke-v0", 0, ORACLE.hash, "scene_1/01", 0),
+                job_id("smoke-v0", 0, ORACLE.hash, "scene_1/00", 1),
+            }
+        )
+        == 5
+    )
     assert episode_seed(0, jid) == episode_seed(0, jid) != episode_seed(1, jid)
     assert job(ORACLE, "scene_1/00").seed == episode_seed(0, job(ORACLE, "scene_1/00").id)
 

@@ -34,7 +34,10 @@ def test_a_job_that_raises_is_recorded_and_the_others_go_on():
     assert all(x["privileged"] and all(g["success"] for g in x["record"]["goals"]) for x in oracle)
     config = json.loads((out / "config.json").read_text())
     assert config["suite"]["name"] == "smoke-v0" and {a["label"] for a in config["agents"]} == {
-        "oracle", "random", "broken"}
+        "oracle",
+        "random",
+        "broken",
+    }
 
 
 def test_a_rerun_retries_failed_jobs_only(tmp_path):

@@ -61,8 +61,20 @@ def test_every_room_and_carrier_is_reachable(homes):
 def test_categories_cover_the_paper_items(homes):
     seen = {o.category for scene in homes for o in scene.objects}
     assert len(seen) >= 9
-    assert set(SMALL_OBJECTS) >= {"cup", "mug", "bowl", "bottle", "vase", "book", "clock", "remote",
-                                  "laptop", "plant", "phone", "keys"}
+    assert set(SMALL_OBJECTS) >= {
+        "cup",
+        "mug",
+        "bowl",
+        "bottle",
+        "vase",
+        "book",
+        "clock",
+        "remote",
+        "laptop",
+        "plant",
+        "phone",
+        "keys",
+    }
 
 
 def test_relocation_is_deterministic_valid_and_mostly_within_rooms(homes):
@@ -111,14 +123,17 @@ def test_committed_scenes_match_their_generator_config():
         assert committed == generate_from_seed(config.params, seed, scene_id)
 
 
-@pytest.mark.parametrize("mutate, message", [
-    (lambda d: d["rooms"][1].update(bounds=[0, 0, 1]), "field rooms[1].bounds: expected 4 values, got 3"),
-    (lambda d: d["objects"][0].update(color=3), "field objects[0].color: expected str, got 3"),
-    (lambda d: d.update(schema_version=99), "field schema_version: expected 1, got 99"),
-    (lambda d: d["furniture"][2].pop("center"), "field furniture[2].center: missing"),
-    (lambda d: d["furniture"][0].update(colour="red"), "field furniture[0].colour: unknown field"),
-    (lambda d: d["objects"][3].update(carrier_id="f999"), "field objects[3].carrier_id: unknown carrier 'f999'"),
-])
+@pytest.mark.parametrize(
+    "mutate, message",
+    [
+        (lambda d: d["rooms"][1].update(bounds=[0, 0, 1]), "field rooms[1].bounds: expected 4 values, got 3"),
+        (lambda d: d["objects"][0].update(color=3), "field objects[0].color: expected str, got 3"),
+        (lambda d: d.update(schema_version=99), "field schema_version: expected 1, got 99"),
+        (lambda d: d["furniture"][2].pop("center"), "field furniture[2].center: missing"),
+        (lambda d: d["furniture"][0].update(colour="red"), "field furniture[0].colour: unknown field"),
+        (lambda d: d["objects"][3].update(carrier_id="f999"), "field objects[3].carrier_id: unknown carrier 'f999'"),
+    ],
+)
 def test_bad_scene_files_name_file_and_field(homes, tmp_path, mutate, message):
     data = json.loads(scene_to_json(homes[0]))
     mutate(data)

@@ -19,19 +19,43 @@ TABLE_VIEW = (Pose2D(0.7, 2.0, 0.0), -0.3)  # looking at the table from the west
 def two_rooms() -> Scene:
     """Two 4 x 4 m rooms, a door in the wall between them, a table with three objects, a sofa."""
     t = 0.05
-    walls = (Wall((-t, -t, 8 + t, t)), Wall((-t, 4 - t, 8 + t, 4 + t)), Wall((-t, -t, t, 4 + t)),
-             Wall((8 - t, -t, 8 + t, 4 + t)), Wall((4 - t, -t, 4 + t, 1.55)), Wall((4 - t, 2.45, 4 + t, 4 + t)))
+    walls = (
+        Wall((-t, -t, 8 + t, t)),
+        Wall((-t, 4 - t, 8 + t, 4 + t)),
+        Wall((-t, -t, t, 4 + t)),
+        Wall((8 - t, -t, 8 + t, 4 + t)),
+        Wall((4 - t, -t, 4 + t, 1.55)),
+        Wall((4 - t, 2.45, 4 + t, 4 + t)),
+    )
     rooms = (Room("r1", "living room", "living room", (0, 0, 4, 4)), Room("r2", "kitchen", "kitchen", (4, 0, 8, 4)))
     doors = (Door("d1", ("r1", "r2"), (4.0, 2.0), 0.9, "y"),)
     table_size, sofa_size = (0.8, 1.2, 0.75), (1.9, 0.9, 0.8)
-    table = Furniture("f1", "dining table", "r1", (2.0, 2.0), 0.0, table_size, "table",
-                      support_surface("table", table_size, 0.0, (2.0, 2.0)))
-    sofa = Furniture("f2", "sofa", "r1", (2.0, 0.5), math.pi / 2, sofa_size, "loungeSofa",
-                     support_surface("loungeSofa", sofa_size, math.pi / 2, (2.0, 0.5)))
+    table = Furniture(
+        "f1",
+        "dining table",
+        "r1",
+        (2.0, 2.0),
+        0.0,
+        table_size,
+        "table",
+        support_surface("table", table_size, 0.0, (2.0, 2.0)),
+    )
+    sofa = Furniture(
+        "f2",
+        "sofa",
+        "r1",
+        (2.0, 0.5),
+        math.pi / 2,
+        sofa_size,
+        "loungeSofa",
+        support_surface("loungeSofa", sofa_size, math.pi / 2, (2.0, 0.5)),
+    )
     z = table.surface.z
-    objects = (SmallObject("o1", "mug", "red", (0.12, 0.09, 0.1), "mug", "f1", (2.0, 1.65, z), 0.0),
-               SmallObject("o2", "book", "blue", (0.22, 0.16, 0.04), "book", "f1", (2.1, 2.3, z), 0.3),
-               SmallObject("o3", "bottle", "green", (0.08, 0.08, 0.28), "bottle", "f1", (1.85, 2.0, z), 0.0))
+    objects = (
+        SmallObject("o1", "mug", "red", (0.12, 0.09, 0.1), "mug", "f1", (2.0, 1.65, z), 0.0),
+        SmallObject("o2", "book", "blue", (0.22, 0.16, 0.04), "book", "f1", (2.1, 2.3, z), 0.3),
+        SmallObject("o3", "bottle", "green", (0.08, 0.08, 0.28), "bottle", "f1", (1.85, 2.0, z), 0.0),
+    )
     return Scene("two-rooms", 0, (8.0, 4.0), 2.5, rooms, doors, walls, (table, sofa), objects)
 
 

@@ -29,7 +29,11 @@ def test_committed_episodes_are_what_the_suite_generates(suite, tmp_path):
 def test_paper_suite_mirrors_table_ii():
     config = load_suite("paper-v0")
     assert [(s.scene, s.sequences) for s in config.scenes] == [
-        ("scene_2", 7), ("scene_3", 5), ("scene_4", 6), ("scene_5", 5)]
+        ("scene_2", 7),
+        ("scene_3", 5),
+        ("scene_4", 6),
+        ("scene_5", 5),
+    ]
     episodes = load_episodes(config)
     assert all(4 <= len(e.goals) <= 5 for e in episodes)
     kinds = {g.kind for e in episodes for g in e.goals}
@@ -44,8 +48,9 @@ def test_goal_targets_follow_their_instruction():
             targets = [objects[t] for t in goal.target_ids]
             assert targets, goal
             if goal.kind == "semantic":
-                assert {o.category for o in targets} == {o.category for o in episode.objects
-                                                         if o.category == targets[0].category}
+                assert {o.category for o in targets} == {
+                    o.category for o in episode.objects if o.category == targets[0].category
+                }
                 assert targets[0].category in goal.instruction
             elif goal.kind == "demand":
                 assert {o.category for o in targets} <= set(DEMANDS[goal.instruction])
@@ -68,12 +73,18 @@ def test_sequences_have_same_category_distractors():
     assert contested >= 20
 
 
-@pytest.mark.parametrize("text, field", [
-    ("name: x\nversion: 0\nscenes: [{scene: scene_1, sequences: 1}]\nbogus: 1\n", "field bogus"),
-    ("name: x\nversion: 0\nscenes: [{scene: scene_1, sequences: 0}]\n", "field scenes.0.sequences"),
-    ("name: x\nversion: 0\nscenes: []\ninstruction_mix: {semantic: 1, chat: 1}\n", "instruction_mix: unknown key 'chat'"),
-    ("name: x\nscenes: []\n", "field version"),
-])
+@pytest.mark.parametrize(
+    "text, field",
+    [
+        ("name: x\nversion: 0\nscenes: [{scene: scene_1, sequences: 1}]\nbogus: 1\n", "field bogus"),
+        ("name: x\nversion: 0\nscenes: [{scene: scene_1, sequences: 0}]\n", "field scenes.0.sequences"),
+        (
+            "name: x\nversion: 0\nscenes: []\ninstruction_mix: {semantic: 1, chat: 1}\n",
+            "instruction_mix: unknown key 'chat'",
+        ),
+        ("name: x\nscenes: []\n", "field version"),
+    ],
+)
 def test_bad_suite_files_give_one_line(tmp_path, text, field):
     path = tmp_path / "bad.yaml"
     path.write_text(text)
@@ -89,8 +100,12 @@ def test_unknown_suite_suggests_close_names():
 
 def test_cli_run_episode_prints_goals_and_writes_a_video(tmp_path):
     video = tmp_path / "ep.mp4"
-    out = subprocess.run(CLI + ["run", "episode", "smoke-v0", "scene_2/01", "--agent", "oracle", "--video", str(video)],
-                         capture_output=True, text=True, timeout=600)
+    out = subprocess.run(
+        CLI + ["run", "episode", "smoke-v0", "scene_2/01", "--agent", "oracle", "--video", str(video)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr
     lines = [l for l in out.stdout.splitlines() if l.startswith("goal ")]
     assert len(lines) == 3 and all("success" in l for l in lines)
@@ -100,10 +115,12 @@ def test_cli_run_episode_prints_goals_and_writes_a_video(tmp_path):
 def test_cli_user_errors_are_one_line_exit_2(tmp_path):
     bad = tmp_path / "scene.json"
     bad.write_text("[]")
-    for args, needle in ((["run", "episode", "smoke-v1", "x"], "did you mean smoke-v0"),
-                         (["run", "episode", "smoke-v0", "scene_9/00"], "unknown episode"),
-                         (["scenes", "show", str(bad), "--out", str(tmp_path / "x.png")], "expected a JSON object"),
-                         (["run", "episode", "smoke-v0", "scene_1/00", "--agent", "orcale"], "did you mean oracle")):
+    for args, needle in (
+        (["run", "episode", "smoke-v1", "x"], "did you mean smoke-v0"),
+        (["run", "episode", "smoke-v0", "scene_9/00"], "unknown episode"),
+        (["scenes", "show", str(bad), "--out", str(tmp_path / "x.png")], "expected a JSON object"),
+        (["run", "episode", "smoke-v0", "scene_1/00", "--agent", "orcale"], "did you mean oracle"),
+    ):
         out = subprocess.run(CLI + args, capture_output=True, text=True, timeout=300)
         assert out.returncode == 2, (args, out.stderr)
         assert needle in out.stderr and len(out.stderr.strip().splitlines()) == 1, out.stderr

@@ -111,7 +111,7 @@ def frame(*regions):
     labels = np.full(CAM.height * CAM.width, -1, np.int16)
     detections, at = [], 0
     for k, (label, conf, area) in enumerate(regions):
-        labels[at:at + area] = k
+        labels[at : at + area] = k
         at += area
         detections.append({"caption": f"a wooden {label}", "label": label, "confidence": conf, "box": (0, 0, 1, 1)})
     return tuple(detections), labels.reshape(CAM.height, CAM.width)
@@ -333,7 +333,7 @@ def test_explores_beyond_its_spin_and_forgets_between_goals(env):
     assert len(seen_maps) == 2  # a new map for the second goal: no memory between goals
     # the second goal's spin starts afresh
     first_of_second = steps_per_goal[1] - 1
-    assert agent.actions[first_of_second:first_of_second + SPIN_TURNS] == [TURN_LEFT] * SPIN_TURNS
+    assert agent.actions[first_of_second : first_of_second + SPIN_TURNS] == [TURN_LEFT] * SPIN_TURNS
     explored = agent.explored[first_of_second:]
     after_spin = explored[SPIN_TURNS - 1]
     assert len(explored) > SPIN_TURNS + 20

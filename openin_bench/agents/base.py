@@ -13,6 +13,7 @@ import numpy as np
 
 from ..types import CameraConfig
 
+
 @dataclass(frozen=True)
 class EpisodeStart:
     """Facts an agent may know before its first step (no scene contents).

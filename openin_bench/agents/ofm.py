@@ -193,8 +193,9 @@ class OFMAgent:
         for k, det in enumerate(observation["detections"]):
             if float(det["confidence"]) < self.threshold:
                 continue
-            pts = backproject(depth, pose, self.camera, mask=labels_img == k, stride=SEMANTIC_STRIDE,
-                              max_range=SEMANTIC_RANGE_M)
+            pts = backproject(
+                depth, pose, self.camera, mask=labels_img == k, stride=SEMANTIC_STRIDE, max_range=SEMANTIC_RANGE_M
+            )
             if len(pts) == 0:
                 continue
             iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])
@@ -203,8 +204,9 @@ class OFMAgent:
                 continue
             cells, hits = np.unique(iy[ok] * occ.shape[1] + ix[ok], return_counts=True)
             colors = color_words(str(det["caption"]))
-            self.semantic.setdefault(str(det["label"]), _Channel()).add(cells, hits, self.steps,
-                                                                       colors[0] if colors else None)
+            self.semantic.setdefault(str(det["label"]), _Channel()).add(
+                cells, hits, self.steps, colors[0] if colors else None
+            )
             entered += 1
         return entered
 
@@ -264,8 +266,9 @@ class OFMAgent:
         y0, x0 = iy.min() - 2, ix.min() - 2
         box = np.zeros((iy.max() - y0 + 3, ix.max() - x0 + 3), dtype=bool)
         box[iy - y0, ix - x0] = True
-        labels, n = ndimage.label(ndimage.binary_closing(box, structure=np.ones((3, 3)), iterations=2) | box,
-                                  structure=np.ones((3, 3)))
+        labels, n = ndimage.label(
+            ndimage.binary_closing(box, structure=np.ones((3, 3)), iterations=2) | box, structure=np.ones((3, 3))
+        )
         which = labels[iy - y0, ix - x0]
         clusters = []
         for j in range(1, n + 1):
@@ -351,8 +354,9 @@ class OFMAgent:
         reachable = reachable_area(occ, (pose.x, pose.y))
         ry, rx = occ.world_to_cell(pose.x, pose.y)
         ry, rx = int(np.clip(ry, 0, occ.shape[0] - 1)), int(np.clip(rx, 0, occ.shape[1] - 1))
-        field = geodesic_from(occ.navigable(optimistic=True) | reachable, (ry, rx),
-                              (FRONTIER_MAX_M + 1.0) / occ.resolution)
+        field = geodesic_from(
+            occ.navigable(optimistic=True) | reachable, (ry, rx), (FRONTIER_MAX_M + 1.0) / occ.resolution
+        )
         inside, outside = [], []
         for f in find_frontiers(occ, min_size=FRONTIER_MIN_CELLS):
             point = approach_point(occ, f, reachable)

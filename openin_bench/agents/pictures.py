@@ -116,8 +116,20 @@ def draw_robot(ax, pose, color: str = ROBOT_COLOR, length: float = 0.45) -> None
     """The robot as an arrow along its heading, from a dot at its position."""
     pose = as_pose(pose)
     dx, dy = length * math.cos(pose.yaw), length * math.sin(pose.yaw)
-    ax.add_patch(FancyArrow(pose.x, pose.y, dx, dy, width=0.07, head_width=0.26, head_length=0.2,
-                            length_includes_head=True, color=color, zorder=20))
+    ax.add_patch(
+        FancyArrow(
+            pose.x,
+            pose.y,
+            dx,
+            dy,
+            width=0.07,
+            head_width=0.26,
+            head_length=0.2,
+            length_includes_head=True,
+            color=color,
+            zorder=20,
+        )
+    )
     ax.plot([pose.x], [pose.y], "o", color=color, ms=5, zorder=21)
 
 
@@ -129,7 +141,7 @@ def short_caption(caption: str, limit: int = 16) -> str:
     text = " ".join(words)
     if len(text) > limit and len(words) > 2:
         text = f"{words[0]} {words[-1]}"
-    return text if len(text) <= limit else text[:limit - 1] + "…"
+    return text if len(text) <= limit else text[: limit - 1] + "…"
 
 
 def label_color(label: str, palette: str = "tab20") -> tuple[float, float, float]:
@@ -160,8 +172,10 @@ def draw_vlfm(agent, observation: dict) -> np.ndarray | None:
     bounds = known_bounds(occ, points=points)
     cats = ", ".join(agent.categories) or "(no category: explore)"
     vmax = max(0.05, float(agent.value.max()))
-    title = (f"vlfm: value map for {cats}\nmax value {float(agent.value.max()):.2f}, "
-             f"{len(frontiers)} frontiers, step {agent.steps}")
+    title = (
+        f"vlfm: value map for {cats}\nmax value {float(agent.value.max()):.2f}, "
+        f"{len(frontiers)} frontiers, step {agent.steps}"
+    )
     fig, ax = new_axes(bounds, title)
     draw_occupancy(ax, occ, bounds)
     rgba = colormaps["plasma"](np.clip(agent.value / vmax, 0.0, 1.0)).astype(np.float32)
@@ -174,8 +188,15 @@ def draw_vlfm(agent, observation: dict) -> np.ndarray | None:
         ax.imshow(obstacle, origin="lower", extent=extent, interpolation="nearest", zorder=3)
     for f, p in frontiers:
         ax.plot(*p, "D", color="#00a0a0", ms=5, mec="k", mew=0.5, zorder=8)
-        ax.annotate(f"{agent.value_near(*p):.2f}", p, xytext=(3, 3), textcoords="offset points", fontsize=6.5,
-                    color="#006060", zorder=9)
+        ax.annotate(
+            f"{agent.value_near(*p):.2f}",
+            p,
+            xytext=(3, 3),
+            textcoords="offset points",
+            fontsize=6.5,
+            color="#006060",
+            zorder=9,
+        )
     if agent.last_frontier is not None:
         ax.plot(*agent.last_frontier, "o", ms=14, mfc="none", mec="#00d0d0", mew=2, zorder=9)
     if agent.frontier_goal is not None:
@@ -210,8 +231,10 @@ def draw_ofm(agent, observation: dict) -> np.ndarray | None:
     marks = [p for p in (goal, frontier) if p is not None]
     bounds = known_bounds(occ, points=[(pose.x, pose.y), *marks])
     what = ", ".join(targets) or "(image only: explore)"
-    title = (f"ofm (tau {agent.threshold:.2f}): semantic grid, target {what}\n"
-             f"{len(agent.semantic)} labels, {agent.mapped_cells()} cells, step {agent.steps}")
+    title = (
+        f"ofm (tau {agent.threshold:.2f}): semantic grid, target {what}\n"
+        f"{len(agent.semantic)} labels, {agent.mapped_cells()} cells, step {agent.steps}"
+    )
     fig, ax = new_axes(bounds, title)
     draw_occupancy(ax, occ, bounds)
     sy, sx, extent = _window(occ, bounds)
@@ -233,9 +256,19 @@ def draw_ofm(agent, observation: dict) -> np.ndarray | None:
         ax.imshow(rgba, origin="lower", extent=extent, interpolation="nearest", zorder=3)
     shown = sorted(legend, key=lambda t: (t[0] not in targets, -t[2], t[0]))[:10]
     for k, (label, color, n) in enumerate(shown):
-        ax.text(0.01, 0.99 - k * 0.045, f"■ {label} ({n})", transform=ax.transAxes, fontsize=7, color=color,
-                va="top", ha="left", zorder=30, fontweight="bold" if label in targets else "normal",
-                bbox={"fc": "white", "ec": "none", "alpha": 0.6, "pad": 0.5})
+        ax.text(
+            0.01,
+            0.99 - k * 0.045,
+            f"■ {label} ({n})",
+            transform=ax.transAxes,
+            fontsize=7,
+            color=color,
+            va="top",
+            ha="left",
+            zorder=30,
+            fontweight="bold" if label in targets else "normal",
+            bbox={"fc": "white", "ec": "none", "alpha": 0.6, "pad": 0.5},
+        )
     if frontier is not None:
         ax.plot(*frontier, "o", ms=14, mfc="none", mec="#00a0a0", mew=2, zorder=12)
         ax.annotate("frontier", frontier, xytext=(6, 6), textcoords="offset points", fontsize=7, color="#006060")

@@ -65,4 +65,3 @@ class RandomAgent:
 
 def _wrap(angle: float) -> float:
     return (angle + math.pi) % (2 * math.pi) - math.pi
-

@@ -31,11 +31,23 @@ from .vlfm import VLFMAgent
 ENTRY_POINT_GROUP = "openin_bench.agents"
 
 _BUILT_IN: dict[str, tuple[Callable[..., object], str]] = {
-    "ofm": (OFMAgent, "OpenFMNav-like: semantic grid of detections above a threshold, largest target component as goal (caption-majority colour), top-4 frontiers scored by the LLM from the labels around them (empty area neutral)"),
-    "openin": (OpenINAgent, "OpenIN: CRSG from the survey, MDP over carriers and candidates (P_R, LLM carrier choice), target determination, CRSG adaptation"),
-    "oracle": (OracleAgent, "privileged reference: fewest-move path of the action lattice on the ground truth, then stop"),
+    "ofm": (
+        OFMAgent,
+        "OpenFMNav-like: semantic grid of detections above a threshold, largest target component as goal (caption-majority colour), top-4 frontiers scored by the LLM from the labels around them (empty area neutral)",
+    ),
+    "openin": (
+        OpenINAgent,
+        "OpenIN: CRSG from the survey, MDP over carriers and candidates (P_R, LLM carrier choice), target determination, CRSG adaptation",
+    ),
+    "oracle": (
+        OracleAgent,
+        "privileged reference: fewest-move path of the action lattice on the ground truth, then stop",
+    ),
     "random": (RandomAgent, "reference lower bound: random turns and moves, random stops"),
-    "vlfm": (VLFMAgent, "VLFM-like: value map of a whole-frame co-location prior of the detected labels over the view cone, VLFM's frontier filter and keep rule, category-level detection"),
+    "vlfm": (
+        VLFMAgent,
+        "VLFM-like: value map of a whole-frame co-location prior of the detected labels over the view cone, VLFM's frontier filter and keep rule, category-level detection",
+    ),
 }
 
 
@@ -71,9 +83,11 @@ def params_model(agent: str) -> type[BaseModel]:
     factory = _factories()[agent][0]
     target = factory.__init__ if inspect.isclass(factory) else factory
     hints = typing.get_type_hints(target)
-    fields = {name: (hints.get(name, typing.Any), p.default if p.default is not p.empty else ...)
-              for name, p in inspect.signature(factory).parameters.items()
-              if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)}
+    fields = {
+        name: (hints.get(name, typing.Any), p.default if p.default is not p.empty else ...)
+        for name, p in inspect.signature(factory).parameters.items()
+        if p.kind in (p.POSITIONAL_OR_KEYWORD, p.KEYWORD_ONLY)
+    }
     config = ConfigDict(extra="forbid", arbitrary_types_allowed=True)
     return create_model(f"{agent}_params", __config__=config, **fields)
 

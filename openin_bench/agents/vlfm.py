@@ -138,9 +138,13 @@ class LoopGuard:
     @staticmethod
     def _key(robot_xy, frontier_xy, top_two) -> tuple:
         q = lambda v, s: int(round(float(v) / s))  # noqa: E731
-        return (q(robot_xy[0], GUARD_POSITION_M), q(robot_xy[1], GUARD_POSITION_M),
-                q(frontier_xy[0], GUARD_POSITION_M), q(frontier_xy[1], GUARD_POSITION_M),
-                tuple(q(v, GUARD_VALUE) for v in top_two))
+        return (
+            q(robot_xy[0], GUARD_POSITION_M),
+            q(robot_xy[1], GUARD_POSITION_M),
+            q(frontier_xy[0], GUARD_POSITION_M),
+            q(frontier_xy[1], GUARD_POSITION_M),
+            tuple(q(v, GUARD_VALUE) for v in top_two),
+        )
 
     def is_cyclic(self, robot_xy, frontier_xy, top_two) -> bool:
         return self._key(robot_xy, frontier_xy, top_two) in self.history
@@ -149,8 +153,9 @@ class LoopGuard:
         self.history.add(self._key(robot_xy, frontier_xy, top_two))
 
 
-def choose_frontier(points, values, robot_xy, last_point, last_value: float, guard: LoopGuard,
-                    keep_margin: float = KEEP_MARGIN) -> int:
+def choose_frontier(
+    points, values, robot_xy, last_point, last_value: float, guard: LoopGuard, keep_margin: float = KEEP_MARGIN
+) -> int:
     """Index of the frontier to pursue, by VLFM's ``BaseITMPolicy._get_best_frontier``.
 
     Keep the last frontier (the same point, else the nearest within ``SAME_FRONTIER_M`` of
@@ -191,8 +196,9 @@ def map_confidence(theta, hfov: float) -> np.ndarray:
     return np.where(theta <= hfov / 2, c, 0.0)
 
 
-def fuse(value: np.ndarray, confidence: np.ndarray, new_value, new_confidence: np.ndarray
-         ) -> tuple[np.ndarray, np.ndarray]:
+def fuse(
+    value: np.ndarray, confidence: np.ndarray, new_value, new_confidence: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
     """VLFM's confidence-weighted fusion of a new observation into (value, confidence) maps.
 
     New cells below ``DECISION_THRESHOLD`` and below the stored confidence are dropped; elsewhere
@@ -209,8 +215,6 @@ def fuse(value: np.ndarray, confidence: np.ndarray, new_value, new_confidence: n
     return v, c
 
 
-
-
 class VLFMAgent:
     """VLFM-like frontier exploration on a value map; category-level detection, no memory
     between goals (see the module docstring for the adaptation to simulated perception)."""
@@ -219,11 +223,19 @@ class VLFMAgent:
     privileged = False
     uses_survey = False
 
-    def __init__(self, detect_threshold: float = DETECT_THRESHOLD, stop_radius: float = STOP_RADIUS_M,
-                 min_detection_distance: float = MIN_DETECTION_DISTANCE_M, keep_margin: float = KEEP_MARGIN,
-                 min_unknown_area: float = MIN_UNKNOWN_AREA_M2, explored_dilation: float = EXPLORED_DILATION_M,
-                 value_temperature: float = VALUE_TEMPERATURE, max_range: float = 6.0, confirm_frames: int = 2,
-                 llm: dict | None = None):
+    def __init__(
+        self,
+        detect_threshold: float = DETECT_THRESHOLD,
+        stop_radius: float = STOP_RADIUS_M,
+        min_detection_distance: float = MIN_DETECTION_DISTANCE_M,
+        keep_margin: float = KEEP_MARGIN,
+        min_unknown_area: float = MIN_UNKNOWN_AREA_M2,
+        explored_dilation: float = EXPLORED_DILATION_M,
+        value_temperature: float = VALUE_TEMPERATURE,
+        max_range: float = 6.0,
+        confirm_frames: int = 2,
+        llm: dict | None = None,
+    ):
         self.detect_threshold = float(detect_threshold)
         self.stop_radius = float(stop_radius)
         self.min_detection_distance = float(min_detection_distance)
@@ -300,12 +312,12 @@ class VLFMAgent:
     def _window_cache(self) -> None:
         """Cell offsets, distances and bearings of the square window the camera can see."""
         r = math.ceil(self.max_range * math.sqrt(1 + math.tan(self.hfov / 2) ** 2) / self.occ.resolution)
-        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+        dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
         self._win_r = r
         self._win_dist = (np.hypot(dy, dx) * self.occ.resolution).astype(np.float32)
         self._win_phi = np.arctan2(dy, dx).astype(np.float32)
         k = math.ceil(FRONTIER_RADIUS_M / self.occ.resolution)
-        ky, kx = np.mgrid[-k:k + 1, -k:k + 1]
+        ky, kx = np.mgrid[-k : k + 1, -k : k + 1]
         self._disk = np.hypot(ky, kx) * self.occ.resolution <= FRONTIER_RADIUS_M
         self._disk_r = k
 
@@ -330,7 +342,7 @@ class VLFMAgent:
             return 0.0
         areas = np.bincount(label_image.ravel().astype(np.int64) + 1, minlength=len(detections) + 1)[1:]
         scores = [self.label_score(d["label"]) for d in detections]
-        return pool_frame_value(scores, areas[:len(detections)], self.value_temperature)
+        return pool_frame_value(scores, areas[: len(detections)], self.value_temperature)
 
     def _update_value_map(self, observation: dict, pose) -> None:
         """Fuse this frame's scalar value over the visible cone (cropped to the cone's box)."""
@@ -356,11 +368,15 @@ class VLFMAgent:
         if y0 >= y1 or x0 >= x1:
             return
         sl = (slice(y0 - cy + r, y1 - cy + r), slice(x0 - cx + r, x1 - cx + r))
-        theta = np.remainder(self._win_phi[sl] - np.float32(pose.yaw - math.pi), np.float32(2 * math.pi)) - np.float32(math.pi)
+        theta = np.remainder(self._win_phi[sl] - np.float32(pose.yaw - math.pi), np.float32(2 * math.pi)) - np.float32(
+            math.pi
+        )
         inside = (np.abs(theta) <= half) & occ.explored[y0:y1, x0:x1]
         iy, ix = np.nonzero(inside)
         th = theta[iy, ix]
-        col = np.clip((-np.tan(th) * self.camera.focal_px + self.camera.width / 2).astype(np.int64), 0, self.camera.width - 1)
+        col = np.clip(
+            (-np.tan(th) * self.camera.focal_px + self.camera.width / 2).astype(np.int64), 0, self.camera.width - 1
+        )
         keep = self._win_dist[sl][iy, ix] <= col_range[col] + occ.resolution
         iy, ix, th = iy[keep] + y0, ix[keep] + x0, th[keep]
         v, c = fuse(self.value[iy, ix], self.confidence[iy, ix], value, map_confidence(th, self.hfov))
@@ -375,7 +391,7 @@ class VLFMAgent:
         y0, y1, x0, x1 = max(iy - k, 0), min(iy + k + 1, h), max(ix - k, 0), min(ix + k + 1, w)
         if y0 >= y1 or x0 >= x1:
             return 0.0
-        disk = self._disk[y0 - iy + k:y1 - iy + k, x0 - ix + k:x1 - ix + k]
+        disk = self._disk[y0 - iy + k : y1 - iy + k, x0 - ix + k : x1 - ix + k]
         return float(self.value[y0:y1, x0:x1][disk].max(initial=0.0))
 
     # ---- target ----------------------------------------------------------------------------------
@@ -394,8 +410,14 @@ class VLFMAgent:
             centroid = (float(np.median(pts[:, 0])), float(np.median(pts[:, 1])))
             if any(math.hypot(centroid[0] - bx, centroid[1] - by) < 0.5 for bx, by in self.bad_targets):
                 continue
-            near = next((k for k, o in enumerate(self.objects)
-                         if math.hypot(centroid[0] - o[0][0], centroid[1] - o[0][1]) < 0.5), None)
+            near = next(
+                (
+                    k
+                    for k, o in enumerate(self.objects)
+                    if math.hypot(centroid[0] - o[0][0], centroid[1] - o[0][1]) < 0.5
+                ),
+                None,
+            )
             too_close = float(np.linalg.norm(pts - camera_xyz, axis=1).min()) < self.min_detection_distance
             if too_close:  # not trusted: no points; a sighting of an object already mapped
                 if near is not None:
@@ -448,8 +470,9 @@ class VLFMAgent:
 
     def frontier_points(self):
         """The frontiers VLFM keeps, each with its point (the cell nearest its centroid)."""
-        frontiers = find_frontiers(self.occ, min_unknown_area=self.min_unknown_area,
-                                   explored_dilation_m=self.explored_dilation)
+        frontiers = find_frontiers(
+            self.occ, min_unknown_area=self.min_unknown_area, explored_dilation_m=self.explored_dilation
+        )
         out = []
         for f in frontiers:
             cells_xy = np.stack(self.occ.cell_to_world(f.cells[:, 0], f.cells[:, 1]), axis=1)
@@ -466,22 +489,30 @@ class VLFMAgent:
         frontiers = self.frontier_points()
         if not frontiers:
             return STOP  # "No frontiers found during exploration, stopping."
-        usable = [(f, p) for f, p in frontiers
-                  if not any(math.hypot(p[0] - bx, p[1] - by) < 0.5 for bx, by in self.bad_frontiers)]
+        usable = [
+            (f, p)
+            for f, p in frontiers
+            if not any(math.hypot(p[0] - bx, p[1] - by) < 0.5 for bx, by in self.bad_frontiers)
+        ]
         values = [self.value_near(*p) for _, p in usable]
         robot = (pose.x, pose.y)
         reachable = None
         while usable:
-            i = choose_frontier([p for _, p in usable], values, robot, self.last_frontier, self.last_value,
-                                self.guard, self.keep_margin)
+            i = choose_frontier(
+                [p for _, p in usable], values, robot, self.last_frontier, self.last_value, self.guard, self.keep_margin
+            )
             f, point = usable[i]
-            kept = self.last_frontier is not None and math.hypot(point[0] - self.last_frontier[0],
-                                                                 point[1] - self.last_frontier[1]) <= SAME_FRONTIER_M
+            kept = (
+                self.last_frontier is not None
+                and math.hypot(point[0] - self.last_frontier[0], point[1] - self.last_frontier[1]) <= SAME_FRONTIER_M
+            )
             if not kept:
                 self.frontier_goal, self.frontier_steps = None, 0
             self.last_frontier, self.last_value = point, values[i]
-            if self.frontier_goal is None or math.hypot(self.frontier_goal[0] - point[0],
-                                                        self.frontier_goal[1] - point[1]) > 1.5:
+            if (
+                self.frontier_goal is None
+                or math.hypot(self.frontier_goal[0] - point[0], self.frontier_goal[1] - point[1]) > 1.5
+            ):
                 if reachable is None:
                     reachable = reachable_area(self.occ, robot)
                 self.frontier_goal = approach_point(self.occ, f, reachable)

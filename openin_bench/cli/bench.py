@@ -14,8 +14,9 @@ app = typer.Typer(no_args_is_help=True, help="Speed measurements (ratios against
 
 @app.command("render")
 @user_errors
-def bench_render_cmd(scene: Path = typer.Option(Path("scenes/scene_1.json")), width: int = 320, height: int = 240,
-                     frames: int = 200):
+def bench_render_cmd(
+    scene: Path = typer.Option(Path("scenes/scene_1.json")), width: int = 320, height: int = 240, frames: int = 200
+):
     """Frames per second through openin_bench.sim against a bare SAPIEN loop, as a ratio."""
     from ..scenes.io import load_scene
     from ..sim.bench import bench_render
@@ -34,8 +35,11 @@ def bench_env_cmd(suite: str = "smoke-v0", width: int = 320, height: int = 240, 
 
 @app.command("agent")
 @user_errors
-def bench_agent_cmd(agent: str = typer.Argument(..., help="baseline label or registered agent name"),
-                    suite: str = "smoke-v0", episodes: int = typer.Option(1, min=1)):
+def bench_agent_cmd(
+    agent: str = typer.Argument(..., help="baseline label or registered agent name"),
+    suite: str = "smoke-v0",
+    episodes: int = typer.Option(1, min=1),
+):
     """An agent's act() cost per step beside the env step (render included) on a suite's first episodes."""
     from ..runner.bench_agent import bench_agent
 
@@ -44,8 +48,12 @@ def bench_agent_cmd(agent: str = typer.Argument(..., help="baseline label or reg
 
 @app.command("leaks")
 @user_errors
-def bench_leaks_cmd(scenes: str = typer.Option("scene_1", help="comma-separated committed scenes"),
-                    width: int = 320, height: int = 240, seeds: int = typer.Option(5, min=1)):
+def bench_leaks_cmd(
+    scenes: str = typer.Option("scene_1", help="comma-separated committed scenes"),
+    width: int = 320,
+    height: int = 240,
+    seeds: int = typer.Option(5, min=1),
+):
     """Probes that try to read ground truth from what agents get, each beside its chance level."""
     from ..env.leaks import run_probes
 
@@ -74,5 +82,7 @@ def bench_crsg_cmd(scene: str = "scene_1", width: int = 320, height: int = 240):
     render_s = time.perf_counter() - t0
     build_for_scene(sc, cam, DetectorNoise(), llm)  # warm the cache, the SBERT and LLM caches
     _, _, _, build_s = build_for_scene(sc, cam, DetectorNoise(), llm)
-    typer.echo(f"scene={scene} frames={len(survey.frames)} survey_render_s={render_s:.2f} crsg_build_s={build_s:.2f} "
-               f"ratio={build_s / render_s:.2f}")
+    typer.echo(
+        f"scene={scene} frames={len(survey.frames)} survey_render_s={render_s:.2f} crsg_build_s={build_s:.2f} "
+        f"ratio={build_s / render_s:.2f}"
+    )

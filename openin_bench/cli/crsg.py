@@ -35,9 +35,12 @@ def scene_ref(ref: str):
 
 @app.command("build")
 @user_errors
-def build_cmd(scene: str = typer.Argument(..., help="committed scene id (scene_1) or a scene JSON path"),
-              out: Path = typer.Option(..., help="directory for crsg.json, crsg.ply, crsg.png"),
-              width: int = 320, height: int = 240):
+def build_cmd(
+    scene: str = typer.Argument(..., help="committed scene id (scene_1) or a scene JSON path"),
+    out: Path = typer.Option(..., help="directory for crsg.json, crsg.ply, crsg.png"),
+    width: int = 320,
+    height: int = 240,
+):
     """Build the CRSG from the scene's survey; write the graph, a .ply cloud and a top-down picture."""
     from ..env.map_quality import build_for_scene
     from ..fsutil import out_dir
@@ -45,13 +48,16 @@ def build_cmd(scene: str = typer.Argument(..., help="committed scene id (scene_1
     from ..perception.detector import DetectorNoise
 
     out_dir(out)
-    crsg, _, survey_s, build_s = build_for_scene(scene_ref(scene), camera(width, height), DetectorNoise(),
-                                                 offline_llm())
+    crsg, _, survey_s, build_s = build_for_scene(
+        scene_ref(scene), camera(width, height), DetectorNoise(), offline_llm()
+    )
     save_crsg(crsg, out / "crsg.json")
     points = crsg.to_ply(out / "crsg.ply")
     draw_topdown(crsg, out / "crsg.png")
-    typer.echo(f"{out}: {len(crsg.instances)} instances, {len(crsg.carriers)} carriers, "
-               f"{len(crsg.carried)} carried edges, {points} points (survey {survey_s:.1f} s, graph {build_s:.1f} s)")
+    typer.echo(
+        f"{out}: {len(crsg.instances)} instances, {len(crsg.carriers)} carriers, "
+        f"{len(crsg.carried)} carried edges, {points} points (survey {survey_s:.1f} s, graph {build_s:.1f} s)"
+    )
 
 
 @app.command("show")
@@ -72,9 +78,12 @@ def show_cmd(path: Path = typer.Argument(..., help="crsg.json written by `crsg b
 
 @app.command("eval")
 @user_errors
-def eval_cmd(scenes: str = typer.Option("scene_1,scene_2,scene_3,scene_4,scene_5"),
-             width: int = 320, height: int = 240,
-             out: Path = typer.Option(None, help="CSV of the table (default: print only)")):
+def eval_cmd(
+    scenes: str = typer.Option("scene_1,scene_2,scene_3,scene_4,scene_5"),
+    width: int = 320,
+    height: int = 240,
+    out: Path = typer.Option(None, help="CSV of the table (default: print only)"),
+):
     """Score the CRSG against ground truth: instances, carriers, carried edges; default and no noise."""
     from ..env.map_quality import evaluate
     from ..fsutil import out_file
@@ -85,9 +94,13 @@ def eval_cmd(scenes: str = typer.Option("scene_1,scene_2,scene_3,scene_4,scene_5
     keys = list(asdict(rows[0]))
     typer.echo(" ".join(f"{k:>10.10s}" for k in keys))
     for row in rows:
-        typer.echo(" ".join(f"{v:>10.3f}" if isinstance(v, float) else f"{str(v):>10.10s}" for v in asdict(row).values()))
+        typer.echo(
+            " ".join(f"{v:>10.3f}" if isinstance(v, float) else f"{str(v):>10.10s}" for v in asdict(row).values())
+        )
     if out:
-        out.write_text(",".join(keys) + "\n" + "".join(",".join(str(v) for v in asdict(r).values()) + "\n" for r in rows))
+        out.write_text(
+            ",".join(keys) + "\n" + "".join(",".join(str(v) for v in asdict(r).values()) + "\n" for r in rows)
+        )
 
 
 def _load(path: Path, loader):

@@ -15,8 +15,11 @@ app = typer.Typer()  # added without a name: its command is top-level
 
 @app.command("main")
 @user_errors
-def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
-             results: Path = typer.Option(RESULTS, help="where the leaderboard, plots and report go")):
+def main_job(
+    suite: str = "smoke-v0",
+    workers: int = typer.Option(2, min=1),
+    results: Path = typer.Option(RESULTS, help="where the leaderboard, plots and report go"),
+):
     """The main job: a suite with every baseline, then leaderboard, plots, the paper's tables and report."""
     from ..agents.registry import resolve_agents
     from ..fsutil import out_dir
@@ -36,8 +39,9 @@ def main_job(suite: str = "smoke-v0", workers: int = typer.Option(2, min=1),
     save_plots(runs, results)
     write_paper_tables(runs, results / "paper" / suite, title=f"{suite}")
     report = write_report(run_dir, results / "report.html")
-    typer.echo(f"{run_dir}: {summary.total} jobs ({summary.failed} failed); "
-               f"{results / 'leaderboard.csv'}, plots, {report}")
+    typer.echo(
+        f"{run_dir}: {summary.total} jobs ({summary.failed} failed); {results / 'leaderboard.csv'}, plots, {report}"
+    )
     print_leaderboard(rows)
     if summary.failed:
         raise typer.Exit(1)

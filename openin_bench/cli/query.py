@@ -24,25 +24,30 @@ def query_generate(query_set: str = typer.Argument(..., help="query set name (qu
     queries = generate_queries(config)
     path = save_queries(config, queries, queries_path(config, yaml_path))
     kinds = Counter(q.kind for q in queries)
-    typer.echo(f"{path}: {len(queries)} queries ({', '.join(f'{k} {kinds[k]}' for k in ('semantic', 'instance', 'demand'))})")
+    typer.echo(
+        f"{path}: {len(queries)} queries ({', '.join(f'{k} {kinds[k]}' for k in ('semantic', 'instance', 'demand'))})"
+    )
 
 
 @app.command("run")
 @user_errors
-def query_run(query_set: str = typer.Argument(..., help="query set name (query-v0) or YAML path"),
-              maps: str = typer.Option("all", help="comma list of maps (crsg, conceptgraphs-like, vlmap-like) or all"),
-              out: Path = typer.Option(..., help="run directory"),
-              width: int = typer.Option(None, min=16, help="camera width (default: the query set's)"),
-              height: int = typer.Option(None, min=16, help="camera height (default: the query set's)"),
-              figure: bool = typer.Option(True, help="write queries.png")):
+def query_run(
+    query_set: str = typer.Argument(..., help="query set name (query-v0) or YAML path"),
+    maps: str = typer.Option("all", help="comma list of maps (crsg, conceptgraphs-like, vlmap-like) or all"),
+    out: Path = typer.Option(..., help="run directory"),
+    width: int = typer.Option(None, min=16, help="camera width (default: the query set's)"),
+    height: int = typer.Option(None, min=16, help="camera height (default: the query set's)"),
+    figure: bool = typer.Option(True, help="write queries.png"),
+):
     """Build each map from each scene's survey, ask every query, write answers, SR table and figure."""
     from dataclasses import replace
 
     from ..fsutil import out_dir
     from ..query.config import load_query_bench
-    from ..query.run import run_benchmark
+    from ..query.run import parse_maps, run_benchmark
 
     config, _ = load_query_bench(query_set)
+    parse_maps(maps)  # a bad map name is refused before the output directory is made
     out_dir(out)
     camera = config.camera.config()
     camera = replace(camera, width=width or camera.width, height=height or camera.height)
@@ -52,5 +57,7 @@ def query_run(query_set: str = typer.Argument(..., help="query set name (query-v
     for r in s.rows:
         cells = " ".join(f"{r[f'{g}_successes']:>4d}/{r[f'{g}_n']:<4d}" for g in groups)
         typer.echo(f"{r['map']:20s} {cells}  {100 * r['SR']:.1f}% [{100 * r['SR_lo']:.1f}, {100 * r['SR_hi']:.1f}]")
-    typer.echo(f"{out}: {s.answers} answers in {s.seconds:.0f} s (answers.jsonl, query_sr.csv"
-               f"{', queries.png' if figure else ''})")
+    typer.echo(
+        f"{out}: {s.answers} answers in {s.seconds:.0f} s (answers.jsonl, query_sr.csv"
+        f"{', queries.png' if figure else ''})"
+    )

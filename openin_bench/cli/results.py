@@ -32,16 +32,26 @@ def print_leaderboard(rows: list[dict], by_scene: bool = False) -> None:
     tasks = f"Tasks_SR({last})"
     table = Table(*(["scene"] if by_scene else []), "agent", "privileged", "episodes", "SR", "SPL", tasks, "errors")
     for r in rows:
-        table.add_row(*([r["scene"]] if by_scene else []), r["agent"], "yes" if r["privileged"] else "",
-                      str(r["episodes"]), _ci(r, "SR"), _ci(r, "SPL"), _ci(r, tasks), str(r["errors"]))
+        table.add_row(
+            *([r["scene"]] if by_scene else []),
+            r["agent"],
+            "yes" if r["privileged"] else "",
+            str(r["episodes"]),
+            _ci(r, "SR"),
+            _ci(r, "SPL"),
+            _ci(r, tasks),
+            str(r["errors"]),
+        )
     Console().print(table)
 
 
 @app.command("leaderboard")
 @user_errors
-def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
-                    out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
-                    by: str = typer.Option(None, help="scene: one row per agent and scene")):
+def leaderboard_cmd(
+    run_dir: Path = typer.Argument(..., help="run directory"),
+    out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
+    by: str = typer.Option(None, help="scene: one row per agent and scene"),
+):
     """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals)."""
     from ..fsutil import out_file
     from ..results import load
@@ -59,10 +69,12 @@ def leaderboard_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
 
 @app.command("compare")
 @user_errors
-def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
-                against: Path = typer.Option(..., help="old run directory or leaderboard CSV"),
-                tol: float = typer.Option(0.0, min=0.0, help="allowed drop of a rate before it counts"),
-                metrics: str = typer.Option(None, help="comma list of rates to check (default: all)")):
+def compare_cmd(
+    new: Path = typer.Argument(..., help="new run directory"),
+    against: Path = typer.Option(..., help="old run directory or leaderboard CSV"),
+    tol: float = typer.Option(0.0, min=0.0, help="allowed drop of a rate before it counts"),
+    metrics: str = typer.Option(None, help="comma list of rates to check (default: all)"),
+):
     """Per agent and metric: old, new, delta, separated intervals; exit 1 on a regression or when the new
     run lacks results, agents or episodes of the old side, or ran another suite version."""
     from rich.console import Console
@@ -75,8 +87,15 @@ def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
     result = compare(load_rows(new), load_rows(against), tol, chosen)
     table = Table("agent", "metric", "old", "new", "delta", "intervals separate", "")
     for d in result.deltas:
-        table.add_row(d.agent, d.metric, f"{d.old:.3f}", f"{d.new:.3f}", f"{d.delta:+.3f}",
-                      "yes" if d.separated else "", "[red]REGRESSED[/red]" if d.regressed else "")
+        table.add_row(
+            d.agent,
+            d.metric,
+            f"{d.old:.3f}",
+            f"{d.new:.3f}",
+            f"{d.delta:+.3f}",
+            "yes" if d.separated else "",
+            "[red]REGRESSED[/red]" if d.regressed else "",
+        )
     console = Console()
     console.print(table)
     for note in result.notes:
@@ -96,8 +115,10 @@ def compare_cmd(new: Path = typer.Argument(..., help="new run directory"),
 
 @app.command("paired")
 @user_errors
-def paired_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
-               reference: str = typer.Option(None, help="agent label to compare with (default: the best mean SPL)")):
+def paired_cmd(
+    run_dir: Path = typer.Argument(..., help="run directory"),
+    reference: str = typer.Option(None, help="agent label to compare with (default: the best mean SPL)"),
+):
     """Every agent against a reference in the same run: SR and SPL differences with a paired bootstrap over
     sequences (the interval excludes 0: the two agents separate)."""
     from rich.console import Console
@@ -112,8 +133,11 @@ def paired_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
         return
     table = Table(f"agent (minus {rows[0]['reference']})", "sequences", *(f"d{m} [95 %]" for m in METRICS))
     for row in rows:
-        cells = [f"{row[f'd{m}']:+.3f} [{row[f'd{m}_lo']:+.3f}, {row[f'd{m}_hi']:+.3f}]"
-                 + (" *" if row[f"d{m}_excludes_0"] else "") for m in METRICS]
+        cells = [
+            f"{row[f'd{m}']:+.3f} [{row[f'd{m}_lo']:+.3f}, {row[f'd{m}_hi']:+.3f}]"
+            + (" *" if row[f"d{m}_excludes_0"] else "")
+            for m in METRICS
+        ]
         table.add_row(row["agent"], str(row["sequences"]), *cells)
     Console(width=120).print(table)
     typer.echo("*: the paired interval excludes 0")
@@ -121,8 +145,10 @@ def paired_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
 
 @app.command("plot")
 @user_errors
-def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
-             out: Path = typer.Option(RESULTS, help="directory for the PNGs")):
+def plot_cmd(
+    run_dir: Path = typer.Argument(..., help="run directory"),
+    out: Path = typer.Option(RESULTS, help="directory for the PNGs"),
+):
     """SR and SPL per goal index (ranges over scenes) and Tasks_SR bars."""
     from ..fsutil import out_dir
     from ..runner.results import load_run
@@ -135,12 +161,16 @@ def plot_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
 
 @app.command("paper-tables")
 @user_errors
-def paper_tables_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
-                     out: Path = typer.Option(None, help="directory for the files (default: the run directory)"),
-                     scene: str = typer.Option(None, help="comma list of scene ids for Table III (default: all "
-                                                          "scenes; the paper used scene_4)"),
-                     band: str = typer.Option("range", help="Fig. 5 shading: range (min-max over scenes) | "
-                                                            "bootstrap (95 % interval over sequences)")):
+def paper_tables_cmd(
+    run_dir: Path = typer.Argument(..., help="run directory"),
+    out: Path = typer.Option(None, help="directory for the files (default: the run directory)"),
+    scene: str = typer.Option(
+        None, help="comma list of scene ids for Table III (default: all scenes; the paper used scene_4)"
+    ),
+    band: str = typer.Option(
+        "range", help="Fig. 5 shading: range (min-max over scenes) | bootstrap (95 % interval over sequences)"
+    ),
+):
     """The paper's Tables II-IV (CSV) and Fig. 3 / 5 (PNG) from a run, plus paper_tables.html."""
     from ..fsutil import out_dir
     from ..runner.results import load_run
@@ -162,9 +192,11 @@ def paper_tables_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
 
 @app.command("report")
 @user_errors
-def report_cmd(run_dir: Path = typer.Argument(..., help="run directory"),
-               out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
-               max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)")):
+def report_cmd(
+    run_dir: Path = typer.Argument(..., help="run directory"),
+    out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
+    max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)"),
+):
     """One static HTML page: leaderboard, plots, per-episode maps with trajectories."""
     from ..fsutil import out_file
     from ..viz.report import write_report

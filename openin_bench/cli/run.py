@@ -14,8 +14,13 @@ app = typer.Typer(no_args_is_help=True, help="Run an episode or a whole suite.")
 
 @app.command("episode")
 @user_errors
-def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("oracle", help="agent or baseline"),
-                    seed: int = 0, video: Path = typer.Option(None, help="write an MP4 of the episode")):
+def run_episode_cmd(
+    suite: str,
+    episode_id: str,
+    agent: str = typer.Option("oracle", help="agent or baseline"),
+    seed: int = 0,
+    video: Path = typer.Option(None, help="write an MP4 of the episode"),
+):
     """Run one episode with one agent and print per-goal results."""
     from ..agents.registry import AgentError, resolve_agents
     from ..env.rollout import make_env, run_episode
@@ -44,22 +49,27 @@ def run_episode_cmd(suite: str, episode_id: str, agent: str = typer.Option("orac
     for goal, rec in zip(episode.goals, record.goals):
         status = "success" if rec.success else f"fail ({rec.failure})"
         text = goal.instruction or "<image>"
-        typer.echo(f"goal {rec.index + 1} [{rec.kind}/{rec.modality}] {text!r}: {status}, steps {rec.steps}, "
-                   f"path {rec.path_length:.2f} m, shortest {rec.shortest_length:.2f} m, SPL {spl(rec):.3f}")
+        typer.echo(
+            f"goal {rec.index + 1} [{rec.kind}/{rec.modality}] {text!r}: {status}, steps {rec.steps}, "
+            f"path {rec.path_length:.2f} m, shortest {rec.shortest_length:.2f} m, SPL {spl(rec):.3f}"
+        )
 
 
 @app.command("suite")
 @user_errors
-def run_suite_cmd(suite: str = typer.Argument(..., help="suite name (smoke-v0, paper-v0) or YAML path"),
-                  agents: str = typer.Option("all", help="comma list of baselines / agent names, or all"),
-                  workers: int = typer.Option(None, min=1, help="parallel workers (local: 1; ray: cluster CPUs)"),
-                  executor: str = typer.Option("local", help="local | ray"),
-                  address: str = typer.Option(None, help="Ray cluster address (auto: join a running one)"),
-                  out: Path = typer.Option(None, help="run directory (default results/runs/<suite>)"),
-                  seed: int = typer.Option(0, min=0, help="run seed (episode seeds derive from it)"),
-                  sealed: bool = typer.Option(False, help="each agent in its own process, fed over a pipe"),
-                  pictures: int = typer.Option(1, min=0, help="episodes per scene whose agents' state "
-                                                              "pictures are saved (one PNG per goal)")):
+def run_suite_cmd(
+    suite: str = typer.Argument(..., help="suite name (smoke-v0, paper-v0) or YAML path"),
+    agents: str = typer.Option("all", help="comma list of baselines / agent names, or all"),
+    workers: int = typer.Option(None, min=1, help="parallel workers (local: 1; ray: cluster CPUs)"),
+    executor: str = typer.Option("local", help="local | ray"),
+    address: str = typer.Option(None, help="Ray cluster address (auto: join a running one)"),
+    out: Path = typer.Option(None, help="run directory (default results/runs/<suite>)"),
+    seed: int = typer.Option(0, min=0, help="run seed (episode seeds derive from it)"),
+    sealed: bool = typer.Option(False, help="each agent in its own process, fed over a pipe"),
+    pictures: int = typer.Option(
+        1, min=0, help="episodes per scene whose agents' state pictures are saved (one PNG per goal)"
+    ),
+):
     """Run every agent on every episode of a suite; a rerun into the same --out resumes."""
     from ..agents.registry import resolve_agents
     from ..env.suite import load_suite
@@ -67,8 +77,17 @@ def run_suite_cmd(suite: str = typer.Argument(..., help="suite name (smoke-v0, p
 
     configs = resolve_agents(agents)
     out = out or RESULTS / "runs" / load_suite(suite).name
-    s = run_suite(suite, configs, out, seed=seed, workers=workers, executor=executor, address=address,
-                  sealed=sealed, pictures=pictures)
+    s = run_suite(
+        suite,
+        configs,
+        out,
+        seed=seed,
+        workers=workers,
+        executor=executor,
+        address=address,
+        sealed=sealed,
+        pictures=pictures,
+    )
     typer.echo(f"{out}: {s.total} jobs, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
     if s.sealed_ms_per_step is not None:
         typer.echo(f"sealed: {s.sealed_ms_per_step:.2f} ms per step for the pipe and pickling")

@@ -13,9 +13,11 @@ app = typer.Typer(no_args_is_help=True, help="Procedural homes: generate, show, 
 
 @app.command("generate")
 @user_errors
-def scenes_generate(seed: int = typer.Option(..., help="generator seed"),
-                    out: Path = typer.Option(..., help="scene JSON to write"),
-                    scene_id: str = typer.Option(None, help="scene id (default: file stem)")):
+def scenes_generate(
+    seed: int = typer.Option(..., help="generator seed"),
+    out: Path = typer.Option(..., help="scene JSON to write"),
+    scene_id: str = typer.Option(None, help="scene id (default: file stem)"),
+):
     """Generate one home from a seed."""
     from ..fsutil import out_file
     from ..scenes.config import load_generator_config
@@ -41,8 +43,10 @@ def scenes_regenerate():
         scene = generate_from_seed(config.params, seed, scene_id)
         path = GENERATOR_CONFIG.parent / f"{scene_id}.json"
         save_scene(scene, path)
-        typer.echo(f"{path}: seed {seed}, {len(scene.rooms)} rooms, {len(scene.carriers)} carriers, "
-                   f"{len(scene.objects)} objects")
+        typer.echo(
+            f"{path}: seed {seed}, {len(scene.rooms)} rooms, {len(scene.carriers)} carriers, "
+            f"{len(scene.objects)} objects"
+        )
 
 
 @app.command("show")
@@ -61,8 +65,13 @@ def scenes_show(scene: Path, out: Path = typer.Option(..., help="PNG to write"))
 
 @app.command("render")
 @user_errors
-def scenes_render(scene: Path, out: Path = typer.Option(..., help="directory for the images"),
-                  width: int = 320, height: int = 240, views: int = typer.Option(4, help="views per room")):
+def scenes_render(
+    scene: Path,
+    out: Path = typer.Option(..., help="directory for the images"),
+    width: int = 320,
+    height: int = 240,
+    views: int = typer.Option(4, help="views per room"),
+):
     """RGB, depth and segmentation images from several viewpoints in every room."""
     from ..fsutil import out_dir
     from ..scenes.io import load_scene

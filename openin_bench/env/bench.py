@@ -41,7 +41,11 @@ def bench_env(suite: str, width: int, height: int, steps: int) -> dict:
         bare_time += t2 - t1
         done += BLOCK
     env.close()
-    return {"suite": suite, "resolution": f"{width}x{height}", "steps": done,
-            "env_steps_per_s": done / env_time, "render_fps": done / bare_time,
-            "ratio": (done / env_time) / (done / bare_time)}
-
+    return {
+        "suite": suite,
+        "resolution": f"{width}x{height}",
+        "steps": done,
+        "env_steps_per_s": done / env_time,
+        "render_fps": done / bare_time,
+        "ratio": (done / env_time) / (done / bare_time),
+    }

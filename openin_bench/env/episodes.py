@@ -36,8 +36,17 @@ from .instructions import available_demands, demand_goal, instance_goal, semanti
 from .suite import SuiteConfig, SuiteError
 
 EPISODES_FORMAT = 2  # 2: the ``source`` fingerprint
-EPISODE_FIELDS = ("name", "seed", "scenes", "goals_per_sequence", "instruction_mix", "modality_mix",
-                  "relocation", "min_goal_separation", "instruction_grammar")  # what ``generate_episodes`` reads
+EPISODE_FIELDS = (
+    "name",
+    "seed",
+    "scenes",
+    "goals_per_sequence",
+    "instruction_mix",
+    "modality_mix",
+    "relocation",
+    "min_goal_separation",
+    "instruction_grammar",
+)  # what ``generate_episodes`` reads
 GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before taking the best
 
 
@@ -68,21 +77,33 @@ def generate_episodes(suite: SuiteConfig) -> tuple[Episode, ...]:
         scene = suite_scene(suite, i)
         grid = NavGrid.from_scene(scene)
         if not grid.largest_component().any():
-            raise SuiteError(f"{scene_file(spec.scene)}: no navigable cell (the robot's "
-                             f"{grid.robot_radius} m footprint fits nowhere): suite {suite.ref} cannot use it")
+            raise SuiteError(
+                f"{scene_file(spec.scene)}: no navigable cell (the robot's "
+                f"{grid.robot_radius} m footprint fits nowhere): suite {suite.ref} cannot use it"
+            )
         for k, seq in enumerate(scene_seq.spawn(spec.sequences)):
             reloc_rng, start_rng, goal_rng = (np.random.default_rng(s) for s in seq.spawn(3))
             moved = relocate(scene, suite.relocation, reloc_rng)
             goals = _goals(suite, moved.objects, moved, goal_rng)
             first = [o for o in moved.objects if o.id in goals[0].target_ids]
             start = _start_pose(grid, start_rng, first, suite.min_goal_separation)
-            episodes.append(Episode(id=f"{spec.scene}/{k:02d}", suite=suite.name, scene_id=scene.id,
-                                    sequence_index=k, start=start, objects=moved.objects, goals=goals))
+            episodes.append(
+                Episode(
+                    id=f"{spec.scene}/{k:02d}",
+                    suite=suite.name,
+                    scene_id=scene.id,
+                    sequence_index=k,
+                    start=start,
+                    objects=moved.objects,
+                    goals=goals,
+                )
+            )
     return tuple(episodes)
 
 
-def _start_pose(grid: NavGrid, rng: np.random.Generator, first_targets: list[SmallObject],
-                min_separation: float) -> Pose2D:
+def _start_pose(
+    grid: NavGrid, rng: np.random.Generator, first_targets: list[SmallObject], min_separation: float
+) -> Pose2D:
     """A reachable cell (and one of 12 headings), preferably ``min_separation`` from goal 1's targets."""
     cells = np.argwhere(grid.largest_component())
     best, best_gap = None, -1.0
@@ -138,12 +159,14 @@ def _draw_goal(suite: SuiteConfig, index: int, objects, contested, used: set[str
         pool = [o for o in (contested or objects) if o.id not in used]
         if not pool:
             return None
-        return instance_goal(index, pool[int(rng.integers(len(pool)))], objects,
-                             choose(rng, suite.modality_mix), carriers, rng)
+        return instance_goal(
+            index, pool[int(rng.integers(len(pool)))], objects, choose(rng, suite.modality_mix), carriers, rng
+        )
     if kind == "semantic":
         categories = sorted({o.category for o in objects})
-        return semantic_goal(index, categories[int(rng.integers(len(categories)))], objects, rng,
-                             suite.instruction_grammar)
+        return semantic_goal(
+            index, categories[int(rng.integers(len(categories)))], objects, rng, suite.instruction_grammar
+        )
     demands = available_demands(objects)
     return demand_goal(index, demands[int(rng.integers(len(demands)))], objects)
 
@@ -165,15 +188,22 @@ def _digest(text: str) -> str:
 def fingerprint(suite: SuiteConfig) -> dict:
     """What the episodes are a function of: the suite's generation fields and each scene file."""
     fields = json.dumps(suite.model_dump(mode="json", include=set(EPISODE_FIELDS)), sort_keys=True)
-    return {"suite": _digest(fields),
-            "scenes": {s.scene: _digest(scene_to_json(suite_scene(suite, i))) for i, s in enumerate(suite.scenes)}}
+    return {
+        "suite": _digest(fields),
+        "scenes": {s.scene: _digest(scene_to_json(suite_scene(suite, i))) for i, s in enumerate(suite.scenes)},
+    }
 
 
 def save_episodes(suite: SuiteConfig, episodes: tuple[Episode, ...], path: Path | None = None) -> Path:
     """Deterministic gzip (mtime 0) so regenerating an unchanged suite gives identical bytes."""
     path = path or episodes_path(suite)
-    payload = {"format": EPISODES_FORMAT, "suite": suite.name, "version": suite.version,
-               "source": fingerprint(suite), "episodes": [encode(e) for e in episodes]}
+    payload = {
+        "format": EPISODES_FORMAT,
+        "suite": suite.name,
+        "version": suite.version,
+        "source": fingerprint(suite),
+        "episodes": [encode(e) for e in episodes],
+    }
     write_atomic(path, gzip_json(payload))
     return path
 
@@ -205,8 +235,9 @@ def _check_source(path: Path, source, suite: SuiteConfig, regen: str) -> None:
     now = fingerprint(suite)
     source = source if isinstance(source, dict) else {}
     if source.get("suite") != now["suite"]:
-        raise SuiteError(f"{path} was made from another {suite.source.name} (one of {', '.join(EPISODE_FIELDS)} "
-                         f"differs): {regen}")
+        raise SuiteError(
+            f"{path} was made from another {suite.source.name} (one of {', '.join(EPISODE_FIELDS)} differs): {regen}"
+        )
     made = source.get("scenes") if isinstance(source.get("scenes"), dict) else {}
     for scene_id, digest in now["scenes"].items():
         if made.get(scene_id) != digest:

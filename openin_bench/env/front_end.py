@@ -21,19 +21,45 @@ from ..scenes.assets import furniture_parts, small_object_parts
 from ..scenes.catalog import SMALL_OBJECTS
 from ..types import CameraConfig, Furniture, Scene, SmallObject
 
-OBJECT_MATERIALS = {"cup": "ceramic", "mug": "ceramic", "bowl": "ceramic", "vase": "ceramic", "bottle": "glass",
-                    "book": "paper", "clock": "plastic", "remote": "plastic", "laptop": "metal", "plant": "potted",
-                    "phone": "plastic", "keys": "metal"}
+OBJECT_MATERIALS = {
+    "cup": "ceramic",
+    "mug": "ceramic",
+    "bowl": "ceramic",
+    "vase": "ceramic",
+    "bottle": "glass",
+    "book": "paper",
+    "clock": "plastic",
+    "remote": "plastic",
+    "laptop": "metal",
+    "plant": "potted",
+    "phone": "plastic",
+    "keys": "metal",
+}
 # What each furniture kind is made of, as a captioner would call it; one is drawn per piece.
 # Carriers and the rest draw from the same six words, so a material never tells a carrier.
 FURNITURE_MATERIALS = {
-    "sofa": ("fabric",), "armchair": ("fabric", "wooden"), "coffee table": ("wooden", "glass", "stone"),
-    "side table": ("wooden", "metal"), "tv stand": ("wooden", "metal"), "shelf": ("wooden", "metal"),
-    "dining table": ("wooden", "glass"), "counter": ("stone", "wooden", "ceramic"), "kitchen island": ("stone", "wooden"),
-    "desk": ("wooden", "metal"), "bed": ("fabric", "wooden"), "nightstand": ("wooden",), "dresser": ("wooden",),
-    "bathroom cabinet": ("wooden", "ceramic"), "fridge": ("metal",), "stove": ("metal",), "toilet": ("ceramic",),
-    "bathtub": ("ceramic", "stone"), "sink": ("ceramic", "stone", "metal"), "chair": ("wooden", "metal", "fabric"),
-    "floor lamp": ("metal", "glass", "fabric"), "plant pot": ("ceramic", "stone", "wooden"),
+    "sofa": ("fabric",),
+    "armchair": ("fabric", "wooden"),
+    "coffee table": ("wooden", "glass", "stone"),
+    "side table": ("wooden", "metal"),
+    "tv stand": ("wooden", "metal"),
+    "shelf": ("wooden", "metal"),
+    "dining table": ("wooden", "glass"),
+    "counter": ("stone", "wooden", "ceramic"),
+    "kitchen island": ("stone", "wooden"),
+    "desk": ("wooden", "metal"),
+    "bed": ("fabric", "wooden"),
+    "nightstand": ("wooden",),
+    "dresser": ("wooden",),
+    "bathroom cabinet": ("wooden", "ceramic"),
+    "fridge": ("metal",),
+    "stove": ("metal",),
+    "toilet": ("ceramic",),
+    "bathtub": ("ceramic", "stone"),
+    "sink": ("ceramic", "stone", "metal"),
+    "chair": ("wooden", "metal", "fabric"),
+    "floor lamp": ("metal", "glass", "fabric"),
+    "plant pot": ("ceramic", "stone", "wooden"),
 }
 SILHOUETTE_PX = 32  # side of the raster a phantom's silhouette is drawn in
 PHANTOM_ELEVATIONS = (0.0, 15.0, 30.0, 45.0)  # degrees above the horizontal a phantom is seen from
@@ -43,18 +69,32 @@ PHANTOM_AZIMUTHS = (0.0, 45.0, 90.0, 135.0)  # degrees around it (silhouettes re
 def front_end(scene: Scene, objects: tuple[SmallObject, ...], camera: CameraConfig) -> FrontEnd:
     """The detector's view of ``scene`` with ``objects`` placed (survey or episode placement)."""
     facts = {f.id: _furniture_facts(scene.seed, f) for f in scene.furniture}
-    facts.update({o.id: ObjectFacts(o.category, o.color, OBJECT_MATERIALS.get(o.category), False,
-                                    (o.position[0], o.position[1], o.position[2] + o.size[2] / 2),
-                                    SMALL_OBJECTS[o.category].colors if o.category in SMALL_OBJECTS else ())
-                  for o in objects})
+    facts.update(
+        {
+            o.id: ObjectFacts(
+                o.category,
+                o.color,
+                OBJECT_MATERIALS.get(o.category),
+                False,
+                (o.position[0], o.position[1], o.position[2] + o.size[2] / 2),
+                SMALL_OBJECTS[o.category].colors if o.category in SMALL_OBJECTS else (),
+            )
+            for o in objects
+        }
+    )
     return FrontEnd(facts, camera, phantoms(scene))
 
 
 def _furniture_facts(seed: int, f: Furniture) -> ObjectFacts:
     choices = FURNITURE_MATERIALS.get(f.kind, ("wooden",))
     material = choices[zlib.crc32(f"{seed}:{f.id}".encode()) % len(choices)]
-    return ObjectFacts(f.kind, _mesh_color(f.mesh, tuple(f.size), f.yaw), material, f.is_carrier,
-                       (f.center[0], f.center[1], f.size[2] / 2))
+    return ObjectFacts(
+        f.kind,
+        _mesh_color(f.mesh, tuple(f.size), f.yaw),
+        material,
+        f.is_carrier,
+        (f.center[0], f.center[1], f.size[2] / 2),
+    )
 
 
 @lru_cache(maxsize=512)
@@ -110,7 +150,7 @@ def _raster(tris: np.ndarray, px: int) -> np.ndarray:
     inside = np.zeros(len(points), bool)
     a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
     for start in range(0, len(tris), 256):
-        sa, sb, sc = a[start:start + 256], b[start:start + 256], c[start:start + 256]
+        sa, sb, sc = a[start : start + 256], b[start : start + 256], c[start : start + 256]
         d1 = _edge(points, sa, sb)
         d2 = _edge(points, sb, sc)
         d3 = _edge(points, sc, sa)
@@ -122,5 +162,6 @@ def _raster(tris: np.ndarray, px: int) -> np.ndarray:
 
 def _edge(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Signed area of (a, b, p) for every point (rows) and triangle edge (columns)."""
-    return ((b[None, :, 0] - a[None, :, 0]) * (p[:, None, 1] - a[None, :, 1])
-            - (b[None, :, 1] - a[None, :, 1]) * (p[:, None, 0] - a[None, :, 0]))
+    return (b[None, :, 0] - a[None, :, 0]) * (p[:, None, 1] - a[None, :, 1]) - (b[None, :, 1] - a[None, :, 1]) * (
+        p[:, None, 0] - a[None, :, 0]
+    )

@@ -64,14 +64,25 @@ class GoalState:
             failure = "wrong_instance" if near_distractor else "stopped_elsewhere"
         else:
             failure = "out_of_steps" if self.seen else "never_seen"
-        return GoalRecord(index=self.spec.index, kind=self.spec.kind, modality=self.spec.modality,
-                          success=success, stop_called=stop_called, steps=self.steps,
-                          path_length=round(self.path_length, 4), shortest_length=round(self.shortest_length, 4),
-                          failure=failure, start=self.start, end=pose, trajectory=tuple(self.trajectory))
+        return GoalRecord(
+            index=self.spec.index,
+            kind=self.spec.kind,
+            modality=self.spec.modality,
+            success=success,
+            stop_called=stop_called,
+            steps=self.steps,
+            path_length=round(self.path_length, 4),
+            shortest_length=round(self.shortest_length, 4),
+            failure=failure,
+            start=self.start,
+            end=pose,
+            trajectory=tuple(self.trajectory),
+        )
 
 
-def start_goal(spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, pose: Pose2D,
-               success_distance: float) -> GoalState:
+def start_goal(
+    spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, pose: Pose2D, success_distance: float
+) -> GoalState:
     """Regions, the Dijkstra field (distance_to_goal) and the any-angle shortest length (SPL) of a goal."""
     targets = [o for o in objects if o.id in spec.target_ids]
     categories = {o.category for o in targets}
@@ -83,7 +94,15 @@ def start_goal(spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, pose
     if not math.isfinite(grid.geodesic_distance(pose.x, pose.y, field_)):
         raise RuntimeError(f"goal {spec.index} ({spec.instruction!r}) is unreachable from the start pose")
     shortest = grid.any_angle_distance(pose.x, pose.y, region, field_)
-    return GoalState(spec=spec, grid=grid, region=region, field=field_,
-                     distractor_region=grid.goal_region([footprint(o) for o in distractors], success_distance)
-                     if distractors else np.zeros_like(region),
-                     start=pose, shortest_length=shortest, trajectory=[(round(pose.x, 3), round(pose.y, 3))])
+    return GoalState(
+        spec=spec,
+        grid=grid,
+        region=region,
+        field=field_,
+        distractor_region=grid.goal_region([footprint(o) for o in distractors], success_distance)
+        if distractors
+        else np.zeros_like(region),
+        start=pose,
+        shortest_length=shortest,
+        trajectory=[(round(pose.x, 3), round(pose.y, 3))],
+    )

@@ -31,8 +31,11 @@ DEMANDS: dict[str, tuple[str, ...]] = {
 }
 
 SEMANTIC_TEMPLATES = ("Find {noun}.", "Go to {noun}.", "Where {be} {noun}?")
-INSTANCE_TEMPLATES = ("Find the {color} {category}.", "Go to the {color} {category}.",
-                      "Take me to the {color} {category}.")
+INSTANCE_TEMPLATES = (
+    "Find the {color} {category}.",
+    "Go to the {color} {category}.",
+    "Take me to the {color} {category}.",
+)
 INSTANCE_ON_TEMPLATE = "Find the {color} {category} on the {carrier}."
 
 
@@ -57,8 +60,14 @@ def semantic_goal(index: int, category: str, objects: tuple[SmallObject, ...], r
     return Goal(index=index, kind="semantic", modality="text", instruction=text, target_ids=targets)
 
 
-def instance_goal(index: int, target: SmallObject, objects: tuple[SmallObject, ...], modality: str,
-                  carriers: dict[str, Furniture], rng) -> Goal:
+def instance_goal(
+    index: int,
+    target: SmallObject,
+    objects: tuple[SmallObject, ...],
+    modality: str,
+    carriers: dict[str, Furniture],
+    rng,
+) -> Goal:
     """An instance goal for ``target``; text names colour and category (and, sometimes, the carrier).
 
     The carrier is named only when it makes the target unique: it is where the object is now,
@@ -76,8 +85,14 @@ def instance_goal(index: int, target: SmallObject, objects: tuple[SmallObject, .
     if modality == "image":
         text, targets = "", tuple(o.id for o in same)
     image_target = None if modality == "text" else target.id
-    return Goal(index=index, kind="instance", modality=modality, instruction=text, target_ids=targets,
-                image_target_id=image_target)
+    return Goal(
+        index=index,
+        kind="instance",
+        modality=modality,
+        instruction=text,
+        target_ids=targets,
+        image_target_id=image_target,
+    )
 
 
 def demand_goal(index: int, demand: str, objects: tuple[SmallObject, ...]) -> Goal:

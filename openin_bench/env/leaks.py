@@ -62,8 +62,12 @@ class _Seen:
     source: str | None
 
 
-def run_probes(scene_ids: tuple[str, ...] = ("scene_1",), camera: CameraConfig = CameraConfig(),
-               noise: DetectorNoise = DetectorNoise(), seeds: int = 5) -> list[Probe]:
+def run_probes(
+    scene_ids: tuple[str, ...] = ("scene_1",),
+    camera: CameraConfig = CameraConfig(),
+    noise: DetectorNoise = DetectorNoise(),
+    seeds: int = 5,
+) -> list[Probe]:
     """Every probe on the survey tours of ``scene_ids`` (seen by ``seeds`` detector identities,
     pooled for samples) and on studio images of their objects."""
     scenes = [scene_by_id(sid) for sid in scene_ids]
@@ -74,8 +78,14 @@ def run_probes(scene_ids: tuple[str, ...] = ("scene_1",), camera: CameraConfig =
         seen += _survey_detections(world, camera, noise, seeds)
         image_probe += _goal_image_backgrounds(world)
     all_scenes = [load_scene(p) for p in sorted(shipped_dir("scenes").glob("scene_*.json"))]
-    return [_goal_image_room(image_probe), _floor_room(all_scenes), *_confidence_probes(seen, noise),
-            *_shape_probes(seen, camera), _caption_form(seen), _voting(seen)]
+    return [
+        _goal_image_room(image_probe),
+        _floor_room(all_scenes),
+        *_confidence_probes(seen, noise),
+        *_shape_probes(seen, camera),
+        _caption_form(seen),
+        _voting(seen),
+    ]
 
 
 def _survey_detections(world: World, camera: CameraConfig, noise: DetectorNoise, seeds: int) -> list[_Seen]:
@@ -93,8 +103,19 @@ def _survey_detections(world: World, camera: CameraConfig, noise: DetectorNoise,
                 facts = front.facts.get(sid) if sid else None
                 kind = "phantom" if sid is None else ("object" if sid.startswith("o") else "furniture")
                 depth = float(np.median(frame.depth[dets.label_image == k]))
-                out.append(_Seen(kind, facts.category if facts else None, det.label, det.caption, det.confidence,
-                                 det.area_px, det.box, depth, None if sid is None else f"{seed}:{sid}"))
+                out.append(
+                    _Seen(
+                        kind,
+                        facts.category if facts else None,
+                        det.label,
+                        det.caption,
+                        det.confidence,
+                        det.area_px,
+                        det.box,
+                        depth,
+                        None if sid is None else f"{seed}:{sid}",
+                    )
+                )
     return out
 
 
@@ -151,14 +172,14 @@ def auc(negatives, positives) -> float:
     ranks = np.empty(len(order))
     values = np.concatenate([neg, pos])[order]
     ranks[order] = _tied_ranks(values)
-    return float((ranks[len(neg):].sum() - len(pos) * (len(pos) + 1) / 2) / (len(neg) * len(pos)))
+    return float((ranks[len(neg) :].sum() - len(pos) * (len(pos) + 1) / 2) / (len(neg) * len(pos)))
 
 
 def _tied_ranks(sorted_values: np.ndarray) -> np.ndarray:
     ranks = np.arange(1, len(sorted_values) + 1, dtype=float)
     _, start, counts = np.unique(sorted_values, return_index=True, return_counts=True)
     for s, c in zip(start, counts):
-        ranks[s:s + c] = ranks[s:s + c].mean()
+        ranks[s : s + c] = ranks[s : s + c].mean()
     return ranks
 
 
@@ -173,8 +194,10 @@ def _confidence_probes(seen: list[_Seen], noise: DetectorNoise) -> list[Probe]:
     wrong = [-_residual(s, noise) for s in real if s.label != s.true_label]
     objects = [-_residual(s, noise) for s in seen if s.kind == "object"]
     phantoms = [-_residual(s, noise) for s in seen if s.kind == "phantom"]
-    return [Probe("confidence residual -> confused label", "AUC", auc(right, wrong), 0.5, len(wrong)),
-            Probe("confidence residual -> false positive", "AUC", auc(objects, phantoms), 0.5, len(phantoms))]
+    return [
+        Probe("confidence residual -> confused label", "AUC", auc(right, wrong), 0.5, len(wrong)),
+        Probe("confidence residual -> false positive", "AUC", auc(objects, phantoms), 0.5, len(phantoms)),
+    ]
 
 
 def _shape_probes(seen: list[_Seen], camera: CameraConfig) -> list[Probe]:
@@ -187,14 +210,27 @@ def _shape_probes(seen: list[_Seen], camera: CameraConfig) -> list[Probe]:
 
     objects = [s for s in seen if s.kind == "object"]
     phantoms = [s for s in seen if s.kind == "phantom"]
-    return [Probe("mask fill of box -> false positive", "AUC",
-                  auc([fill(s) for s in objects], [fill(s) for s in phantoms]), 0.5, len(phantoms)),
-            Probe("metric height -> false positive", "AUC",
-                  auc([height_m(s) for s in objects], [height_m(s) for s in phantoms]), 0.5, len(phantoms))]
+    return [
+        Probe(
+            "mask fill of box -> false positive",
+            "AUC",
+            auc([fill(s) for s in objects], [fill(s) for s in phantoms]),
+            0.5,
+            len(phantoms),
+        ),
+        Probe(
+            "metric height -> false positive",
+            "AUC",
+            auc([height_m(s) for s in objects], [height_m(s) for s in phantoms]),
+            0.5,
+            len(phantoms),
+        ),
+    ]
 
 
 def _caption_form(seen: list[_Seen]) -> Probe:
     """Predict the kind from the caption's words other than the label (majority per form)."""
+
     def form(s: _Seen) -> tuple:
         words = s.caption.split()[1:]
         rest = words[: len(words) - len(s.label.split())]
@@ -205,8 +241,9 @@ def _caption_form(seen: list[_Seen]) -> Probe:
         by_form[form(s)][s.kind] += 1
     correct = sum(c.most_common(1)[0][1] for c in by_form.values())
     majority = Counter(s.kind for s in seen).most_common(1)[0][1]
-    return Probe("caption form -> object / furniture / phantom", "accuracy", correct / len(seen),
-                 majority / len(seen), len(seen))
+    return Probe(
+        "caption form -> object / furniture / phantom", "accuracy", correct / len(seen), majority / len(seen), len(seen)
+    )
 
 
 def _voting(seen: list[_Seen]) -> Probe:
@@ -217,6 +254,9 @@ def _voting(seen: list[_Seen]) -> Probe:
             views[s.source].append(s)
     many = {sid: v for sid, v in views.items() if len(v) >= 3}
     single = np.mean([s.label == s.true_label for v in many.values() for s in v]) if many else float("nan")
-    voted = np.mean([Counter(s.label for s in v).most_common(1)[0][0] == v[0].true_label for v in many.values()]) \
-        if many else float("nan")
+    voted = (
+        np.mean([Counter(s.label for s in v).most_common(1)[0][0] == v[0].true_label for v in many.values()])
+        if many
+        else float("nan")
+    )
     return Probe("majority label over views (vs one view)", "accuracy", float(voted), float(single), len(many))

@@ -26,9 +26,18 @@ from .episodes import scene_by_id
 from .survey import Survey, cached_survey
 
 MATCH_MARGIN_M = 0.05
-NOISELESS = DetectorNoise(object_bias_sigma=0.0, view_bias_sigma=0.0, frame_sigma=0.0, miss_prob=0.0,
-                          label_confusion_near=0.0, label_confusion_far=0.0, lookalike_prob=0.0,
-                          color_confusion_near=0.0, color_confusion_far=0.0, phantom_prob=0.0)
+NOISELESS = DetectorNoise(
+    object_bias_sigma=0.0,
+    view_bias_sigma=0.0,
+    frame_sigma=0.0,
+    miss_prob=0.0,
+    label_confusion_near=0.0,
+    label_confusion_far=0.0,
+    lookalike_prob=0.0,
+    color_confusion_near=0.0,
+    color_confusion_far=0.0,
+    phantom_prob=0.0,
+)
 
 
 @dataclass(frozen=True)
@@ -104,8 +113,11 @@ def score(crsg: CRSG, scene: Scene) -> dict[str, float]:
     labelled_o = [i for i, small in small_label.items() if small]
     gt_carriers = {f.id for f in scene.furniture if f.is_carrier}
     carriers = [matched.get(c) for c in crsg.carriers]
-    right_edges = sum(1 for obj, car in crsg.carried
-                      if matched.get(obj) in objects and objects[matched[obj]].carrier_id == matched.get(car))
+    right_edges = sum(
+        1
+        for obj, car in crsg.carried
+        if matched.get(obj) in objects and objects[matched[obj]].carrier_id == matched.get(car)
+    )
     return {
         "furniture_recall": _ratio(len(found_f), len(furniture)),
         "furniture_precision": _ratio(sum(matched.get(i) in furniture for i in labelled_f), len(labelled_f)),
@@ -118,8 +130,9 @@ def score(crsg: CRSG, scene: Scene) -> dict[str, float]:
     }
 
 
-def build_for_scene(scene: Scene, camera: CameraConfig, noise: DetectorNoise, llm, encoder=None
-                    ) -> tuple[CRSG, Survey, float, float]:
+def build_for_scene(
+    scene: Scene, camera: CameraConfig, noise: DetectorNoise, llm, encoder=None
+) -> tuple[CRSG, Survey, float, float]:
     """(CRSG, survey, survey seconds, build seconds) of a committed or generated scene."""
     t0 = time.perf_counter()
     survey = cached_survey(scene, camera, noise)
@@ -128,8 +141,9 @@ def build_for_scene(scene: Scene, camera: CameraConfig, noise: DetectorNoise, ll
     return crsg, survey, t1 - t0, time.perf_counter() - t1
 
 
-def evaluate(scene_ids: tuple[str, ...], camera: CameraConfig, llm, encoder=None,
-             noises: dict[str, DetectorNoise] | None = None) -> list[MapQuality]:
+def evaluate(
+    scene_ids: tuple[str, ...], camera: CameraConfig, llm, encoder=None, noises: dict[str, DetectorNoise] | None = None
+) -> list[MapQuality]:
     """Score the CRSG of every scene at every noise level (default: the suite noise and none)."""
     noises = noises or {"default": DetectorNoise(), "none": NOISELESS}
     rows = []
@@ -137,7 +151,14 @@ def evaluate(scene_ids: tuple[str, ...], camera: CameraConfig, llm, encoder=None
         scene = scene_by_id(sid)
         for label, noise in noises.items():
             crsg, _, survey_s, build_s = build_for_scene(scene, camera, noise, llm, encoder)
-            rows.append(MapQuality(sid, label, **score(crsg, scene), instances=len(crsg.instances),
-                                   survey_s=round(survey_s, 2), build_s=round(build_s, 2)))
+            rows.append(
+                MapQuality(
+                    sid,
+                    label,
+                    **score(crsg, scene),
+                    instances=len(crsg.instances),
+                    survey_s=round(survey_s, 2),
+                    build_s=round(build_s, 2),
+                )
+            )
     return rows
-

@@ -47,8 +47,12 @@ class OpenINNavEnv(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
-    def __init__(self, suite: str | SuiteConfig = "smoke-v0", render_mode: str | None = None,
-                 reward: ObjectNavReward | None = ObjectNavReward()):
+    def __init__(
+        self,
+        suite: str | SuiteConfig = "smoke-v0",
+        render_mode: str | None = None,
+        reward: ObjectNavReward | None = ObjectNavReward(),
+    ):
         self.suite = load_suite(suite) if isinstance(suite, str) else suite
         self.reward = reward
         self.camera = self.suite.camera.config()
@@ -67,19 +71,21 @@ class OpenINNavEnv(gym.Env):
         self._distance = math.inf  # distance_to_goal after the last step (the reward's "before")
         h, w = self.camera.height, self.camera.width
         self.action_space = spaces.Discrete(len(ACTIONS))
-        self.observation_space = spaces.Dict({
-            "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
-            "depth": spaces.Box(0.0, self.camera.far, (h, w), np.float32),
-            "pose": spaces.Box(-1e4, 1e4, (3,), np.float32),
-            "instruction": spaces.Text(max_length=256, min_length=0, charset=CHARSET),
-            "goal_image": spaces.Box(0, 255, (h, w, 3), np.uint8),
-            "has_goal_image": spaces.Discrete(2),
-            "goal_index": spaces.Discrete(MAX_GOALS),
-            "detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
-            "detections": _detections_space(h, w),
-            "goal_detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
-            "goal_detections": _detections_space(h, w),
-        })
+        self.observation_space = spaces.Dict(
+            {
+                "rgb": spaces.Box(0, 255, (h, w, 3), np.uint8),
+                "depth": spaces.Box(0.0, self.camera.far, (h, w), np.float32),
+                "pose": spaces.Box(-1e4, 1e4, (3,), np.float32),
+                "instruction": spaces.Text(max_length=256, min_length=0, charset=CHARSET),
+                "goal_image": spaces.Box(0, 255, (h, w, 3), np.uint8),
+                "has_goal_image": spaces.Discrete(2),
+                "goal_index": spaces.Discrete(MAX_GOALS),
+                "detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
+                "detections": _detections_space(h, w),
+                "goal_detection_labels": spaces.Box(-1, MAX_DETECTIONS - 1, (h, w), np.int16),
+                "goal_detections": _detections_space(h, w),
+            }
+        )
 
     # ---------------------------------------------------------------- episodes and scenes
 
@@ -97,8 +103,9 @@ class OpenINNavEnv(gym.Env):
             return ref
         if isinstance(ref, str) and ref in self.episodes:
             return self.episodes[ref]
-        raise SuiteError(f"unknown episode {ref!r} in suite {self.suite.name}; first ones: "
-                         f"{', '.join(list(self.episodes)[:5])}")
+        raise SuiteError(
+            f"unknown episode {ref!r} in suite {self.suite.name}; first ones: {', '.join(list(self.episodes)[:5])}"
+        )
 
     def world(self, scene_id: str) -> World:
         """The current scene's world, rebuilt only when the scene changes."""
@@ -131,8 +138,10 @@ class OpenINNavEnv(gym.Env):
         if self.episode is None or len(self.records) == len(self.episode.goals):
             raise ResetNeeded("step after the episode's last goal (or before reset): call reset")
         if not self.action_space.contains(action):
-            raise InvalidAction(f"action {action!r} is not in {self.action_space}: "
-                                f"{', '.join(f'{i} {name}' for i, name in enumerate(ACTIONS))}")
+            raise InvalidAction(
+                f"action {action!r} is not in {self.action_space}: "
+                f"{', '.join(f'{i} {name}' for i, name in enumerate(ACTIONS))}"
+            )
         action = int(action)
         goal = self.goal
         collided = False
@@ -172,8 +181,9 @@ class OpenINNavEnv(gym.Env):
 
     def _begin_goal(self, index: int) -> None:
         spec = self.episode.goals[index]
-        self.goal: GoalState = start_goal(spec, self.episode.objects, self.w.grid, self.pose,
-                                          self.suite.success_distance)
+        self.goal: GoalState = start_goal(
+            spec, self.episode.objects, self.w.grid, self.pose, self.suite.success_distance
+        )
         self.goal.observe(self._frame)
         self._distance = self.goal.distance(self.pose)
         self._goal_image: tuple[Frame, Detections] | None = None
@@ -190,10 +200,17 @@ class OpenINNavEnv(gym.Env):
         return 0.0 if self.reward is None else self.reward(before, distance, success)
 
     def _info(self, collided: bool, ended: bool, success: bool, stop: bool = False) -> dict:
-        return {"episode_id": self.episode.id, "goal_index": self.goal.spec.index,
-                "distance_to_goal": self.goal.distance(self.pose), "path_length": self.goal.path_length,
-                "steps": self.goal.steps, "stop_called": stop, "collided": collided, "goal_ended": ended,
-                "goal_success": success}
+        return {
+            "episode_id": self.episode.id,
+            "goal_index": self.goal.spec.index,
+            "distance_to_goal": self.goal.distance(self.pose),
+            "path_length": self.goal.path_length,
+            "steps": self.goal.steps,
+            "stop_called": stop,
+            "collided": collided,
+            "goal_ended": ended,
+            "goal_success": success,
+        }
 
     def _goal_detections(self, frame: Frame) -> Detections:
         """The goal image through the same simulated front end and noise (seeded per image)."""
@@ -230,17 +247,28 @@ class OpenINNavEnv(gym.Env):
 
 
 def _detections_space(h: int, w: int) -> spaces.Sequence:
-    return spaces.Sequence(spaces.Dict({
-        "caption": spaces.Text(max_length=128, min_length=0, charset=CHARSET),
-        "label": spaces.Text(max_length=64, min_length=0, charset=CHARSET),
-        "confidence": spaces.Box(0.0, 1.0, (), np.float32),
-        "box": spaces.Box(0, max(h, w), (4,), np.int32),
-    }))
+    return spaces.Sequence(
+        spaces.Dict(
+            {
+                "caption": spaces.Text(max_length=128, min_length=0, charset=CHARSET),
+                "label": spaces.Text(max_length=64, min_length=0, charset=CHARSET),
+                "confidence": spaces.Box(0.0, 1.0, (), np.float32),
+                "box": spaces.Box(0, max(h, w), (4,), np.int32),
+            }
+        )
+    )
 
 
 def _detection_dicts(detections: Detections) -> tuple[dict, ...]:
-    return tuple({"caption": d.caption, "label": d.label, "confidence": np.array(d.confidence, np.float32),
-                  "box": np.array(d.box, np.int32)} for d in detections.items[:MAX_DETECTIONS])
+    return tuple(
+        {
+            "caption": d.caption,
+            "label": d.label,
+            "confidence": np.array(d.confidence, np.float32),
+            "box": np.array(d.box, np.int32),
+        }
+        for d in detections.items[:MAX_DETECTIONS]
+    )
 
 
 class PrivilegedView:
@@ -259,5 +287,11 @@ class PrivilegedView:
         """Fewest 0.25 m moves (heading indices, k * 30 deg) from here into the goal region."""
         env = self._env
         grid = env.w.grid
-        return plan_moves(grid.navigable, grid.resolution, (env.pose.x, env.pose.y), env.goal.region,
-                          FORWARD_STEP_M, env.suite.max_steps_per_goal)
+        return plan_moves(
+            grid.navigable,
+            grid.resolution,
+            (env.pose.x, env.pose.y),
+            env.goal.region,
+            FORWARD_STEP_M,
+            env.suite.max_steps_per_goal,
+        )

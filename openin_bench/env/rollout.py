@@ -29,12 +29,17 @@ def run_episode(env: gym.Env, agent: Agent, episode: Episode | str, seed: int, o
     episode = base.episode_by(episode)
     env_seed, agent_seed = np.random.SeedSequence(seed).generate_state(2)
     obs, info = env.reset(seed=int(env_seed), options={"episode": episode})
-    agent.reset(EpisodeStart(
-        episode_token=opaque(episode.id), num_goals=len(episode.goals), camera=base.camera,
-        max_steps_per_goal=base.suite.max_steps_per_goal, success_distance=base.suite.success_distance,
-        rng=np.random.default_rng(int(agent_seed)),
-        privileged=base.privileged_view() if agent.privileged else None,
-    ))
+    agent.reset(
+        EpisodeStart(
+            episode_token=opaque(episode.id),
+            num_goals=len(episode.goals),
+            camera=base.camera,
+            max_steps_per_goal=base.suite.max_steps_per_goal,
+            success_distance=base.suite.success_distance,
+            rng=np.random.default_rng(int(agent_seed)),
+            privileged=base.privileged_view() if agent.privileged else None,
+        )
+    )
     if agent.uses_survey:
         agent.prepare(survey_for(base))
     if on_step:

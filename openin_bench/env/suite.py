@@ -14,6 +14,7 @@ from ..types import CameraConfig
 from ..validation import check_mix, load_yaml_model
 from ..vocab import KINDS, MAX_GOALS, MODALITIES
 
+
 class SuiteError(ValueError):
     """A suite that cannot be loaded; the message is one line."""
 

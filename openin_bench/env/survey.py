@@ -80,8 +80,10 @@ def survey_poses(world: World) -> list[Pose2D]:
     poses = []
     for sx, sy in spots:
         k = int(np.argmin(np.hypot(xs - sx, ys - sy)))
-        poses += [Pose2D(round(float(xs[k]), 3), round(float(ys[k]), 3), round(t * 2 * math.pi / TURNS, 6))
-                  for t in range(TURNS)]
+        poses += [
+            Pose2D(round(float(xs[k]), 3), round(float(ys[k]), 3), round(t * 2 * math.pi / TURNS, 6))
+            for t in range(TURNS)
+        ]
     for carrier in scene.carriers:
         seen = grid.goal_region([carrier.surface.bounds], CARRIER_VIEW_MAX_M) & main
         if not seen.any():
@@ -90,8 +92,13 @@ def survey_poses(world: World) -> list[Pose2D]:
         px, py = (cx + 0.5) * grid.resolution, (cy + 0.5) * grid.resolution
         tx, ty = carrier.center
         k = int(np.lexsort((py, px, np.abs(np.hypot(px - tx, py - ty) - CARRIER_VIEW_M)))[0])
-        poses.append(Pose2D(round(float(px[k]), 3), round(float(py[k]), 3),
-                            round(math.atan2(ty - py[k], tx - px[k]) % (2 * math.pi), 6)))
+        poses.append(
+            Pose2D(
+                round(float(px[k]), 3),
+                round(float(py[k]), 3),
+                round(math.atan2(ty - py[k], tx - px[k]) % (2 * math.pi), 6),
+            )
+        )
     return poses
 
 
@@ -134,12 +141,21 @@ def _checksum(meta: str, arrays: dict[str, np.ndarray]) -> str:
 
 def save_survey(survey: Survey, path: Path, scene_id: str) -> None:
     """Write the cache file with its checksum via a temporary file, fsync and rename."""
-    meta = json.dumps({"format": SURVEY_FORMAT, "scene_id": scene_id, "camera": encode(survey.camera),
-                       "poses": [encode(f.pose) for f in survey.frames],
-                       "detections": [[encode(d) for d in f.detections.items] for f in survey.frames],
-                       "floor_plan": [encode(r) for r in survey.floor_plan]})
-    arrays = {"rgb": np.stack([f.rgb for f in survey.frames]), "depth": np.stack([f.depth for f in survey.frames]),
-              "labels": np.stack([f.detections.label_image for f in survey.frames])}
+    meta = json.dumps(
+        {
+            "format": SURVEY_FORMAT,
+            "scene_id": scene_id,
+            "camera": encode(survey.camera),
+            "poses": [encode(f.pose) for f in survey.frames],
+            "detections": [[encode(d) for d in f.detections.items] for f in survey.frames],
+            "floor_plan": [encode(r) for r in survey.floor_plan],
+        }
+    )
+    arrays = {
+        "rgb": np.stack([f.rgb for f in survey.frames]),
+        "depth": np.stack([f.depth for f in survey.frames]),
+        "labels": np.stack([f.detections.label_image for f in survey.frames]),
+    }
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.stem}.tmp{os.getpid()}.npz")
     with open(tmp, "wb") as f:
@@ -162,15 +178,18 @@ def load_survey(path: Path) -> Survey:
     meta = json.loads(text)
     rgb, depth, labels = arrays["rgb"], arrays["depth"], arrays["labels"]
     frames = tuple(
-        SurveyFrame(decode(Pose2D, p), rgb[i], depth[i],
-                    Detections(labels[i], tuple(decode(Detection, d) for d in dets)))
-        for i, (p, dets) in enumerate(zip(meta["poses"], meta["detections"])))
+        SurveyFrame(
+            decode(Pose2D, p), rgb[i], depth[i], Detections(labels[i], tuple(decode(Detection, d) for d in dets))
+        )
+        for i, (p, dets) in enumerate(zip(meta["poses"], meta["detections"]))
+    )
     plan = tuple(decode(FloorPlanRoom, r) for r in meta["floor_plan"])
     return Survey(opaque(meta["scene_id"]), decode(CameraConfig, meta["camera"]), frames, plan)
 
 
-def cached_survey(scene: Scene, camera: CameraConfig, noise: DetectorNoise, world: World | None = None,
-                  restore: tuple | None = None) -> Survey:
+def cached_survey(
+    scene: Scene, camera: CameraConfig, noise: DetectorNoise, world: World | None = None, restore: tuple | None = None
+) -> Survey:
     """The survey of ``scene``: from the disk cache, or collected with ``world`` (built for it
     alone when not given: a warm cache builds no renderer) and cached.
 

@@ -39,8 +39,12 @@ def cache_file_problem(path: Path) -> str | None:
 
 def cache_key(model: str, messages: list[dict], params: dict) -> str:
     """Hex sha256 of the canonical JSON of the request's content."""
-    blob = json.dumps({"model": model, "messages": messages, "params": params},
-                      sort_keys=True, separators=(",", ":"), ensure_ascii=False)
+    blob = json.dumps(
+        {"model": model, "messages": messages, "params": params},
+        sort_keys=True,
+        separators=(",", ":"),
+        ensure_ascii=False,
+    )
     return hashlib.sha256(blob.encode()).hexdigest()
 
 
@@ -59,8 +63,10 @@ class ReplyCache:
         self.path.parent.mkdir(parents=True, exist_ok=True)
         with self._connect() as con:
             con.execute("PRAGMA journal_mode=WAL")
-            con.execute("CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
-                        "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)")
+            con.execute(
+                "CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
+                "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)"
+            )
 
     def _connect(self):
         return closing(sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None))
@@ -72,8 +78,9 @@ class ReplyCache:
 
     def put(self, key: str, model: str, method: str, reply: str) -> None:
         with self._connect() as con:
-            con.execute("INSERT OR REPLACE INTO replies VALUES (?, ?, ?, ?, ?)",
-                        (key, model, method, reply, time.time()))
+            con.execute(
+                "INSERT OR REPLACE INTO replies VALUES (?, ?, ?, ?, ?)", (key, model, method, reply, time.time())
+            )
 
     def __len__(self) -> int:
         with self._connect() as con:

@@ -24,8 +24,10 @@ from openin_bench.vocab import KINDS
 
 T = TypeVar("T")
 
-SYSTEM = ("You are the commonsense and vision module of a household robot that searches for small "
-          "objects. Answer with a single JSON object and nothing else.")
+SYSTEM = (
+    "You are the commonsense and vision module of a household robot that searches for small "
+    "objects. Answer with a single JSON object and nothing else."
+)
 MASK_MARGIN_PX = 4
 _FENCE = re.compile(r"^```(?:json)?\s*(.*?)\s*```$", re.DOTALL)
 
@@ -73,6 +75,7 @@ def reply_object(method: str, content: str) -> dict:
 
 def _scores_parser(method: str, n: int):
     """A reply parser for {"scores": [n probabilities]}; anything else is an LLMReplyError."""
+
     def parse(reply: dict) -> list[float]:
         scores = reply.get("scores")
         if not isinstance(scores, list) or len(scores) != n:
@@ -99,7 +102,7 @@ def _optional_word(method: str, reply: dict, key: str) -> str | None:
 
 
 def _listing(labels: Sequence[str]) -> str:
-    """"a, b, and c" as OpenFMNav's object_query_constructor joins names; "nothing" for none."""
+    """ "a, b, and c" as OpenFMNav's object_query_constructor joins names; "nothing" for none."""
     names = [str(label).replace("_", " ") for label in labels]
     if not names:
         return "nothing"
@@ -130,30 +133,36 @@ class ChatModel:
     def _miss(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T]) -> T:
         raise NotImplementedError
 
-    def _damaged(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T],
-                 error: LLMReplyError) -> T:
+    def _damaged(
+        self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T], error: LLMReplyError
+    ) -> T:
         """A cached reply that does not parse (edited, or from an older parser): asked again, and the
         row replaced by what ``_miss`` stores."""
         return self._miss(method, messages, key, parse)
 
     def is_carrier(self, label: str) -> float:
-        user = (f"Object label: {json.dumps(label)}.\nIs this a piece of furniture or a surface on which small "
-                "household objects (cups, books, phones, keys) are commonly placed, so that a robot looking "
-                'for such objects should search it? Reply {"probability": p} with p in [0, 1].')
+        user = (
+            f"Object label: {json.dumps(label)}.\nIs this a piece of furniture or a surface on which small "
+            "household objects (cups, books, phones, keys) are commonly placed, so that a robot looking "
+            'for such objects should search it? Reply {"probability": p} with p in [0, 1].'
+        )
         return self._ask("is_carrier", user, lambda r: _probability("is_carrier", r))
 
-    def rank_carriers(self, target: str, carriers: Sequence[str],
-                      room_of: Mapping[str, str] | None = None) -> list[float]:
+    def rank_carriers(
+        self, target: str, carriers: Sequence[str], room_of: Mapping[str, str] | None = None
+    ) -> list[float]:
         if not carriers:
             return []
         room_of = room_of or {}
         listing = [{"index": i, "label": c, "room": room_of.get(c)} for i, c in enumerate(carriers)]
         seen = f" It was last seen in the {room_of[target]}." if target in room_of else ""
-        user = (f"Target object: {json.dumps(target)}.{seen}\nCarriers (furniture that can hold it):\n"
-                f"{json.dumps(listing)}\nFor each carrier, how likely is the target to be found on it now? Use "
-                "household commonsense (a cup is unlikely to be placed on a toilet) and prefer carriers in the "
-                'room where the target was last seen. Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] '
-                "per carrier, in the given order.")
+        user = (
+            f"Target object: {json.dumps(target)}.{seen}\nCarriers (furniture that can hold it):\n"
+            f"{json.dumps(listing)}\nFor each carrier, how likely is the target to be found on it now? Use "
+            "household commonsense (a cup is unlikely to be placed on a toilet) and prefer carriers in the "
+            'room where the target was last seen. Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] '
+            "per carrier, in the given order."
+        )
 
         return self._ask("rank_carriers", user, _scores_parser("rank_carriers", len(carriers)))
 
@@ -165,25 +174,33 @@ class ChatModel:
         if not areas:
             return []
         descriptions = [f"- Description {i}: The area contains {_listing(area)}." for i, area in enumerate(areas)]
-        user = (f"Goal: {json.dumps(target)}\nAreas around the frontiers of the explored map:\n"
-                + "\n".join(descriptions) + "\nFor each area, how likely is the goal to be in it? Imagine what kind of "
-                "room the area is in (a bedroom, a living room, a bathroom, ...) and use household commonsense. If "
-                "the goal is already in the description, the score is 1. If an area contains nothing, the goal may "
-                "still be there: give it 0.4 to 0.6, higher when the other areas are not likely to contain the goal. "
-                'Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] per area, in the given order.')
+        user = (
+            f"Goal: {json.dumps(target)}\nAreas around the frontiers of the explored map:\n"
+            + "\n".join(descriptions)
+            + "\nFor each area, how likely is the goal to be in it? Imagine what kind of "
+            "room the area is in (a bedroom, a living room, a bathroom, ...) and use household commonsense. If "
+            "the goal is already in the description, the score is 1. If an area contains nothing, the goal may "
+            "still be there: give it 0.4 to 0.6, higher when the other areas are not likely to contain the goal. "
+            'Reply {"scores": [s_0, ..., s_n]}: one number in [0, 1] per area, in the given order.'
+        )
 
         return self._ask("score_frontiers", user, _scores_parser("score_frontiers", len(areas)))
 
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:
         allowed = None if vocabulary is None else [v.lower() for v in vocabulary]
-        choose = (f"Object categories (choose only from these): {json.dumps(allowed)}." if allowed is not None
-                  else "Object categories are short lowercase nouns (e.g. \"cup\").")
-        user = (f"Instruction: {json.dumps(text)}\n{choose}\nClassify the instruction: \"semantic\" asks for any "
-                "object of a category, \"instance\" for a particular object described by its colour or by the "
-                "furniture it is on, \"demand\" states a need without naming the object. Reply {\"kind\": "
-                "\"semantic\"|\"instance\"|\"demand\", \"categories\": [the named category, or for a demand the "
-                "categories that serve it, best first], \"color\": colour word or null, \"carrier\": the "
-                "furniture the object is said to be on, or null}.")
+        choose = (
+            f"Object categories (choose only from these): {json.dumps(allowed)}."
+            if allowed is not None
+            else 'Object categories are short lowercase nouns (e.g. "cup").'
+        )
+        user = (
+            f'Instruction: {json.dumps(text)}\n{choose}\nClassify the instruction: "semantic" asks for any '
+            'object of a category, "instance" for a particular object described by its colour or by the '
+            'furniture it is on, "demand" states a need without naming the object. Reply {"kind": '
+            '"semantic"|"instance"|"demand", "categories": [the named category, or for a demand the '
+            'categories that serve it, best first], "color": colour word or null, "carrier": the '
+            "furniture the object is said to be on, or null}."
+        )
 
         def parse(reply: dict) -> ParsedInstruction:
             kind, categories = reply.get("kind"), reply.get("categories")
@@ -194,19 +211,27 @@ class ChatModel:
             categories = tuple(c.strip().lower() for c in categories)
             if allowed is not None and not set(categories) <= set(allowed):
                 raise LLMReplyError(f"parse_instruction: categories {categories} are not all in the vocabulary")
-            return ParsedInstruction(kind, categories, _optional_word("parse_instruction", reply, "color"),
-                                     _optional_word("parse_instruction", reply, "carrier"))
+            return ParsedInstruction(
+                kind,
+                categories,
+                _optional_word("parse_instruction", reply, "color"),
+                _optional_word("parse_instruction", reply, "carrier"),
+            )
 
         return self._ask("parse_instruction", user, parse)
 
-    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None,
-                       detections: object | None = None) -> str:
+    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None, detections: object | None = None) -> str:
         """The VLM looks at the pixels only (as GPT-4o does in the paper); ``detections`` are
         ignored, so the messages, and the cache keys of recorded runs, stay the same."""
         del detections
-        user = [{"type": "text", "text": "Describe the object in this image (grey pixels are background) in a short "
-                 'phrase: article, colour, category, e.g. "a blue clock". Reply {"description": phrase}.'},
-                {"type": "image_url", "image_url": {"url": image_data_url(rgb, mask)}}]
+        user = [
+            {
+                "type": "text",
+                "text": "Describe the object in this image (grey pixels are background) in a short "
+                'phrase: article, colour, category, e.g. "a blue clock". Reply {"description": phrase}.',
+            },
+            {"type": "image_url", "image_url": {"url": image_data_url(rgb, mask)}},
+        ]
 
         def parse(reply: dict) -> str:
             description = reply.get("description")
@@ -216,10 +241,13 @@ class ChatModel:
 
         return self._ask("describe_image", user, parse)
 
-    def same_object(self, description_a: str, description_b: str,
-                    hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None) -> float:
-        user = (f"Observation A: {json.dumps(description_a)}\nObservation B: {json.dumps(description_b)}\nHow "
-                "likely do they show the same physical object (same category and colour; wording may differ)? "
-                'Reply {"probability": p} with p in [0, 1].')
+    def same_object(
+        self, description_a: str, description_b: str, hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None
+    ) -> float:
+        user = (
+            f"Observation A: {json.dumps(description_a)}\nObservation B: {json.dumps(description_b)}\nHow "
+            "likely do they show the same physical object (same category and colour; wording may differ)? "
+            'Reply {"probability": p} with p in [0, 1].'
+        )
         p_text = self._ask("same_object", user, lambda r: _probability("same_object", r))
         return combine_same_object(p_text, hist_a, hist_b)

@@ -88,8 +88,10 @@ def check_config(config: dict | None) -> None:
     if problem is not None:
         raise LLMConfigError(f"llm config: cache: {problem}")
     if cfg.api_key_env and not os.environ.get(cfg.api_key_env):
-        raise LLMConfigError(f"llm config: api_key_env: ${cfg.api_key_env} is not set (set it, or api_key_env: "
-                             f"null for a server that needs no key)")
+        raise LLMConfigError(
+            f"llm config: api_key_env: ${cfg.api_key_env} is not set (set it, or api_key_env: "
+            f"null for a server that needs no key)"
+        )
 
 
 def make_language_model(config: dict | None = None) -> LanguageModel:
@@ -106,9 +108,16 @@ def make_language_model(config: dict | None = None) -> LanguageModel:
         return ReplayModel(cache=_cache(cfg.cache, create=False), **chat)
     from openin_bench.llm.openai_backend import OpenAIModel
 
-    return OpenAIModel(cache=_cache(cfg.cache), base_url=cfg.base_url, api_key_env=cfg.api_key_env,
-                       timeout_s=cfg.timeout_s, max_attempts=cfg.max_attempts, backoff_s=cfg.backoff_s,
-                       max_backoff_s=cfg.max_backoff_s, **chat)
+    return OpenAIModel(
+        cache=_cache(cfg.cache),
+        base_url=cfg.base_url,
+        api_key_env=cfg.api_key_env,
+        timeout_s=cfg.timeout_s,
+        max_attempts=cfg.max_attempts,
+        backoff_s=cfg.backoff_s,
+        max_backoff_s=cfg.max_backoff_s,
+        **chat,
+    )
 
 
 def _cache(path: str, create: bool = True) -> ReplyCache:

@@ -66,8 +66,9 @@ class OfflineModel:
         evidence = 0.5 * anchor + 0.5 * usage - (0.5 * max(0.0, obj.best - rec.best) if names_object else 0.0)
         return float(1.0 / (1.0 + np.exp(-(evidence - CARRIER_MIDPOINT) / CARRIER_SCALE)))
 
-    def rank_carriers(self, target: str, carriers: Sequence[str],
-                      room_of: Mapping[str, str] | None = None) -> list[float]:
+    def rank_carriers(
+        self, target: str, carriers: Sequence[str], room_of: Mapping[str, str] | None = None
+    ) -> list[float]:
         """Housekeep votes blended by match confidence with SBERT target-carrier similarity;
         carriers outside the target's last known room weighted by OTHER_ROOM_WEIGHT."""
         room_of = room_of or {}
@@ -132,8 +133,7 @@ class OfflineModel:
         chosen = [vocabulary[i] for i in order[:DEMAND_TOP] if sims[i] >= keep]
         return tuple(chosen or [vocabulary[order[0]]])
 
-    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None,
-                       detections: object | None = None) -> str:
+    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None, detections: object | None = None) -> str:
         """With ``detections`` of the image: "a <colour> <label>" from the most confident one
         (first on ties), its caption's colour word, else the dominant colour of its pixels
         (of ``mask`` if given); the detector's label and colour errors pass through as they
@@ -157,8 +157,9 @@ class OfflineModel:
         label = normalize(best.label) or "object"
         return with_article(f"{color} {label}" if color else label)
 
-    def same_object(self, description_a: str, description_b: str,
-                    hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None) -> float:
+    def same_object(
+        self, description_a: str, description_b: str, hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None
+    ) -> float:
         """SBERT similarity of the descriptions (halved if they name different colours),
         averaged with the histogram similarity when both histograms are given."""
         p_text = max(0.0, self.encoder.similarity(normalize(description_a), normalize(description_b)))

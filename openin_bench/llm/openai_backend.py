@@ -45,10 +45,20 @@ class _Transient(Exception):
 class OpenAIModel(ChatModel):
     """``LanguageModel`` answered by a chat-completions endpoint, through the reply cache."""
 
-    def __init__(self, model: str, cache: ReplyCache, base_url: str = "https://api.openai.com/v1",
-                 api_key_env: str | None = "OPENAI_API_KEY", timeout_s: float = 60.0, max_attempts: int = 5,
-                 backoff_s: float = 1.0, max_backoff_s: float = 30.0, json_mode: bool = True,
-                 max_tokens: int | None = 512, sleep: Callable[[float], None] = time.sleep) -> None:
+    def __init__(
+        self,
+        model: str,
+        cache: ReplyCache,
+        base_url: str = "https://api.openai.com/v1",
+        api_key_env: str | None = "OPENAI_API_KEY",
+        timeout_s: float = 60.0,
+        max_attempts: int = 5,
+        backoff_s: float = 1.0,
+        max_backoff_s: float = 30.0,
+        json_mode: bool = True,
+        max_tokens: int | None = 512,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
         super().__init__(model, cache, json_mode, max_tokens)
         self.url = base_url.rstrip("/") + "/chat/completions"
         self.api_key_env = api_key_env
@@ -98,8 +108,9 @@ class OpenAIModel(ChatModel):
         try:
             content = json.loads(payload)["choices"][0]["message"]["content"]
         except (ValueError, KeyError, IndexError, TypeError):
-            raise LLMReplyError(f"POST {self.url}: not a chat-completions response: "
-                                f"{self._mask(repr(payload[:120]))}") from None
+            raise LLMReplyError(
+                f"POST {self.url}: not a chat-completions response: {self._mask(repr(payload[:120]))}"
+            ) from None
         if not isinstance(content, str):
             raise LLMReplyError(f"POST {self.url}: message content is {content!r}, not text")
         return content

@@ -16,7 +16,6 @@ import numpy as np
 from openin_bench.vocab import KINDS
 
 
-
 @dataclass(frozen=True)
 class ParsedInstruction:
     """What an instruction asks for.
@@ -43,8 +42,9 @@ class LanguageModel(Protocol):
     def is_carrier(self, label: str) -> float:
         """Probability that a thing so labelled holds small household objects (carrier-layer filter)."""
 
-    def rank_carriers(self, target: str, carriers: Sequence[str],
-                      room_of: Mapping[str, str] | None = None) -> list[float]:
+    def rank_carriers(
+        self, target: str, carriers: Sequence[str], room_of: Mapping[str, str] | None = None
+    ) -> list[float]:
         """Per entry of ``carriers`` (labels may repeat), the likelihood in [0, 1] that ``target`` is on it.
 
         ``room_of`` maps a carrier label, or the target itself (its last known room), to a room
@@ -62,8 +62,7 @@ class LanguageModel(Protocol):
     def parse_instruction(self, text: str, vocabulary: Sequence[str] | None = None) -> ParsedInstruction:
         """Kind, categories (from ``vocabulary`` if given), colour and carrier of an instruction."""
 
-    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None,
-                       detections: object | None = None) -> str:
+    def describe_image(self, rgb: np.ndarray, mask: np.ndarray | None = None, detections: object | None = None) -> str:
         """A short description of the (masked) object in an sRGB uint8 image, e.g. "a blue clock".
 
         ``detections``: optionally the front end's detections of this same image (a
@@ -71,8 +70,9 @@ class LanguageModel(Protocol):
         a backend may use them (the offline stand-in does) or look at the pixels only.
         """
 
-    def same_object(self, description_a: str, description_b: str,
-                    hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None) -> float:
+    def same_object(
+        self, description_a: str, description_b: str, hist_a: np.ndarray | None = None, hist_b: np.ndarray | None = None
+    ) -> float:
         """Probability that two observations show the same object (the paper's sim_GPT)."""
 
 

@@ -19,10 +19,14 @@ class ReplayModel(ChatModel):
     """``LanguageModel`` over a read-only use of a ``ReplyCache``; same model and params as the recording."""
 
     def _miss(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T]) -> T:
-        raise CacheMissError(f"replay: no cached reply for {method} (model {self.model}, key {key[:12]}) "
-                             f"in {self.cache.path}")
+        raise CacheMissError(
+            f"replay: no cached reply for {method} (model {self.model}, key {key[:12]}) in {self.cache.path}"
+        )
 
-    def _damaged(self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T],
-                 error: LLMReplyError) -> T:
-        raise CacheMissError(f"replay: the cached reply for {method} (key {key[:12]}) in {self.cache.path} "
-                             f"does not parse ({error}); record it again with the openai backend")
+    def _damaged(
+        self, method: str, messages: list[dict], key: str, parse: Callable[[dict], T], error: LLMReplyError
+    ) -> T:
+        raise CacheMissError(
+            f"replay: the cached reply for {method} (key {key[:12]}) in {self.cache.path} "
+            f"does not parse ({error}); record it again with the openai backend"
+        )

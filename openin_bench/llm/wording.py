@@ -13,11 +13,47 @@ from collections.abc import Sequence
 from openin_bench.vocab import COLOR_NAMES, COLOR_SYNONYMS
 
 ARTICLES = ("the", "a", "an", "my", "some", "that", "this")
-STOPWORDS = frozenset(ARTICLES + (
-    "find", "go", "to", "where", "is", "are", "take", "me", "bring", "get", "show", "look", "for",
-    "please", "i", "i'm", "im", "want", "need", "would", "like", "can", "you", "it", "of", "and", "or",
-    "on", "in", "at", "with", "something", "thing", "one", "object", "item",
-))
+STOPWORDS = frozenset(
+    ARTICLES
+    + (
+        "find",
+        "go",
+        "to",
+        "where",
+        "is",
+        "are",
+        "take",
+        "me",
+        "bring",
+        "get",
+        "show",
+        "look",
+        "for",
+        "please",
+        "i",
+        "i'm",
+        "im",
+        "want",
+        "need",
+        "would",
+        "like",
+        "can",
+        "you",
+        "it",
+        "of",
+        "and",
+        "or",
+        "on",
+        "in",
+        "at",
+        "with",
+        "something",
+        "thing",
+        "one",
+        "object",
+        "item",
+    )
+)
 _ON_CARRIER = re.compile(r"\bon (?:top of )?(?:" + "|".join(ARTICLES) + r") ([a-z][a-z ]*?)\s*(?:[.,;!?]|$)")
 _COLOR_OR_ARTICLE = re.compile(r"\b(?:" + "|".join((*ARTICLES, *COLOR_NAMES, *COLOR_SYNONYMS)) + r")\b")
 
@@ -32,7 +68,7 @@ def split_carrier(text: str) -> tuple[str | None, str]:
     m = _ON_CARRIER.search(text)
     if m is None:
         return None, text
-    return m.group(1), (text[: m.start()] + text[m.end(1):]).strip()
+    return m.group(1), (text[: m.start()] + text[m.end(1) :]).strip()
 
 
 def named_categories(text: str, vocabulary: Sequence[str]) -> tuple[str, ...]:

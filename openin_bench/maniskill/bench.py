@@ -25,8 +25,7 @@ WARMUP = 5
 
 def bench_maniskill(suite: str, steps: int, obs_mode: str = "rgb") -> dict:
     """Control steps per second of ``OpenINNav-MS-v0`` on the suite's first episode."""
-    env = gym.make("OpenINNav-MS-v0", suite=suite, obs_mode=obs_mode, render_backend="cpu",
-                   max_steps_per_goal=10**6)
+    env = gym.make("OpenINNav-MS-v0", suite=suite, obs_mode=obs_mode, render_backend="cpu", max_steps_per_goal=10**6)
     u = env.unwrapped
     env.reset(seed=0)
     actions = (u.make_action(forward=0.5), u.make_action(turn=0.5))
@@ -50,8 +49,10 @@ def main(argv: list[str] | None = None) -> None:
     bench = bench_env(args.suite, camera.width, camera.height, args.steps)
     print(f"{'env':<18}{'steps/s':>9}{'moves/s':>9}   ({args.suite}, {camera.width}x{camera.height})")
     print(f"{'OpenINNav-v0':<18}{bench['env_steps_per_s']:>9.1f}{bench['env_steps_per_s']:>9.1f}   one step = one move")
-    print(f"{'OpenINNav-MS-v0':<18}{ms['steps_per_s']:>9.1f}{ms['moves_per_s']:>9.1f}   "
-          f"one step = 1/20 s of control, {STEPS_PER_MOVE} per move")
+    print(
+        f"{'OpenINNav-MS-v0':<18}{ms['steps_per_s']:>9.1f}{ms['moves_per_s']:>9.1f}   "
+        f"one step = 1/20 s of control, {STEPS_PER_MOVE} per move"
+    )
 
 
 if __name__ == "__main__":

@@ -53,7 +53,11 @@ from .scene_builder import ROBOT_Z, OpenINSceneBuilder
 
 STEPS_PER_MOVE = 5
 CAMERA_UID = "nav_camera"
-PICTURE_FORMATS = (("Color", "r8g8b8a8unorm"), ("ColorRaw", "r8g8b8a8unorm"), ("PositionSegmentation", "r16g16b16a16sint"))
+PICTURE_FORMATS = (
+    ("Color", "r8g8b8a8unorm"),
+    ("ColorRaw", "r8g8b8a8unorm"),
+    ("PositionSegmentation", "r16g16b16a16sint"),
+)
 DEFAULT_GOAL_STEPS = SuiteConfig.model_fields["max_steps_per_goal"].default * STEPS_PER_MOVE
 
 
@@ -82,9 +86,16 @@ class OpenINNavMSEnv(BaseEnv):
     SUPPORTED_REWARD_MODES = ["sparse", "none"]
     agent: OpenINFetch
 
-    def __init__(self, *args, suite: str | SuiteConfig = "smoke-v0", episode: str | Episode | None = None,
-                 small_objects: str = "kinematic", max_steps_per_goal: int | None = None,
-                 robot_uids: str = "openin_fetch", **kwargs):
+    def __init__(
+        self,
+        *args,
+        suite: str | SuiteConfig = "smoke-v0",
+        episode: str | Episode | None = None,
+        small_objects: str = "kinematic",
+        max_steps_per_goal: int | None = None,
+        robot_uids: str = "openin_fetch",
+        **kwargs,
+    ):
         self.suite = load_suite(suite) if isinstance(suite, str) else suite
         self.camera = self.suite.camera.config()
         self.episodes = {e.id: e for e in load_episodes(self.suite)}
@@ -94,8 +105,9 @@ class OpenINNavMSEnv(BaseEnv):
         self._stop = False
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
         control = self.single_action_space
-        self.single_action_space = spaces.Box(np.append(control.low, -1.0).astype(np.float32),
-                                              np.append(control.high, 1.0).astype(np.float32))
+        self.single_action_space = spaces.Box(
+            np.append(control.low, -1.0).astype(np.float32), np.append(control.high, 1.0).astype(np.float32)
+        )
         self.action_space = self.single_action_space
 
     def _resolve(self, episode: str | Episode | None) -> Episode:
@@ -133,8 +145,19 @@ class OpenINNavMSEnv(BaseEnv):
         intrinsic = np.array([[f, 0, c.width / 2], [0, f, c.height / 2], [0, 0, 1]])
         height = c.mount_height - float(self.agent.base_link.pose.p[0, 2])
         shader = replace(PREBUILT_SHADER_CONFIGS["minimal"], shader_pack=minimal_shader_dir())
-        return [CameraConfig(CAMERA_UID, sapien.Pose([0, 0, height]), c.width, c.height, intrinsic=intrinsic,
-                             near=c.near, far=c.far, mount=self.agent.base_link, shader_config=shader)]
+        return [
+            CameraConfig(
+                CAMERA_UID,
+                sapien.Pose([0, 0, height]),
+                c.width,
+                c.height,
+                intrinsic=intrinsic,
+                near=c.near,
+                far=c.far,
+                mount=self.agent.base_link,
+                shader_config=shader,
+            )
+        ]
 
     def _setup_sensors(self, options: dict):
         # ManiSkill sets the minimal pack's picture formats only when the pack is named "minimal"
@@ -185,8 +208,10 @@ class OpenINNavMSEnv(BaseEnv):
 
     def _get_obs_extra(self, info: dict):
         pose = self.pose
-        return {"pose": torch.tensor([[pose.x, pose.y, pose.yaw]], dtype=torch.float32, device=self.device),
-                "goal_index": torch.tensor([[self.goal.spec.index]], dtype=torch.int32, device=self.device)}
+        return {
+            "pose": torch.tensor([[pose.x, pose.y, pose.yaw]], dtype=torch.float32, device=self.device),
+            "goal_index": torch.tensor([[self.goal.spec.index]], dtype=torch.int32, device=self.device),
+        }
 
     def evaluate(self) -> dict:
         ok = self.done and all(r.success for r in self.records)
@@ -194,11 +219,15 @@ class OpenINNavMSEnv(BaseEnv):
         def tensor(value, dtype=torch.bool):
             return torch.tensor([value], dtype=dtype, device=self.device)
 
-        return {"success": tensor(ok), "fail": tensor(self.done and not ok),
-                "goal_index": tensor(self.goal.spec.index, torch.int32), "goal_ended": tensor(self._ended),
-                "goal_success": tensor(self._success),
-                "distance_to_goal": tensor(self.goal.distance(self.pose), torch.float32),
-                "path_length": tensor(self.goal.path_length, torch.float32)}
+        return {
+            "success": tensor(ok),
+            "fail": tensor(self.done and not ok),
+            "goal_index": tensor(self.goal.spec.index, torch.int32),
+            "goal_ended": tensor(self._ended),
+            "goal_success": tensor(self._success),
+            "distance_to_goal": tensor(self.goal.distance(self.pose), torch.float32),
+            "path_length": tensor(self.goal.path_length, torch.float32),
+        }
 
     def compute_sparse_reward(self, obs, action, info: dict):
         return info["goal_success"].float()
@@ -206,8 +235,9 @@ class OpenINNavMSEnv(BaseEnv):
     # ---------------------------------------------------------------- harness side
 
     def _begin_goal(self, index: int) -> None:
-        self.goal: GoalState = start_goal(self.episode.goals[index], self.episode.objects, self.grid, self.pose,
-                                          self.suite.success_distance)
+        self.goal: GoalState = start_goal(
+            self.episode.goals[index], self.episode.objects, self.grid, self.pose, self.suite.success_distance
+        )
 
     @property
     def done(self) -> bool:
@@ -225,10 +255,13 @@ class OpenINNavMSEnv(BaseEnv):
         camera = self.scene.sensors[CAMERA_UID]
         camera.capture()
         data = camera.get_obs(rgb=True, depth=True, segmentation=True, position=False)
-        return Frame(rgb=data["rgb"][0].cpu().numpy(),
-                     depth=data["depth"][0, ..., 0].cpu().numpy().astype(np.float32) / 1000,  # minimal shader: mm
-                     instance=self.scene_builder.instance_image(data["segmentation"][0, ..., 0].cpu().numpy()),
-                     ids=self.scene_builder.ids, pose=self.robot_pose())
+        return Frame(
+            rgb=data["rgb"][0].cpu().numpy(),
+            depth=data["depth"][0, ..., 0].cpu().numpy().astype(np.float32) / 1000,  # minimal shader: mm
+            instance=self.scene_builder.instance_image(data["segmentation"][0, ..., 0].cpu().numpy()),
+            ids=self.scene_builder.ids,
+            pose=self.robot_pose(),
+        )
 
     def robot_pose(self) -> Pose2D:
         """The Fetch base's planar pose in the home frame."""
@@ -240,7 +273,7 @@ class OpenINNavMSEnv(BaseEnv):
         """Hold arm, gripper and body; drive the base at ``forward``, ``turn`` (fractions of top speed); stop."""
         action = np.zeros(self.single_action_space.shape, np.float32)
         start, _ = self.agent.controller.action_mapping["base"]
-        action[start:start + 2] = forward, turn
+        action[start : start + 2] = forward, turn
         action[-1] = 1.0 if stop else -1.0
         return action
 

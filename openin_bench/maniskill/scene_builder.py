@@ -32,7 +32,7 @@ from mani_skill.utils.structs import Actor
 from sapien import physx
 
 from ..env.episodes import scene_by_id
-from ..env.suite import SCENES_DIR
+from ..datadirs import shipped_dir
 from ..nav.navgrid import NavGrid
 from ..scenes.assets import (
     MeshPart,
@@ -74,8 +74,11 @@ class _MeshActorBuilder(ActorBuilder):
         material = physx.get_default_material()
         one = np.ones(3, np.float32)
         for vertices, faces in self._array_collisions:
-            shape = (physx.PhysxCollisionShapeConvexMesh(vertices, one, material) if faces is None
-                     else physx.PhysxCollisionShapeTriangleMesh(vertices, faces, one, material))
+            shape = (
+                physx.PhysxCollisionShapeConvexMesh(vertices, one, material)
+                if faces is None
+                else physx.PhysxCollisionShapeTriangleMesh(vertices, faces, one, material)
+            )
             shape.set_collision_groups(self.collision_groups)
             component.attach(shape)
         return component
@@ -83,7 +86,7 @@ class _MeshActorBuilder(ActorBuilder):
 
 def committed_scene_ids() -> list[str]:
     """Ids of the committed homes (``scenes/scene_*.json``), the default build configs."""
-    return sorted(p.stem for p in SCENES_DIR.glob("scene_*.json"))
+    return sorted(p.stem for p in shipped_dir("scenes").glob("scene_*.json"))
 
 
 @register_scene_builder("OpenIN")
@@ -96,8 +99,13 @@ class OpenINSceneBuilder(SceneBuilder):
 
     builds_lighting = True
 
-    def __init__(self, env, robot_init_qpos_noise: float = 0.0, scenes: list[Scene | str] | None = None,
-                 small_objects: str = "kinematic"):
+    def __init__(
+        self,
+        env,
+        robot_init_qpos_noise: float = 0.0,
+        scenes: list[Scene | str] | None = None,
+        small_objects: str = "kinematic",
+    ):
         super().__init__(env, robot_init_qpos_noise=robot_init_qpos_noise)
         if small_objects not in SMALL_OBJECT_MODES:
             raise ValueError(f"small_objects must be one of {SMALL_OBJECT_MODES}, got {small_objects!r}")
@@ -116,10 +124,14 @@ class OpenINSceneBuilder(SceneBuilder):
             self.scene.add_directional_light(list(direction), list(color), shadow=False)
         self.structure = self._build("structure", structure_parts(scene), "mesh", "static", sapien.Pose())
         self.structure.set_collision_group_bit(group=2, bit_idx=FETCH_WHEELS_COLLISION_BIT, bit=1)
-        self.furniture = {f.id: self._build(f.id, furniture_parts(f), "mesh", "static", sapien_pose((*f.center, 0.0), 0.0))
-                          for f in scene.furniture}
-        self.objects = {o.id: self._build(o.id, small_object_parts(o), "hull", self.small_objects,
-                                          sapien_pose(o.position, o.yaw)) for o in scene.objects}
+        self.furniture = {
+            f.id: self._build(f.id, furniture_parts(f), "mesh", "static", sapien_pose((*f.center, 0.0), 0.0))
+            for f in scene.furniture
+        }
+        self.objects = {
+            o.id: self._build(o.id, small_object_parts(o), "hull", self.small_objects, sapien_pose(o.position, o.yaw))
+            for o in scene.objects
+        }
         self.scene_objects = {"structure": self.structure, **self.furniture, **self.objects}
         self.movable_objects = dict(self.objects) if self.small_objects == "dynamic" else {}
         self.ids = tuple(self.furniture) + tuple(self.objects)
@@ -165,4 +177,3 @@ class OpenINSceneBuilder(SceneBuilder):
         seg = np.asarray(segmentation).astype(np.int64)
         inside = seg < len(self._lookup)
         return np.where(inside, self._lookup[np.where(inside, seg, 0)], -1).astype(np.int32)
-

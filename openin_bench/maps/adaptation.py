@@ -142,8 +142,16 @@ class LiveObject(PointBox):
     """A carried object of the working graph: captions with counts, T_F, points, the mean depth
     d~ of its latest observation, the RGB histogram of its latest mask, and its carrier."""
 
-    def __init__(self, object_id: int, carrier: int, captions: Counter, feature_sum: np.ndarray,
-                 points: np.ndarray, depth: float, histogram: np.ndarray | None) -> None:
+    def __init__(
+        self,
+        object_id: int,
+        carrier: int,
+        captions: Counter,
+        feature_sum: np.ndarray,
+        points: np.ndarray,
+        depth: float,
+        histogram: np.ndarray | None,
+    ) -> None:
         super().__init__(points)
         self.id = object_id
         self.carrier = carrier
@@ -157,8 +165,15 @@ class LiveObject(PointBox):
     @classmethod
     def from_instance(cls, inst: Instance, carrier: int) -> LiveObject:
         counts = Counter(dict(inst.captions))
-        return cls(inst.id, carrier, counts, inst.text_feature * sum(counts.values()), inst.points,
-                   inst.mean_depth, inst.histogram)
+        return cls(
+            inst.id,
+            carrier,
+            counts,
+            inst.text_feature * sum(counts.values()),
+            inst.points,
+            inst.mean_depth,
+            inst.histogram,
+        )
 
     @property
     def captions(self) -> tuple[tuple[str, int], ...]:
@@ -217,8 +232,14 @@ def in_heading_half_plane(pose: Pose2D, xy: np.ndarray) -> np.ndarray:
 class LiveCRSG:
     """The carrier layer and carried objects of a CRSG, adapted frame by frame."""
 
-    def __init__(self, crsg: CRSG, floor_plan: Sequence[FloorPlanRoomLike], is_carrier: Callable[[str], float],
-                 params: AdaptParams = AdaptParams(), crsg_params: CRSGParams = CRSGParams()) -> None:
+    def __init__(
+        self,
+        crsg: CRSG,
+        floor_plan: Sequence[FloorPlanRoomLike],
+        is_carrier: Callable[[str], float],
+        params: AdaptParams = AdaptParams(),
+        crsg_params: CRSGParams = CRSGParams(),
+    ) -> None:
         """``is_carrier``: the language model's carrier probability of a label (cached here)."""
         self.params = params
         self._is_carrier = is_carrier
@@ -227,7 +248,8 @@ class LiveCRSG:
         self.floor_plan = tuple(floor_plan)
         self.carriers: dict[int, Instance] = {c: crsg.instance(c) for c in crsg.carriers}
         self.objects: dict[int, LiveObject] = {
-            o: LiveObject.from_instance(crsg.instance(o), c) for o, c in crsg.carried}
+            o: LiveObject.from_instance(crsg.instance(o), c) for o, c in crsg.carried
+        }
         self._ids = itertools.count(max((i.id for i in crsg.instances), default=-1) + 1)
         self._trees = {c: cKDTree(inst.points) for c, inst in self.carriers.items()}  # queried every frame
         self._centers = {c: np.array(inst.center) for c, inst in self.carriers.items()}
@@ -253,8 +275,14 @@ class LiveCRSG:
 
     # ---- adaptation --------------------------------------------------------------------------
 
-    def adapt(self, frame: FrameLike, observations: Sequence[Observation], features: dict[str, np.ndarray],
-              camera: CameraConfig, update: bool = True) -> FrameEvidence:
+    def adapt(
+        self,
+        frame: FrameLike,
+        observations: Sequence[Observation],
+        features: dict[str, np.ndarray],
+        camera: CameraConfig,
+        update: bool = True,
+    ) -> FrameEvidence:
         """Match the frame's observations to carriers and (if ``update``) add / remove / keep
         their carried objects; returns what the frame showed."""
         pose = frame.pose
@@ -262,7 +290,9 @@ class LiveCRSG:
         ids = list(self.carriers)
         if not ids or not observations:
             return evidence
-        sub = [c for c, ok in zip(ids, in_heading_half_plane(pose, np.array([self._centers[c][:2] for c in ids]))) if ok]
+        sub = [
+            c for c, ok in zip(ids, in_heading_half_plane(pose, np.array([self._centers[c][:2] for c in ids]))) if ok
+        ]
         carried_obs: list[Observation] = []
         matched_points: dict[int, list[np.ndarray]] = {}
         for obs in observations:
@@ -284,8 +314,7 @@ class LiveCRSG:
         for c, view in evidence.carriers.items():
             if view.distance > self.params.update_range_m:
                 continue
-            self._update_carrier(c, view, on_carrier.get(c, []), features, frame, camera, rgb, labels,
-                                 evidence, update)
+            self._update_carrier(c, view, on_carrier.get(c, []), features, frame, camera, rgb, labels, evidence, update)
         return evidence
 
     def is_carrier_label(self, label: str) -> bool:
@@ -335,9 +364,19 @@ class LiveCRSG:
                 best = (ev.contact_distance, c)
         return None if best is None else best[1]
 
-    def _update_carrier(self, c: int, view: CarrierView, observed: list[Observation], features: dict[str, np.ndarray],
-                        frame: FrameLike, camera: CameraConfig, rgb: np.ndarray, labels: np.ndarray,
-                        evidence: FrameEvidence, update: bool) -> None:
+    def _update_carrier(
+        self,
+        c: int,
+        view: CarrierView,
+        observed: list[Observation],
+        features: dict[str, np.ndarray],
+        frame: FrameLike,
+        camera: CameraConfig,
+        rgb: np.ndarray,
+        labels: np.ndarray,
+        evidence: FrameEvidence,
+        update: bool,
+    ) -> None:
         p = self.params
         recorded = [self.objects[o] for o in self.carried_by(c)]
         taken: set[int] = set()
@@ -350,8 +389,9 @@ class LiveCRSG:
                     match.refresh(obs, features[obs.caption], hist)
                 evidence.seen[match.id] = (obs, hist)
             elif update:
-                new = LiveObject(next(self._ids), c, Counter({obs.caption: 1}), features[obs.caption],
-                                 obs.points, obs.depth, hist)
+                new = LiveObject(
+                    next(self._ids), c, Counter({obs.caption: 1}), features[obs.caption], obs.points, obs.depth, hist
+                )
                 self.objects[new.id] = new
                 evidence.added.append(new.id)
                 evidence.seen[new.id] = (obs, hist)
@@ -368,8 +408,9 @@ class LiveCRSG:
                     del self.objects[r.id]
                     evidence.removed.append(r.id)
 
-    def _match_object(self, obs: Observation, recorded: Sequence[LiveObject],
-                      features: dict[str, np.ndarray]) -> LiveObject | None:
+    def _match_object(
+        self, obs: Observation, recorded: Sequence[LiveObject], features: dict[str, np.ndarray]
+    ) -> LiveObject | None:
         p = self.params
         lo, hi = obs.points.min(axis=0), obs.points.max(axis=0)
         floor = p.object_size_floor_m
@@ -379,7 +420,11 @@ class LiveCRSG:
             gap = float(np.linalg.norm(np.array(r.center) - centre))
             r_extent = max(max(r.size[0], r.size[1]), floor)
             sim = float(r.text_feature @ features[obs.caption])
-            if gap > p.object_match_m or sim < p.object_min_sim or max(extent, r_extent) / min(extent, r_extent) > p.object_size_ratio:
+            if (
+                gap > p.object_match_m
+                or sim < p.object_min_sim
+                or max(extent, r_extent) / min(extent, r_extent) > p.object_size_ratio
+            ):
                 continue
             key = (sim - gap, -r.id)
             if best_key is None or key > best_key:

@@ -193,9 +193,10 @@ class CRSG:
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, CRSG):
             return NotImplemented
-        return all(getattr(self, f) == getattr(other, f) for f in
-                   ("name", "instances", "rooms", "carriers", "carried", "others", "candidates",
-                    "llm_candidates"))
+        return all(
+            getattr(self, f) == getattr(other, f)
+            for f in ("name", "instances", "rooms", "carriers", "carried", "others", "candidates", "llm_candidates")
+        )
 
     __hash__ = None  # type: ignore[assignment]
 
@@ -210,8 +211,7 @@ def instance_color(instance_id: int) -> np.ndarray:
 # ----------------------------------------------------------------------------- layers
 
 
-def carrier_similarity(instances: Sequence[Instance], encoder: TextEncoder,
-                       text: str = CARRIER_TEXT) -> np.ndarray:
+def carrier_similarity(instances: Sequence[Instance], encoder: TextEncoder, text: str = CARRIER_TEXT) -> np.ndarray:
     """sim(T_F_i, T~) per instance (Eq. sbert_sim); T_F and T~ are L2-normalised."""
     anchor = encoder.encode([text])[0]
     if not instances:
@@ -227,8 +227,9 @@ def o_tilde(instances: Sequence[Instance], encoder: TextEncoder, params: CRSGPar
     return tuple(inst.id for inst, s in zip(instances, sims.tolist()) if s > params.sigma)
 
 
-def llm_carrier_probability(instance: Instance, llm: LanguageModel, params: CRSGParams = CRSGParams(),
-                            cache: dict[str, float] | None = None) -> float:
+def llm_carrier_probability(
+    instance: Instance, llm: LanguageModel, params: CRSGParams = CRSGParams(), cache: dict[str, float] | None = None
+) -> float:
     """The LLM's carrier probability from the instance's most frequent captions, aggregated."""
     top = instance.captions[: params.llm_captions]
     probs, weights = [], []
@@ -250,21 +251,19 @@ def llm_carrier_probability(instance: Instance, llm: LanguageModel, params: CRSG
     raise ValueError(f"llm_aggregate must be 'mean' or 'max', got {params.llm_aggregate!r}")
 
 
-def o_tilde_1(instances: Sequence[Instance], candidates: Sequence[int], llm: LanguageModel,
-              params: CRSGParams = CRSGParams()) -> tuple[int, ...]:
+def o_tilde_1(
+    instances: Sequence[Instance], candidates: Sequence[int], llm: LanguageModel, params: CRSGParams = CRSGParams()
+) -> tuple[int, ...]:
     """O~_1: the members of O~ the LLM judges carriers (probability >= ``llm_threshold``)."""
     by_id = {inst.id: inst for inst in instances}
     cache: dict[str, float] = {}
-    return tuple(i for i in candidates
-                 if llm_carrier_probability(by_id[i], llm, params, cache) >= params.llm_threshold)
+    return tuple(i for i in candidates if llm_carrier_probability(by_id[i], llm, params, cache) >= params.llm_threshold)
 
 
 def passes_f(instance: Instance, params: CRSGParams = CRSGParams()) -> bool:
     """f() for one instance: big enough (horizontal extent, height) and standing on the floor."""
     (x0, y0, z0), (x1, y1, z1) = instance.box_min, instance.box_max
-    return (z0 <= params.floor_contact_m
-            and max(x1 - x0, y1 - y0) >= params.min_extent_m
-            and z1 >= params.min_height_m)
+    return z0 <= params.floor_contact_m and max(x1 - x0, y1 - y0) >= params.min_extent_m and z1 >= params.min_height_m
 
 
 def f(instances: Sequence[Instance], params: CRSGParams = CRSGParams()) -> tuple[int, ...]:
@@ -295,15 +294,24 @@ def support_height(carrier: Instance, obj: Instance, params: CRSGParams = CRSGPa
     m = params.support_margin_m
     p = carrier.points
     mid_z = 0.5 * (obj.box_min[2] + obj.box_max[2])
-    sel = ((p[:, 0] >= obj.box_min[0] - m) & (p[:, 0] <= obj.box_max[0] + m)
-           & (p[:, 1] >= obj.box_min[1] - m) & (p[:, 1] <= obj.box_max[1] + m) & (p[:, 2] <= mid_z))
+    sel = (
+        (p[:, 0] >= obj.box_min[0] - m)
+        & (p[:, 0] <= obj.box_max[0] + m)
+        & (p[:, 1] >= obj.box_min[1] - m)
+        & (p[:, 1] <= obj.box_max[1] + m)
+        & (p[:, 2] <= mid_z)
+    )
     if not sel.any():
         return None
     return float(p[sel, 2].max())
 
 
-def carry_evidence(carrier: Instance, obj: Instance, params: CRSGParams = CRSGParams(),
-                   carrier_cloud: o3d.geometry.PointCloud | cKDTree | None = None) -> CarryEvidence:
+def carry_evidence(
+    carrier: Instance,
+    obj: Instance,
+    params: CRSGParams = CRSGParams(),
+    carrier_cloud: o3d.geometry.PointCloud | cKDTree | None = None,
+) -> CarryEvidence:
     """h(O_j, O_i) with its measurements: dimensions, closest distance, x-y overlap, z support."""
     osz = obj.size
     ratio = _xy_area(obj.box_min, obj.box_max) / max(_xy_area(carrier.box_min, carrier.box_max), 1e-9)
@@ -311,11 +319,17 @@ def carry_evidence(carrier: Instance, obj: Instance, params: CRSGParams = CRSGPa
     overlap = xy_overlap_rate(obj, carrier)
     if not (small and overlap >= params.min_xy_overlap):
         return CarryEvidence(False, ratio, float("inf"), overlap, None)
-    distance = float(nearest_distances(obj.points, carrier_cloud if carrier_cloud is not None
-                                       else carrier.points).min(initial=np.inf))
+    distance = float(
+        nearest_distances(obj.points, carrier_cloud if carrier_cloud is not None else carrier.points).min(
+            initial=np.inf
+        )
+    )
     support = support_height(carrier, obj, params)
-    on_top = (support is not None and support >= params.min_support_height_m
-              and obj.box_min[2] >= support - params.support_tolerance_m)
+    on_top = (
+        support is not None
+        and support >= params.min_support_height_m
+        and obj.box_min[2] >= support - params.support_tolerance_m
+    )
     carried = distance <= params.max_contact_distance_m and on_top
     return CarryEvidence(carried, ratio, distance, overlap, support)
 
@@ -325,8 +339,9 @@ def h(carrier: Instance, obj: Instance, params: CRSGParams = CRSGParams()) -> bo
     return carry_evidence(carrier, obj, params).carried
 
 
-def assign_carried(instances: Sequence[Instance], carriers: Sequence[int],
-                   params: CRSGParams = CRSGParams()) -> tuple[tuple[int, int], ...]:
+def assign_carried(
+    instances: Sequence[Instance], carriers: Sequence[int], params: CRSGParams = CRSGParams()
+) -> tuple[tuple[int, int], ...]:
     """(object, carrier) edges: every non-carrier object with h = 1 for some carrier, given to the
     carrier with the smallest closest distance (then the larger x-y overlap, then lower id)."""
     by_id = {inst.id: inst for inst in instances}
@@ -368,13 +383,20 @@ def room_layer(instances: Sequence[Instance], floor_plan: Sequence[FloorPlanRoom
         k = room_index(floor_plan, inst.center[0], inst.center[1])
         if k is not None:
             members[k].append(inst.id)
-    return tuple(RoomNode(r.name, r.type, tuple(float(v) for v in r.bounds), tuple(m))  # type: ignore[arg-type]
-                 for r, m in zip(floor_plan, members))
+    return tuple(
+        RoomNode(r.name, r.type, tuple(float(v) for v in r.bounds), tuple(m))  # type: ignore[arg-type]
+        for r, m in zip(floor_plan, members)
+    )
 
 
-def build_crsg(instances: Sequence[Instance], floor_plan: Sequence[FloorPlanRoomLike], llm: LanguageModel,
-               encoder: TextEncoder | None = None, params: CRSGParams = CRSGParams(),
-               name: str = "") -> CRSG:
+def build_crsg(
+    instances: Sequence[Instance],
+    floor_plan: Sequence[FloorPlanRoomLike],
+    llm: LanguageModel,
+    encoder: TextEncoder | None = None,
+    params: CRSGParams = CRSGParams(),
+    name: str = "",
+) -> CRSG:
     """The CRSG of a fused instance map: rooms, O~, O~_1, O-bar = f(O~_1), C(O_j), others."""
     encoder = encoder or get_encoder()
     instances = tuple(instances)
@@ -385,12 +407,18 @@ def build_crsg(instances: Sequence[Instance], floor_plan: Sequence[FloorPlanRoom
     carried = assign_carried(instances, carriers, params)
     taken = set(carriers) | {o for o, _ in carried}
     others = tuple(inst.id for inst in instances if inst.id not in taken)
-    return CRSG(name, instances, room_layer(instances, floor_plan), carriers, carried, others,
-                candidates, llm_candidates)
+    return CRSG(
+        name, instances, room_layer(instances, floor_plan), carriers, carried, others, candidates, llm_candidates
+    )
 
 
-def crsg_from_survey(survey: SurveyLike, llm: LanguageModel, encoder: TextEncoder | None = None,
-                     fusion: FusionParams = FusionParams(), params: CRSGParams = CRSGParams()) -> CRSG:
+def crsg_from_survey(
+    survey: SurveyLike,
+    llm: LanguageModel,
+    encoder: TextEncoder | None = None,
+    fusion: FusionParams = FusionParams(),
+    params: CRSGParams = CRSGParams(),
+) -> CRSG:
     """Fuse the survey's frames into instances, then build the CRSG on its floor plan."""
     encoder = encoder or get_encoder()
     instances = fuse_survey(survey, encoder, fusion)
@@ -445,8 +473,10 @@ def crsg_to_json(crsg: CRSG) -> dict:
         "format": CRSG_FORMAT,
         "name": crsg.name,
         "instances": [_instance_to_json(i) for i in crsg.instances],
-        "rooms": [{"name": r.name, "type": r.type, "bounds": list(r.bounds), "instances": list(r.instances)}
-                  for r in crsg.rooms],
+        "rooms": [
+            {"name": r.name, "type": r.type, "bounds": list(r.bounds), "instances": list(r.instances)}
+            for r in crsg.rooms
+        ],
         "carriers": list(crsg.carriers),
         "carried": [list(e) for e in crsg.carried],
         "others": list(crsg.others),
@@ -463,8 +493,15 @@ def crsg_from_json(data: dict) -> CRSG:
     return CRSG(
         name=str(data["name"]),
         instances=tuple(_instance_from_json(d) for d in data["instances"]),
-        rooms=tuple(RoomNode(str(r["name"]), str(r["type"]), tuple(float(v) for v in r["bounds"]),  # type: ignore[arg-type]
-                             ints(r["instances"])) for r in data["rooms"]),
+        rooms=tuple(
+            RoomNode(
+                str(r["name"]),
+                str(r["type"]),
+                tuple(float(v) for v in r["bounds"]),  # type: ignore[arg-type]
+                ints(r["instances"]),
+            )
+            for r in data["rooms"]
+        ),
         carriers=ints(data["carriers"]),
         carried=tuple((int(o), int(c)) for o, c in data["carried"]),
         others=ints(data["others"]),
@@ -506,8 +543,11 @@ def draw_topdown(crsg: CRSG, path: str | Path, dpi: int = 120) -> None:
     for c in crsg.carriers:
         inst = crsg.instance(c)
         (x0, y0, _), (x1, y1, _) = inst.box_min, inst.box_max
-        ax.add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, facecolor=(0.2, 0.5, 0.9, 0.25),
-                               edgecolor=(0.1, 0.3, 0.8), linewidth=1.0))
+        ax.add_patch(
+            Rectangle(
+                (x0, y0), x1 - x0, y1 - y0, facecolor=(0.2, 0.5, 0.9, 0.25), edgecolor=(0.1, 0.3, 0.8), linewidth=1.0
+            )
+        )
         ax.text(0.5 * (x0 + x1), 0.5 * (y0 + y1), inst.label, ha="center", va="center", fontsize=6)
     for o, c in crsg.carried:
         (ox, oy, _), (cx, cy, _) = crsg.instance(o).center, crsg.instance(c).center
@@ -521,7 +561,9 @@ def draw_topdown(crsg: CRSG, path: str | Path, dpi: int = 120) -> None:
     ax.autoscale_view()
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
-    ax.set_title(f"CRSG {crsg.name}: {len(crsg.carriers)} carriers, {len(crsg.carried)} carried, "
-                 f"{len(crsg.others)} others", fontsize=9)
+    ax.set_title(
+        f"CRSG {crsg.name}: {len(crsg.carriers)} carriers, {len(crsg.carried)} carried, {len(crsg.others)} others",
+        fontsize=9,
+    )
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(str(path), dpi=dpi)

@@ -208,8 +208,12 @@ class Instance:
         for name in self.__dataclass_fields__:
             a, b = getattr(self, name), getattr(other, name)
             if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-                if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)
-                        and a.dtype == b.dtype and np.array_equal(a, b)):
+                if not (
+                    isinstance(a, np.ndarray)
+                    and isinstance(b, np.ndarray)
+                    and a.dtype == b.dtype
+                    and np.array_equal(a, b)
+                ):
                     return False
             elif a != b:
                 return False
@@ -371,8 +375,9 @@ class _Track:
 # ----------------------------------------------------------------------------- steps
 
 
-def frame_observations(frame: FrameLike, frame_index: int, camera: CameraConfig,
-                       params: FusionParams = FusionParams()) -> list[Observation]:
+def frame_observations(
+    frame: FrameLike, frame_index: int, camera: CameraConfig, params: FusionParams = FusionParams()
+) -> list[Observation]:
     """The cleaned world-point cloud of every detection of one frame, one back-projection.
 
     Pixels are subsampled by the stride first; each detection's points are voxel
@@ -399,13 +404,23 @@ def frame_observations(frame: FrameLike, frame_index: int, camera: CameraConfig,
     for k, start, count in zip(values.tolist(), starts.tolist(), counts.tolist()):
         if count < params.min_detection_points or k >= len(items):
             continue
-        cloud = voxel_down(points[start:start + count], params.voxel_size_m)
+        cloud = voxel_down(points[start : start + count], params.voxel_size_m)
         cloud = largest_cluster(cloud, params.detection_dbscan_eps_m, params.dbscan_min_points)
         if len(cloud) < params.min_detection_points:
             continue
         item = items[k]
-        found.append(Observation(frame_index, k, cloud, item.caption, item.label, float(item.confidence),
-                                  float(depths[start:start + count].mean()), int(item.area_px)))
+        found.append(
+            Observation(
+                frame_index,
+                k,
+                cloud,
+                item.caption,
+                item.label,
+                float(item.confidence),
+                float(depths[start : start + count].mean()),
+                int(item.area_px),
+            )
+        )
     return found
 
 
@@ -414,15 +429,18 @@ def _boxes_near(lo: np.ndarray, hi: np.ndarray, los: np.ndarray, his: np.ndarray
     return np.all((los <= hi + pad) & (his >= lo - pad), axis=1)
 
 
-def overlap_fraction(query: np.ndarray, target: np.ndarray | o3d.geometry.PointCloud | cKDTree, distance: float) -> float:
+def overlap_fraction(
+    query: np.ndarray, target: np.ndarray | o3d.geometry.PointCloud | cKDTree, distance: float
+) -> float:
     """Fraction of ``query`` points with a ``target`` point within ``distance`` (KD-tree)."""
     if len(query) == 0:
         return 0.0
     return float(np.mean(nearest_distances(query, target) < distance))
 
 
-def _associate(tracks: list[_Track], observations: list[Observation], features: dict[str, np.ndarray],
-               params: FusionParams) -> None:
+def _associate(
+    tracks: list[_Track], observations: list[Observation], features: dict[str, np.ndarray], params: FusionParams
+) -> None:
     """Merge one frame's observations into the tracks (or start new ones), in place."""
     if not observations:
         return
@@ -533,8 +551,12 @@ def _finish(track: _Track, instance_id: int, frames: Sequence[FrameLike], params
     )
 
 
-def fuse_instances(frames: Sequence[FrameLike], camera: CameraConfig, encoder: TextEncoder | None = None,
-                   params: FusionParams = FusionParams()) -> tuple[Instance, ...]:
+def fuse_instances(
+    frames: Sequence[FrameLike],
+    camera: CameraConfig,
+    encoder: TextEncoder | None = None,
+    params: FusionParams = FusionParams(),
+) -> tuple[Instance, ...]:
     """The instance map of ``frames`` (in order): association, denoising, filtering, merging.
 
     All captions are SBERT-encoded in one batch up front. Instance ids are 0..n-1 in order
@@ -555,7 +577,8 @@ def fuse_instances(frames: Sequence[FrameLike], camera: CameraConfig, encoder: T
     return tuple(_finish(t, i, frames, params) for i, t in enumerate(tracks))
 
 
-def fuse_survey(survey: SurveyLike, encoder: TextEncoder | None = None,
-                params: FusionParams = FusionParams()) -> tuple[Instance, ...]:
+def fuse_survey(
+    survey: SurveyLike, encoder: TextEncoder | None = None, params: FusionParams = FusionParams()
+) -> tuple[Instance, ...]:
     """``fuse_instances`` over a survey's frames with its camera."""
     return fuse_instances(survey.frames, survey.camera, encoder, params)

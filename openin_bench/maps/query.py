@@ -125,8 +125,9 @@ def target_phrases(parsed: ParsedInstruction) -> list[str]:
     return [target_phrase(c, parsed.color) for c in parsed.categories] or [target_phrase("object", parsed.color)]
 
 
-def match_scores(features: np.ndarray, objects: Sequence, parsed: ParsedInstruction, encoder: TextEncoder,
-                 color_weight: float) -> np.ndarray:
+def match_scores(
+    features: np.ndarray, objects: Sequence, parsed: ParsedInstruction, encoder: TextEncoder, color_weight: float
+) -> np.ndarray:
     """Per object (rows of ``features``, its T_F): max over the parsed categories of
     sim(T_F_i, T("a <colour> <category>")) (a demand's best category), plus ``color_weight`` x
     colour agreement (``objects[i].captions``) if a colour is named."""
@@ -187,22 +188,30 @@ class CRSGMap:
 
     name = "crsg"
 
-    def __init__(self, crsg: CRSG, llm: LanguageModel, encoder: TextEncoder | None = None,
-                 params: CRSGQueryParams = CRSGQueryParams()) -> None:
+    def __init__(
+        self,
+        crsg: CRSG,
+        llm: LanguageModel,
+        encoder: TextEncoder | None = None,
+        params: CRSGQueryParams = CRSGQueryParams(),
+    ) -> None:
         self.crsg = crsg
         self.llm = llm
         self.encoder = encoder or get_encoder()
         self.params = params
         self.candidates = self._candidates()
-        self.vocabulary = tuple(sorted({label for i in self.candidates for label, _ in
-                                        self.crsg.instance(i).labels}))
-        self._features = (np.stack([self.crsg.instance(i).text_feature for i in self.candidates]).astype(np.float32)
-                          if self.candidates else np.zeros((0, 0), np.float32))
+        self.vocabulary = tuple(sorted({label for i in self.candidates for label, _ in self.crsg.instance(i).labels}))
+        self._features = (
+            np.stack([self.crsg.instance(i).text_feature for i in self.candidates]).astype(np.float32)
+            if self.candidates
+            else np.zeros((0, 0), np.float32)
+        )
 
     def _candidates(self) -> tuple[int, ...]:
         """Carried layer C plus the small other objects; every instance if that is empty."""
-        small = tuple(o for o in self.crsg.others
-                      if max(self.crsg.instance(o).size[:2]) <= self.params.small_max_extent_m)
+        small = tuple(
+            o for o in self.crsg.others if max(self.crsg.instance(o).size[:2]) <= self.params.small_max_extent_m
+        )
         ids = tuple(sorted(set(self.crsg.carried_layer) | set(small)))
         return ids or tuple(i.id for i in self.crsg.instances)
 
@@ -211,8 +220,13 @@ class CRSGMap:
 
     def scores(self, parsed: ParsedInstruction) -> np.ndarray:
         """``match_scores`` of the candidates."""
-        return match_scores(self._features, [self.crsg.instance(i) for i in self.candidates], parsed,
-                            self.encoder, self.params.color_weight)
+        return match_scores(
+            self._features,
+            [self.crsg.instance(i) for i in self.candidates],
+            parsed,
+            self.encoder,
+            self.params.color_weight,
+        )
 
     def carrier_match(self, object_id: int, carrier: str) -> float:
         """sim(T_F_j, SBERT(carrier words)) of the instance's carrier O_j; -1 if it has none."""
@@ -229,8 +243,9 @@ class CRSGMap:
         if not parsed.carrier:
             return self.candidates[best]
         alike = np.flatnonzero(scores >= scores[best] - self.params.carrier_margin)
-        ranked = max(alike.tolist(), key=lambda k: (self.carrier_match(self.candidates[k], parsed.carrier),
-                                                    float(scores[k]), -k))
+        ranked = max(
+            alike.tolist(), key=lambda k: (self.carrier_match(self.candidates[k], parsed.carrier), float(scores[k]), -k)
+        )
         return self.candidates[ranked]
 
     def query(self, q: Query) -> QueryAnswer:
@@ -242,8 +257,14 @@ class CRSGMap:
 # ----------------------------------------------------------------------------- registry
 
 
-def build_map(name: str, survey: SurveyLike, llm: LanguageModel, encoder: TextEncoder | None = None, *,
-              instances: Sequence[Instance] | None = None) -> QueryableMap:
+def build_map(
+    name: str,
+    survey: SurveyLike,
+    llm: LanguageModel,
+    encoder: TextEncoder | None = None,
+    *,
+    instances: Sequence[Instance] | None = None,
+) -> QueryableMap:
     """The map ``name`` (one of ``MAP_NAMES``) built from ``survey``.
 
     ``instances``: the survey's fused instances (``fuse_survey``) if already computed; the

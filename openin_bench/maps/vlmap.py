@@ -104,8 +104,9 @@ def frame_points(frame: FrameLike, camera: CameraConfig, params: VLMapParams) ->
     max_range = min(params.max_depth_m, camera.far)
     depth = np.asarray(frame.depth)
     near = depth[::stride, ::stride] >= params.min_depth_m
-    points = backproject(depth, frame.pose, camera, stride=stride, max_range=max_range,
-                         mask=depth >= params.min_depth_m)
+    points = backproject(
+        depth, frame.pose, camera, stride=stride, max_range=max_range, mask=depth >= params.min_depth_m
+    )
     d = depth[::stride, ::stride]
     keep = (d > 0) & (d <= max_range) & near  # backproject's selection, in the same order
     labels = np.asarray(frame.detections.label_image)[::stride, ::stride][keep].astype(np.int64)
@@ -120,9 +121,16 @@ class VLMapLike:
 
     name = "vlmap-like"
 
-    def __init__(self, vocabulary: Sequence[str], label_grid: np.ndarray, height_grid: np.ndarray,
-                 origin: tuple[float, float], llm: LanguageModel, encoder: TextEncoder | None = None,
-                 params: VLMapParams = VLMapParams()) -> None:
+    def __init__(
+        self,
+        vocabulary: Sequence[str],
+        label_grid: np.ndarray,
+        height_grid: np.ndarray,
+        origin: tuple[float, float],
+        llm: LanguageModel,
+        encoder: TextEncoder | None = None,
+        params: VLMapParams = VLMapParams(),
+    ) -> None:
         self.vocabulary = tuple(vocabulary)
         if OTHER not in self.vocabulary:
             raise ValueError(f"the vocabulary must contain {OTHER!r}")
@@ -136,14 +144,25 @@ class VLMapLike:
         self.segmentation = self._segment()
 
     @classmethod
-    def from_survey(cls, survey: SurveyLike, llm: LanguageModel, encoder: TextEncoder | None = None,
-                    params: VLMapParams = VLMapParams()) -> VLMapLike:
+    def from_survey(
+        cls,
+        survey: SurveyLike,
+        llm: LanguageModel,
+        encoder: TextEncoder | None = None,
+        params: VLMapParams = VLMapParams(),
+    ) -> VLMapLike:
         """Back-project every frame; per cell the highest point's label wins."""
         return cls.from_frames(survey.frames, survey.camera, llm, encoder, params)
 
     @classmethod
-    def from_frames(cls, frames: Sequence[FrameLike], camera: CameraConfig, llm: LanguageModel,
-                    encoder: TextEncoder | None = None, params: VLMapParams = VLMapParams()) -> VLMapLike:
+    def from_frames(
+        cls,
+        frames: Sequence[FrameLike],
+        camera: CameraConfig,
+        llm: LanguageModel,
+        encoder: TextEncoder | None = None,
+        params: VLMapParams = VLMapParams(),
+    ) -> VLMapLike:
         labels = sorted({item.label for frame in frames for item in frame.detections.items} - {OTHER})
         vocabulary = (*labels, OTHER)
         index = {label: k for k, label in enumerate(vocabulary)}
@@ -157,8 +176,9 @@ class VLMapLike:
         point_labels = np.concatenate(all_labels) if all_labels else np.zeros(0, np.int64)
         cs = params.cell_size_m
         if len(points) == 0:
-            return cls(vocabulary, np.full((1, 1), -1, np.int64), np.full((1, 1), -np.inf), (0.0, 0.0),
-                       llm, encoder, params)
+            return cls(
+                vocabulary, np.full((1, 1), -1, np.int64), np.full((1, 1), -np.inf), (0.0, 0.0), llm, encoder, params
+            )
         origin = (float(np.floor(points[:, 0].min() / cs) * cs), float(np.floor(points[:, 1].min() / cs) * cs))
         cols = np.floor((points[:, 0] - origin[0]) / cs).astype(np.int64)
         rows = np.floor((points[:, 1] - origin[1]) / cs).astype(np.int64)

@@ -54,8 +54,12 @@ class PathFollower:
         if math.hypot(pose.x - target[0], pose.y - target[1]) <= radius:
             return FollowStep(None, REACHED)
         goal = (float(target[0]), float(target[1]), float(radius))
-        if (self.plan is None or goal != self._goal or math.hypot(pose.x - self._at[0], pose.y - self._at[1]) > DEVIATION_M
-                or not self._still_clear()):
+        if (
+            self.plan is None
+            or goal != self._goal
+            or math.hypot(pose.x - self._at[0], pose.y - self._at[1]) > DEVIATION_M
+            or not self._still_clear()
+        ):
             self._replan(pose, goal)
         if not self.plan:  # None: no path; []: the plan ends here but the target is not within radius
             return FollowStep(None, UNREACHABLE)
@@ -85,9 +89,9 @@ class PathFollower:
         mask = occ.navigable(self.optimistic).copy()
         iy, ix = occ.world_to_cell(*robot)
         y0, y1, x0, x1 = max(iy - 2, 0), iy + 3, max(ix - 2, 0), ix + 3
-        near = np.hypot(*np.mgrid[y0 - iy:y1 - iy, x0 - ix:x1 - ix]) <= 2
+        near = np.hypot(*np.mgrid[y0 - iy : y1 - iy, x0 - ix : x1 - ix]) <= 2
         block = mask[y0:y1, x0:x1]
-        block |= near[:block.shape[0], :block.shape[1]] & ~occ.obstacle[y0:y1, x0:x1]
+        block |= near[: block.shape[0], : block.shape[1]] & ~occ.obstacle[y0:y1, x0:x1]
         return mask
 
     def _window(self, robot: tuple[float, float], target: tuple[float, float]) -> tuple[slice, slice]:

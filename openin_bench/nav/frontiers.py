@@ -45,16 +45,18 @@ class Frontier:
         return len(self.cells)
 
 
-def frontier_mask(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
-                  explored_dilation_m: float = 0.0) -> np.ndarray:
+def frontier_mask(
+    occupancy: OccupancyMap, *, min_unknown_area: float = 0.0, explored_dilation_m: float = 0.0
+) -> np.ndarray:
     """Explored free cells with a 4-neighbour that is unknown (options as in ``find_frontiers``)."""
     explored = filtered_explored(occupancy, min_unknown_area=min_unknown_area, explored_dilation_m=explored_dilation_m)
     unknown = ~explored & ~occupancy.obstacle
     return explored & ~occupancy.obstacle & ndimage.binary_dilation(unknown, structure=_FOUR)
 
 
-def filtered_explored(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
-                      explored_dilation_m: float = 0.0) -> np.ndarray:
+def filtered_explored(
+    occupancy: OccupancyMap, *, min_unknown_area: float = 0.0, explored_dilation_m: float = 0.0
+) -> np.ndarray:
     """The explored mask frontiers are extracted from: dilated by ``explored_dilation_m`` (4-connected
     steps of one cell that never enter, or cross, an obstacle cell), then with every 4-connected unknown region (neither explored nor
     obstacle) of less than ``min_unknown_area`` m^2 filled in."""
@@ -66,15 +68,16 @@ def filtered_explored(occupancy: OccupancyMap, *, min_unknown_area: float = 0.0,
         unknown = ~explored & ~occupancy.obstacle
         labels, n = ndimage.label(unknown, structure=_FOUR)
         if n:
-            area = np.bincount(labels.ravel(), minlength=n + 1) * occupancy.resolution ** 2
+            area = np.bincount(labels.ravel(), minlength=n + 1) * occupancy.resolution**2
             small = area < min_unknown_area
             small[0] = False  # label 0: explored or obstacle
             explored = explored | small[labels]
     return explored
 
 
-def find_frontiers(occupancy: OccupancyMap, min_size: int = 5, *, min_unknown_area: float = 0.0,
-                   explored_dilation_m: float = 0.0) -> list[Frontier]:
+def find_frontiers(
+    occupancy: OccupancyMap, min_size: int = 5, *, min_unknown_area: float = 0.0, explored_dilation_m: float = 0.0
+) -> list[Frontier]:
     """Frontier clusters of at least ``min_size`` cells, largest first.
 
     ``explored_dilation_m`` dilates the explored area first; ``min_unknown_area`` (m^2) drops
@@ -110,8 +113,9 @@ def reachable_area(occupancy: OccupancyMap, robot_xy: tuple[float, float]) -> np
     return labels == labels[ry, rx]
 
 
-def approach_point(occupancy: OccupancyMap, frontier: Frontier, reachable: np.ndarray,
-                   max_distance: float = 1.0) -> tuple[float, float] | None:
+def approach_point(
+    occupancy: OccupancyMap, frontier: Frontier, reachable: np.ndarray, max_distance: float = 1.0
+) -> tuple[float, float] | None:
     """The ``reachable`` cell nearest the frontier's centroid among those within ``max_distance``
     of one of its cells (world centre), or None."""
     pad = int(np.ceil(max_distance / occupancy.resolution)) + 1

@@ -17,8 +17,14 @@ HEADINGS = 12
 EDGE_EPS = 1e-6  # a position this close to a cell edge must be in the goal on both sides
 
 
-def plan_moves(navigable: np.ndarray, resolution: float, start: tuple[float, float], goal: np.ndarray,
-               step: float = 0.25, max_moves: int = 400) -> list[int] | None:
+def plan_moves(
+    navigable: np.ndarray,
+    resolution: float,
+    start: tuple[float, float],
+    goal: np.ndarray,
+    step: float = 0.25,
+    max_moves: int = 400,
+) -> list[int] | None:
     """Heading indices (k * 30 deg) of the fewest-move path from ``start`` into ``goal``, or None."""
     h, w = navigable.shape
     angles = np.arange(HEADINGS) * (2 * math.pi / HEADINGS)

@@ -30,9 +30,18 @@ class OccupancyMap:
     points beyond ``max_range`` (z-depth) are ignored and rays end there.
     """
 
-    def __init__(self, camera: CameraConfig, start: Pose2D | np.ndarray, *, size: float = 30.0,
-                 resolution: float = 0.05, robot_radius: float = 0.18, obstacle_band: tuple[float, float] = (0.15, 1.7),
-                 max_range: float = 6.0, stride: int = 2):
+    def __init__(
+        self,
+        camera: CameraConfig,
+        start: Pose2D | np.ndarray,
+        *,
+        size: float = 30.0,
+        resolution: float = 0.05,
+        robot_radius: float = 0.18,
+        obstacle_band: tuple[float, float] = (0.15, 1.7),
+        max_range: float = 6.0,
+        stride: int = 2,
+    ):
         start = as_pose(start)
         self.camera = camera
         self.resolution = float(resolution)
@@ -41,8 +50,10 @@ class OccupancyMap:
         self.max_range = max_range
         self.stride = stride
         n = math.ceil(size / resolution)
-        self.origin = (math.floor(start.x / resolution - n / 2) * resolution,
-                       math.floor(start.y / resolution - n / 2) * resolution)
+        self.origin = (
+            math.floor(start.x / resolution - n / 2) * resolution,
+            math.floor(start.y / resolution - n / 2) * resolution,
+        )
         self.explored = np.zeros((n, n), dtype=bool)
         self.obstacle = np.zeros((n, n), dtype=bool)
         self._cache: dict[bool | str, np.ndarray] = {}  # "clear": obstacle clearance; True / False: navigable
@@ -62,8 +73,10 @@ class OccupancyMap:
 
     def cell_to_world(self, iy, ix):
         """World (x, y) of cell centres; works on arrays."""
-        return (self.origin[0] + (np.asarray(ix) + 0.5) * self.resolution,
-                self.origin[1] + (np.asarray(iy) + 0.5) * self.resolution)
+        return (
+            self.origin[0] + (np.asarray(ix) + 0.5) * self.resolution,
+            self.origin[1] + (np.asarray(iy) + 0.5) * self.resolution,
+        )
 
     def to_local(self, x: float, y: float) -> tuple[float, float]:
         """Map-frame metres (origin at the map corner), the frame ``lattice.plan_moves`` works in."""
@@ -80,7 +93,7 @@ class OccupancyMap:
         pose = as_pose(pose)
         r = math.ceil(self.robot_radius / self.resolution)
         cy, cx = self.world_to_cell(pose.x, pose.y)
-        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+        dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
         disk = np.hypot(dy, dx) * self.resolution <= self.robot_radius
         iy, ix = cy + dy[disk], cx + dx[disk]
         ok = self.inside(iy, ix)
@@ -122,7 +135,7 @@ class OccupancyMap:
 
     def _disk(self) -> np.ndarray:
         r = math.ceil(self.robot_radius / self.resolution)
-        dy, dx = np.mgrid[-r:r + 1, -r:r + 1]
+        dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
         return np.hypot(dy, dx) * self.resolution <= self.robot_radius
 
     def copy(self) -> OccupancyMap:
@@ -185,7 +198,10 @@ class OccupancyMap:
             rows, cols = np.flatnonzero(self.obstacle.any(axis=1)), np.flatnonzero(self.obstacle.any(axis=0))
             if rows.size:  # the distance transform only where an obstacle can be within reach
                 pad = math.ceil(self.robot_radius / self.resolution) + 1
-                box = (slice(max(rows[0] - pad, 0), rows[-1] + pad + 1), slice(max(cols[0] - pad, 0), cols[-1] + pad + 1))
+                box = (
+                    slice(max(rows[0] - pad, 0), rows[-1] + pad + 1),
+                    slice(max(cols[0] - pad, 0), cols[-1] + pad + 1),
+                )
                 clear[box] = ndimage.distance_transform_edt(~self.obstacle[box]) * self.resolution > self.robot_radius
             self._cache["clear"] = clear
         if optimistic not in self._cache:

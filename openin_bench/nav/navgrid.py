@@ -31,9 +31,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 from openin_bench.types import Pose2D, Rect, Scene
 
 # (dy, dx, cost in cells) of the 8 moves
-_STEPS = tuple(
-    (dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx
-)
+_STEPS = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
 
 
 def _rect_cells(rect: Rect, res: float, shape: tuple[int, int]) -> tuple[slice, slice]:
@@ -218,8 +216,9 @@ class NavGrid:
         path = self.any_angle_path(x, y, target_mask, field)
         return float(np.hypot(*np.diff(np.asarray(path), axis=0).T).sum()) if len(path) > 1 else 0.0
 
-    def any_angle_path(self, x: float, y: float, target_mask: np.ndarray,
-                       field: np.ndarray | None = None) -> list[tuple[float, float]]:
+    def any_angle_path(
+        self, x: float, y: float, target_mask: np.ndarray, field: np.ndarray | None = None
+    ) -> list[tuple[float, float]]:
         """Waypoints (world metres) of the path of ``any_angle_distance``: the start, the reflex
         corners it bends at, and a point on the boundary of a target cell (just the start if it is
         already inside)."""
@@ -241,8 +240,9 @@ class NavGrid:
         seen = np.flatnonzero((np.hypot(*d.T) < bound) & self._tangent(np.arange(len(corners)), -d))
         seen = seen[self._clear(start, corners[seen])] if seen.size else seen
         n = len(nodes)
-        first = csr_matrix((np.hypot(*d[seen].T) + 1e-300, (np.zeros(seen.size, dtype=np.int64), seen + 1)),
-                           shape=(n, n))
+        first = csr_matrix(
+            (np.hypot(*d[seen].T) + 1e-300, (np.zeros(seen.size, dtype=np.int64), seen + 1)), shape=(n, n)
+        )
         rest = csr_matrix((graph.data, graph.indices + 1, np.concatenate([[0], graph.indptr])), shape=(n, n))
         dist, parent = dijkstra(first + rest, directed=True, indices=0, return_predecessors=True, limit=bound)
         # last leg: (node, target cell) pairs in order of their lower bound; the first visible one wins
@@ -365,8 +365,9 @@ class NavGrid:
             ok[lo : lo + 2048] = self._clear(corners[i[lo : lo + 2048]], corners[j[lo : lo + 2048]])
         i, j = i[ok], j[ok]
         length = np.hypot(*(corners[j] - corners[i]).T)
-        graph = csr_matrix((np.concatenate([length, length]), (np.concatenate([i, j]), np.concatenate([j, i]))),
-                           shape=(n, n))
+        graph = csr_matrix(
+            (np.concatenate([length, length]), (np.concatenate([i, j]), np.concatenate([j, i]))), shape=(n, n)
+        )
         return corners, graph
 
     def _tangent(self, k: np.ndarray | int, d: np.ndarray) -> np.ndarray:

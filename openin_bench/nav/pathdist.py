@@ -21,8 +21,9 @@ from .mapping import OccupancyMap
 _MOVES = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) > (0, 0))
 
 
-def grid_distances(passable: np.ndarray, start: tuple[int, int], cell: float = 1.0,
-                   limit: float = np.inf) -> np.ndarray:
+def grid_distances(
+    passable: np.ndarray, start: tuple[int, int], cell: float = 1.0, limit: float = np.inf
+) -> np.ndarray:
     """Dijkstra distances from ``start`` over the 8-connected ``passable`` cells (a move joins two
     passable cells; a diagonal costs sqrt(2) cells), in units of ``cell``; inf where unreachable
     or beyond ``limit``."""
@@ -36,8 +37,9 @@ def grid_distances(passable: np.ndarray, start: tuple[int, int], cell: float = 1
         rows.append(index[src][ok])
         cols.append(index[dst][ok])
         costs.append(np.full(int(ok.sum()), cost * cell))
-    graph = coo_matrix((np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(passable.size, passable.size)).tocsr()
+    graph = coo_matrix(
+        (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(passable.size, passable.size)
+    ).tocsr()
     return dijkstra(graph, directed=False, indices=int(index[start]), limit=limit).reshape(shape)
 
 
@@ -60,7 +62,7 @@ class DistanceField:
         nav = occupancy.navigable(optimistic=True)[y0:y1, x0:x1]
         bh, bw = -(-nav.shape[0] // self.coarse), -(-nav.shape[1] // self.coarse)
         padded = np.zeros((bh * self.coarse, bw * self.coarse), bool)
-        padded[:nav.shape[0], :nav.shape[1]] = nav
+        padded[: nav.shape[0], : nav.shape[1]] = nav
         self.navigable = padded.reshape(bh, self.coarse, bw, self.coarse).any(axis=(1, 3))
         start = self._block(*robot_xy)
         if not (0 <= start[0] < bh and 0 <= start[1] < bw and self.navigable[start]):
@@ -104,8 +106,9 @@ class DistanceField:
         total = np.where(gap <= snap_m, self.distance[y0:y1, x0:x1] + gap, np.inf)
         return float(total.min())
 
-    def best_within(self, distance_to_target: np.ndarray, lo: float, hi: float, extra_cost: np.ndarray | float = 0.0
-                    ) -> tuple[float, float] | None:
+    def best_within(
+        self, distance_to_target: np.ndarray, lo: float, hi: float, extra_cost: np.ndarray | float = 0.0
+    ) -> tuple[float, float] | None:
         """The reachable block with the least path length plus ``extra_cost`` (an array over the
         blocks, or 0) among those whose ``distance_to_target`` lies in [lo, hi]; its world centre, or None."""
         ok = np.isfinite(self.distance) & (distance_to_target >= lo) & (distance_to_target <= hi)
@@ -118,11 +121,12 @@ class DistanceField:
 
     def block_centres(self) -> tuple[np.ndarray, np.ndarray]:
         """World (x, y) of every block's centre (arrays shaped like ``navigable``)."""
-        by, bx = np.mgrid[0:self.navigable.shape[0], 0:self.navigable.shape[1]]
+        by, bx = np.mgrid[0 : self.navigable.shape[0], 0 : self.navigable.shape[1]]
         return self.world_of_blocks(by, bx)
 
-    def view_point(self, box_min: tuple[float, ...], box_max: tuple[float, ...], lo: float, hi: float,
-                   centre_weight: float = 0.0) -> tuple[float, float] | None:
+    def view_point(
+        self, box_min: tuple[float, ...], box_max: tuple[float, ...], lo: float, hi: float, centre_weight: float = 0.0
+    ) -> tuple[float, float] | None:
         """The reachable point whose x-y distance to the box (min, max corners) is in [lo, hi],
         nearest by path length plus ``centre_weight`` times its distance to the box centre."""
         x, y = self.block_centres()

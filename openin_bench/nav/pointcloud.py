@@ -31,9 +31,16 @@ def pixel_offsets(camera: CameraConfig) -> tuple[np.ndarray, np.ndarray]:
     return right, up
 
 
-def backproject(depth: np.ndarray, pose: Pose2D | np.ndarray, camera: CameraConfig, *,
-                mask: np.ndarray | None = None, stride: int = 1, max_range: float | None = None,
-                pitch: float = 0.0) -> np.ndarray:
+def backproject(
+    depth: np.ndarray,
+    pose: Pose2D | np.ndarray,
+    camera: CameraConfig,
+    *,
+    mask: np.ndarray | None = None,
+    stride: int = 1,
+    max_range: float | None = None,
+    pitch: float = 0.0,
+) -> np.ndarray:
     """(N, 3) float32 world points of the valid pixels: depth > 0 and <= ``max_range`` (default far).
 
     ``mask`` (H, W) selects pixels; ``stride`` keeps every stride-th row and column.

@@ -159,11 +159,18 @@ class DetectorNoise:
     phantom_prob: float = 0.06  # per (visible carrier, view bin): a phantom stands on its top
     phantom_bias: float = 0.0  # logit shift of a phantom's confidence: none, the same model as real ones
     label_groups: tuple[tuple[str, ...], ...] = (
-        ("cup", "mug", "bowl"), ("bottle", "vase"), ("remote", "phone"), ("book", "laptop"),
+        ("cup", "mug", "bowl"),
+        ("bottle", "vase"),
+        ("remote", "phone"),
+        ("book", "laptop"),
     )
     carrier_label_groups: tuple[tuple[str, ...], ...] = (
-        ("side table", "nightstand", "coffee table"), ("desk", "dining table"), ("sofa", "armchair"),
-        ("shelf", "tv stand"), ("dresser", "bathroom cabinet"), ("counter", "kitchen island"),
+        ("side table", "nightstand", "coffee table"),
+        ("desk", "dining table"),
+        ("sofa", "armchair"),
+        ("shelf", "tv stand"),
+        ("dresser", "bathroom cabinet"),
+        ("counter", "kitchen island"),
     )
 
 
@@ -197,14 +204,16 @@ def caption(label: str, color: str | None, material: str | None) -> str:
     return ("an " if words[0] in "aeiou" else "a ") + words
 
 
-def detect(frame: Frame, front: FrontEnd, rng: np.random.Generator,
-           noise: DetectorNoise = DetectorNoise()) -> Detections:
+def detect(
+    frame: Frame, front: FrontEnd, rng: np.random.Generator, noise: DetectorNoise = DetectorNoise()
+) -> Detections:
     """Detect and caption the instances visible in ``frame`` under ``noise``; jitter from ``rng``."""
     return detect_with_sources(frame, front, rng, noise)[0]
 
 
-def detect_with_sources(frame: Frame, front: FrontEnd, rng: np.random.Generator,
-                        noise: DetectorNoise = DetectorNoise()) -> tuple[Detections, tuple[str | None, ...]]:
+def detect_with_sources(
+    frame: Frame, front: FrontEnd, rng: np.random.Generator, noise: DetectorNoise = DetectorNoise()
+) -> tuple[Detections, tuple[str | None, ...]]:
     """``detect`` plus, per item, the scene id it shows (None for a phantom): for evaluation only."""
     camera_xy = (frame.pose.x, frame.pose.y)
     instance, phantom_of = _with_phantoms(frame, front, noise, camera_xy)
@@ -294,8 +303,16 @@ def _with_phantoms(frame: Frame, front: FrontEnd, noise: DetectorNoise, camera_x
     return instance, described
 
 
-def _phantom_mask(instance: np.ndarray, depth: np.ndarray, index: int, phantom: Phantom, focal: float,
-                  column_u: float, view_u: float, row_u: float) -> np.ndarray | None:
+def _phantom_mask(
+    instance: np.ndarray,
+    depth: np.ndarray,
+    index: int,
+    phantom: Phantom,
+    focal: float,
+    column_u: float,
+    view_u: float,
+    row_u: float,
+) -> np.ndarray | None:
     """The phantom's pixels: a silhouette at its metric size for the depth where it appears,
     seen from that ray's elevation, on the carrier's surface (a pattern a detector mistakes
     for an object: every pixel lies on the carrier, at the carrier's depth)."""
@@ -321,7 +338,7 @@ def _phantom_mask(instance: np.ndarray, depth: np.ndarray, index: int, phantom: 
     y0, x0 = max(top, 0), max(left, 0)
     y1, x1 = min(top + h_px, instance.shape[0]), min(left + w_px, instance.shape[1])
     mask = np.zeros(instance.shape, bool)
-    mask[y0:y1, x0:x1] = shape[y0 - top:y1 - top, x0 - left:x1 - left]
+    mask[y0:y1, x0:x1] = shape[y0 - top : y1 - top, x0 - left : x1 - left]
     mask &= (instance == index) & (np.abs(depth - d) < PHANTOM_DEPTH_BAND_M)
     return mask
 
@@ -378,7 +395,14 @@ def _instance_stats(instance: np.ndarray, depth: np.ndarray, min_area: int) -> d
     index, starts, counts = np.unique(inst, return_index=True, return_counts=True)
     ys, xs = np.divmod(pixels, instance.shape[1])
     median = 0.5 * (d[starts + (counts - 1) // 2] + d[starts + counts // 2])
-    box = np.stack([np.minimum.reduceat(xs, starts), np.minimum.reduceat(ys, starts),
-                    np.maximum.reduceat(xs, starts) + 1, np.maximum.reduceat(ys, starts) + 1], axis=1)
+    box = np.stack(
+        [
+            np.minimum.reduceat(xs, starts),
+            np.minimum.reduceat(ys, starts),
+            np.maximum.reduceat(xs, starts) + 1,
+            np.maximum.reduceat(ys, starts) + 1,
+        ],
+        axis=1,
+    )
     keep = counts >= min_area
     return {"index": index[keep], "area": counts[keep], "depth": median[keep], "box": box[keep]}

@@ -16,11 +16,13 @@ from ..types import Scene
 from ..viz.topdown import draw_scene, plt
 from .generate import BenchQuery
 
-ROWS = (("semantic", lambda q: q.kind == "semantic"),
-        ("instance: carrier", lambda q: q.form == "carrier"),
-        ("instance: colour", lambda q: q.form == "color"),
-        ("instance: image", lambda q: q.modality in ("image", "both")),
-        ("demand", lambda q: q.kind == "demand"))
+ROWS = (
+    ("semantic", lambda q: q.kind == "semantic"),
+    ("instance: carrier", lambda q: q.form == "carrier"),
+    ("instance: colour", lambda q: q.form == "color"),
+    ("instance: image", lambda q: q.modality in ("image", "both")),
+    ("demand", lambda q: q.kind == "demand"),
+)
 MAP_COLORS = ("#1f77b4", "#ff7f0e", "#9467bd", "#8c564b", "#17becf")
 MIN_WINDOW = 3.5  # metres: the smallest zoom window side
 MARGIN = 0.8
@@ -66,13 +68,15 @@ def _describe(q: BenchQuery, scene: Scene) -> str:
     return image if q.modality == "image" else f"{q.text} + {image}"
 
 
-def save_query_figure(queries: Sequence[BenchQuery], answers: Sequence[dict], scenes: dict[str, Scene],
-                      maps: Sequence[str], path: Path) -> Path:
+def save_query_figure(
+    queries: Sequence[BenchQuery], answers: Sequence[dict], scenes: dict[str, Scene], maps: Sequence[str], path: Path
+) -> Path:
     picked = pick_queries(queries, answers)
     by_key = {(a["map"], a["query_id"]): a for a in answers}
     rows, cols = max(len(picked), 1), max(len(maps), 1)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols + 1.2, 3.4 * rows + 0.4), squeeze=False,
-                             layout="constrained")
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(3.4 * cols + 1.2, 3.4 * rows + 0.4), squeeze=False, layout="constrained"
+    )
     for r, (label, q) in enumerate(picked):
         scene = scenes[q.scene_id]
         targets = [o for o in scene.objects if o.id in q.target_ids]
@@ -88,8 +92,11 @@ def save_query_figure(queries: Sequence[BenchQuery], answers: Sequence[dict], sc
             ax = axes[r][c]
             draw_scene(ax, scene, labels=True, highlight=q.target_ids)
             for o in targets:
-                ax.add_patch(plt.Circle(o.position[:2], max(o.radius, 0.07) + 0.12, fill=False, edgecolor="#00a000",
-                                        lw=2.0, zorder=8))
+                ax.add_patch(
+                    plt.Circle(
+                        o.position[:2], max(o.radius, 0.07) + 0.12, fill=False, edgecolor="#00a000", lw=2.0, zorder=8
+                    )
+                )
             a = by_key.get((m, q.id))
             status = "no answer"
             if a and all(v is not None for v in a["position"]):
@@ -102,7 +109,8 @@ def save_query_figure(queries: Sequence[BenchQuery], answers: Sequence[dict], sc
                 near = a["nearest_id"]
                 nd = a["nearest_distance"]
                 status = ("success" if a["success"] else "fail") + (
-                    f" (nearest {near}, {nd:.2f} m)" if near is not None and nd is not None else "")
+                    f" (nearest {near}, {nd:.2f} m)" if near is not None and nd is not None else ""
+                )
             ax.set_xlim(x0, x1)
             ax.set_ylim(y0, y1)
             for t in ax.texts:  # labels outside the zoom window stay out of the neighbours
@@ -111,10 +119,11 @@ def save_query_figure(queries: Sequence[BenchQuery], answers: Sequence[dict], sc
             if c == 0:
                 text = _describe(q, scene)
                 ax.set_ylabel(f"{label}\n{q.id}\n{_wrap(text)}", fontsize=7)
-    for ax in axes.ravel()[len(picked) * cols:]:
+    for ax in axes.ravel()[len(picked) * cols :]:
         ax.axis("off")
-    fig.suptitle("Query results on the offline maps (targets circled green; answer: dot = success, "
-                 "cross = failure)", fontsize=9)
+    fig.suptitle(
+        "Query results on the offline maps (targets circled green; answer: dot = success, cross = failure)", fontsize=9
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=130)
     plt.close(fig)

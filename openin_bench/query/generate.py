@@ -75,14 +75,21 @@ class BenchQuery:
 def satisfying(scene: Scene, categories, color: str | None = None, carrier: str | None = None) -> tuple[str, ...]:
     """Ids of the scene's objects (survey placement) of ``categories`` [in ``color``] [on a ``carrier``]."""
     kinds = {f.id: f.kind for f in scene.furniture}
-    return tuple(o.id for o in scene.objects if o.category in categories
-                 and (color is None or o.color == color) and (carrier is None or kinds[o.carrier_id] == carrier))
+    return tuple(
+        o.id
+        for o in scene.objects
+        if o.category in categories
+        and (color is None or o.color == color)
+        and (carrier is None or kinds[o.carrier_id] == carrier)
+    )
 
 
 def _needs(scene: Scene, categories, color, carrier, targets) -> tuple[bool, bool]:
     n = len(targets)
-    return (color is not None and len(satisfying(scene, categories, None, carrier)) > n,
-            carrier is not None and len(satisfying(scene, categories, color, None)) > n)
+    return (
+        color is not None and len(satisfying(scene, categories, None, carrier)) > n,
+        carrier is not None and len(satisfying(scene, categories, color, None)) > n,
+    )
 
 
 def apportion(weights: dict[str, float], n: int, order: tuple[str, ...]) -> list[str]:
@@ -120,7 +127,7 @@ def generate_queries(config: QueryBenchConfig) -> tuple[BenchQuery, ...]:
     for spec, seq in zip(config.scenes, scene_seqs):
         scene = _scene(spec.scene)
         rng = np.random.default_rng(seq)
-        queries += _scene_queries(scene, spec, slots[start:start + spec.instance], rng)
+        queries += _scene_queries(scene, spec, slots[start : start + spec.instance], rng)
         start += spec.instance
     return tuple(queries)
 
@@ -136,8 +143,20 @@ def _scene_queries(scene: Scene, spec, slots, rng) -> list[BenchQuery]:
         raise QueryError(f"scene {scene.id}: {spec.semantic} semantic queries asked, {len(categories)} categories")
     for i in rng.permutation(len(categories))[: spec.semantic]:
         goal = semantic_goal(0, categories[int(i)], scene.objects, rng)
-        out.append(BenchQuery(qid(), scene.id, "semantic", "text", "semantic", goal.instruction,
-                              (categories[int(i)],), None, None, goal.target_ids))
+        out.append(
+            BenchQuery(
+                qid(),
+                scene.id,
+                "semantic",
+                "text",
+                "semantic",
+                goal.instruction,
+                (categories[int(i)],),
+                None,
+                None,
+                goal.target_ids,
+            )
+        )
 
     pools = _instance_pools(scene)
     used_predicates: set = set()
@@ -166,16 +185,43 @@ def _scene_queries(scene: Scene, spec, slots, rng) -> list[BenchQuery]:
             text = ""
         shown = targets[int(rng.integers(len(targets)))] if modality != "text" else None
         needs_color, needs_carrier = _needs(scene, (category,), color, carrier, targets)
-        out.append(BenchQuery(qid(), scene.id, "instance", modality, f, text, (category,), color, carrier,
-                              targets, shown, needs_color, needs_carrier))
+        out.append(
+            BenchQuery(
+                qid(),
+                scene.id,
+                "instance",
+                modality,
+                f,
+                text,
+                (category,),
+                color,
+                carrier,
+                targets,
+                shown,
+                needs_color,
+                needs_carrier,
+            )
+        )
 
     demands = available_demands(scene.objects)
     if spec.demand > len(demands):
         raise QueryError(f"scene {scene.id}: {spec.demand} demand queries asked, {len(demands)} demands served")
     for i in rng.permutation(len(demands))[: spec.demand]:
         goal = demand_goal(0, demands[int(i)], scene.objects)
-        out.append(BenchQuery(qid(), scene.id, "demand", "text", "demand", goal.instruction,
-                              DEMANDS[demands[int(i)]], None, None, goal.target_ids))
+        out.append(
+            BenchQuery(
+                qid(),
+                scene.id,
+                "demand",
+                "text",
+                "demand",
+                goal.instruction,
+                DEMANDS[demands[int(i)]],
+                None,
+                None,
+                goal.target_ids,
+            )
+        )
     return out
 
 
@@ -220,8 +266,15 @@ def source_hash(config: QueryBenchConfig) -> str:
 
 def queries_bytes(config: QueryBenchConfig, queries: tuple[BenchQuery, ...]) -> bytes:
     """The file's bytes: deterministic gzip (mtime 0, no name), so regeneration is byte-identical."""
-    return gzip_json({"format": QUERIES_FORMAT, "name": config.name, "version": config.version,
-                      "source": source_hash(config), "queries": [encode(q) for q in queries]})
+    return gzip_json(
+        {
+            "format": QUERIES_FORMAT,
+            "name": config.name,
+            "version": config.version,
+            "source": source_hash(config),
+            "queries": [encode(q) for q in queries],
+        }
+    )
 
 
 def save_queries(config: QueryBenchConfig, queries: tuple[BenchQuery, ...], path: Path) -> Path:

@@ -115,14 +115,25 @@ def _finite(x: float) -> float | None:
 
 def answer_line(map_name: str, query: BenchQuery, answer, outcome, seconds: float) -> dict:
     position = [float(v) for v in answer.position]
-    return {"map": map_name, "query_id": query.id, "scene": query.scene_id, "kind": query.kind,
-            "modality": query.modality, "form": query.form, "text": query.text,
-            "target_ids": list(query.target_ids), "image_target_id": query.image_target_id,
-            "position": [_finite(v) for v in position],
-            "instance": None if answer.instance is None else int(answer.instance),
-            "searched": str(answer.searched), "success": bool(outcome.success),
-            "nearest_id": outcome.nearest_id, "nearest_distance": _finite(outcome.nearest_distance),
-            "target_distance": _finite(outcome.target_distance), "seconds": round(seconds, 4)}
+    return {
+        "map": map_name,
+        "query_id": query.id,
+        "scene": query.scene_id,
+        "kind": query.kind,
+        "modality": query.modality,
+        "form": query.form,
+        "text": query.text,
+        "target_ids": list(query.target_ids),
+        "image_target_id": query.image_target_id,
+        "position": [_finite(v) for v in position],
+        "instance": None if answer.instance is None else int(answer.instance),
+        "searched": str(answer.searched),
+        "success": bool(outcome.success),
+        "nearest_id": outcome.nearest_id,
+        "nearest_distance": _finite(outcome.nearest_distance),
+        "target_distance": _finite(outcome.target_distance),
+        "seconds": round(seconds, 4),
+    }
 
 
 def groups_of(config: QueryBenchConfig) -> dict[str, tuple[str, str]]:
@@ -135,8 +146,9 @@ def groups_of(config: QueryBenchConfig) -> dict[str, tuple[str, str]]:
 
 def sr_rows(config: QueryBenchConfig, maps: tuple[str, ...], answers: list[dict]) -> list[dict]:
     b = config.bootstrap
-    return [sr_row(m, [a for a in answers if a["map"] == m], groups_of(config), b.resamples, b.seed, b.level)
-            for m in maps]
+    return [
+        sr_row(m, [a for a in answers if a["map"] == m], groups_of(config), b.resamples, b.seed, b.level) for m in maps
+    ]
 
 
 def write_sr_csv(rows: list[dict], path: Path, extra: dict[str, dict] | None = None) -> None:
@@ -148,13 +160,26 @@ def write_sr_csv(rows: list[dict], path: Path, extra: dict[str, dict] | None = N
         w = csv.DictWriter(f, columns)
         w.writeheader()
         for r in rows:
-            w.writerow({k: (f"{v:.4f}" if isinstance(v, float) and math.isfinite(v) else
-                            ("" if isinstance(v, float) else v)) for k, v in r.items()})
+            w.writerow(
+                {
+                    k: (
+                        f"{v:.4f}" if isinstance(v, float) and math.isfinite(v) else ("" if isinstance(v, float) else v)
+                    )
+                    for k, v in r.items()
+                }
+            )
     tmp.replace(path)
 
 
-def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm_config: dict | None = None,
-                  camera: CameraConfig | None = None, figure: bool = True, console=None) -> RunSummary:
+def run_benchmark(
+    name_or_path: str,
+    maps: str | tuple[str, ...],
+    out: Path,
+    llm_config: dict | None = None,
+    camera: CameraConfig | None = None,
+    figure: bool = True,
+    console=None,
+) -> RunSummary:
     """Run every query of the benchmark on every map; see the module docstring for the outputs."""
     from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
@@ -182,9 +207,17 @@ def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm
     answers: list[dict] = []
     timings = {m: {"build_s": 0.0, "query_s": 0.0} for m in names}
     survey_s = 0.0
-    with Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                  console=console, transient=False) as progress, \
-            open(out / "answers.jsonl", "w") as sink:  # streamed; rewritten in map order at the end
+    with (
+        Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeElapsedColumn(),
+            console=console,
+            transient=False,
+        ) as progress,
+        open(out / "answers.jsonl", "w") as sink,
+    ):  # streamed; rewritten in map order at the end
         task = progress.add_task(f"{config.name}", total=len(queries) * len(names))
         for scene_id, scene in scenes.items():
             mine = [q for q in queries if q.scene_id == scene_id]
@@ -210,7 +243,9 @@ def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm
                     answer = qmap.query(asked[q.id])
                     dt = time.perf_counter() - t
                     timings[m]["query_s"] += dt
-                    line = answer_line(m, q, answer, score(answer.position, q.target_ids, gt, config.success_radius), dt)
+                    line = answer_line(
+                        m, q, answer, score(answer.position, q.target_ids, gt, config.success_radius), dt
+                    )
                     answers.append(line)
                     sink.write(json.dumps(line) + "\n")
                     sink.flush()
@@ -222,8 +257,10 @@ def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm
     write_atomic(out / "answers.jsonl", "".join(json.dumps(a) + "\n" for a in answers))
 
     rows = sr_rows(config, names, answers)
-    extra = {m: {"build_s": round(v["build_s"], 2), "query_ms": round(1000 * v["query_s"] / max(len(queries), 1), 2)}
-             for m, v in timings.items()}
+    extra = {
+        m: {"build_s": round(v["build_s"], 2), "query_ms": round(1000 * v["query_s"] / max(len(queries), 1), 2)}
+        for m, v in timings.items()
+    }
     write_sr_csv(rows, out / "query_sr.csv", extra)
     if figure:
         from .figure import save_query_figure
@@ -232,10 +269,18 @@ def run_benchmark(name_or_path: str, maps: str | tuple[str, ...], out: Path, llm
     seconds = time.perf_counter() - t0
     from ..runner.provenance import provenance
 
-    resolved = {"query_set": config.model_dump(mode="json"), "yaml": str(yaml_path), "maps": list(names),
-                "queries_source": source_hash(config), **provenance(),
-                "camera": {"width": camera.width, "height": camera.height, "hfov_deg": camera.hfov_deg},
-                "llm": llm_config or {"backend": "offline"}, "timings": extra, "survey_s": round(survey_s, 2),
-                "seconds": round(seconds, 2), "queries": len(queries)}
+    resolved = {
+        "query_set": config.model_dump(mode="json"),
+        "yaml": str(yaml_path),
+        "maps": list(names),
+        "queries_source": source_hash(config),
+        **provenance(),
+        "camera": {"width": camera.width, "height": camera.height, "hfov_deg": camera.hfov_deg},
+        "llm": llm_config or {"backend": "offline"},
+        "timings": extra,
+        "survey_s": round(survey_s, 2),
+        "seconds": round(seconds, 2),
+        "queries": len(queries),
+    }
     write_atomic(out / "config.json", json.dumps(resolved, indent=1) + "\n")
     return RunSummary(out, rows, seconds, len(answers))

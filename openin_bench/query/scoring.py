@@ -43,15 +43,19 @@ class Outcome:
 
 def gt_instances(scene: Scene) -> tuple[GTInstance, ...]:
     """Every small object and furniture piece with its box centre (objects first)."""
-    objects = tuple(GTInstance(o.id, "object", o.description,
-                               (o.position[0], o.position[1], o.position[2] + o.size[2] / 2)) for o in scene.objects)
-    furniture = tuple(GTInstance(f.id, "furniture", f.kind, (f.center[0], f.center[1], f.size[2] / 2))
-                      for f in scene.furniture)
+    objects = tuple(
+        GTInstance(o.id, "object", o.description, (o.position[0], o.position[1], o.position[2] + o.size[2] / 2))
+        for o in scene.objects
+    )
+    furniture = tuple(
+        GTInstance(f.id, "furniture", f.kind, (f.center[0], f.center[1], f.size[2] / 2)) for f in scene.furniture
+    )
     return objects + furniture
 
 
-def score(position: Sequence[float], targets: Iterable[str], instances: Sequence[GTInstance],
-          radius: float = 0.25) -> Outcome:
+def score(
+    position: Sequence[float], targets: Iterable[str], instances: Sequence[GTInstance], radius: float = 0.25
+) -> Outcome:
     """The success rule on one answer."""
     targets = set(targets)
     p = np.asarray(position, dtype=float)
@@ -66,8 +70,9 @@ def score(position: Sequence[float], targets: Iterable[str], instances: Sequence
     return Outcome(nearest.id in targets and d <= radius, nearest.id, d, target_d)
 
 
-def bootstrap_interval(successes: Sequence[bool], resamples: int = 1000, seed: int = 0,
-                       level: float = 0.95) -> tuple[float, float]:
+def bootstrap_interval(
+    successes: Sequence[bool], resamples: int = 1000, seed: int = 0, level: float = 0.95
+) -> tuple[float, float]:
     """Percentile-bootstrap interval of the success rate (NaN, NaN for no queries)."""
     s = np.asarray(successes, dtype=float)
     if s.size == 0:
@@ -78,17 +83,29 @@ def bootstrap_interval(successes: Sequence[bool], resamples: int = 1000, seed: i
     return float(lo), float(hi)
 
 
-def sr_row(map_name: str, answers: Sequence[dict], groups: dict[str, tuple[str, str]], resamples: int = 1000,
-           seed: int = 0, level: float = 0.95) -> dict:
+def sr_row(
+    map_name: str,
+    answers: Sequence[dict],
+    groups: dict[str, tuple[str, str]],
+    resamples: int = 1000,
+    seed: int = 0,
+    level: float = 0.95,
+) -> dict:
     """One CSV row: overall SR and per group (column name -> (answer field, value)), each with
     its count, successes and bootstrap interval."""
     row: dict = {"map": map_name}
 
     def add(prefix: str, picked: list[bool]) -> None:
         lo, hi = bootstrap_interval(picked, resamples, seed, level)
-        row.update({f"{prefix}n": len(picked), f"{prefix}successes": int(sum(picked)),
-                    f"{prefix}SR": (sum(picked) / len(picked)) if picked else math.nan,
-                    f"{prefix}SR_lo": lo, f"{prefix}SR_hi": hi})
+        row.update(
+            {
+                f"{prefix}n": len(picked),
+                f"{prefix}successes": int(sum(picked)),
+                f"{prefix}SR": (sum(picked) / len(picked)) if picked else math.nan,
+                f"{prefix}SR_lo": lo,
+                f"{prefix}SR_hi": hi,
+            }
+        )
 
     add("", [bool(a["success"]) for a in answers])
     for name, (field, value) in groups.items():

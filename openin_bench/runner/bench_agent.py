@@ -57,6 +57,14 @@ def bench_agent(agent: str, suite: str, episodes: int) -> dict:
     steps = max(timed.steps, 1)
     env_ms = 1000 * (total - timed.act_s - timed.setup_s) / steps
     act_ms = 1000 * timed.act_s / steps
-    return {"agent": agent, "suite": suite, "resolution": f"{config.camera.width}x{config.camera.height}",
-            "episodes": len(chosen), "steps": timed.steps, "act_ms": act_ms, "env_step_ms": env_ms,
-            "act_over_env": act_ms / env_ms if env_ms > 0 else float("nan"), "setup_s": timed.setup_s}
+    return {
+        "agent": agent,
+        "suite": suite,
+        "resolution": f"{config.camera.width}x{config.camera.height}",
+        "episodes": len(chosen),
+        "steps": timed.steps,
+        "act_ms": act_ms,
+        "env_step_ms": env_ms,
+        "act_over_env": act_ms / env_ms if env_ms > 0 else float("nan"),
+        "setup_s": timed.setup_s,
+    }

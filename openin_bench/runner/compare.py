@@ -75,14 +75,17 @@ def compare(new_rows: list[dict], old_rows: list[dict], tol: float, metrics: tup
         o, n = old[key], new[key]
         agent = key[1]
         if o["suite_version"] != n["suite_version"]:
-            problems.append(f"{agent}: ran suite {key[0]} v{n['suite_version']}, the old side v{o['suite_version']}: "
-                            f"not comparable")
+            problems.append(
+                f"{agent}: ran suite {key[0]} v{n['suite_version']}, the old side v{o['suite_version']}: not comparable"
+            )
             continue
         if o["agent_hash"] != n["agent_hash"]:
             notes.append(f"{agent}: config {o['agent_hash']} -> {n['agent_hash']}")
         if n["episodes"] < o["episodes"] or n["goals"] < o["goals"]:
-            problems.append(f"{agent}: {n['episodes']} episodes ({n['goals']} goals) in new, {o['episodes']} "
-                            f"({o['goals']} goals) in old")
+            problems.append(
+                f"{agent}: {n['episodes']} episodes ({n['goals']} goals) in new, {o['episodes']} "
+                f"({o['goals']} goals) in old"
+            )
         for m in metrics:
             if math.isnan(o[m]) or math.isnan(n[m]):
                 continue
@@ -90,8 +93,9 @@ def compare(new_rows: list[dict], old_rows: list[dict], tol: float, metrics: tup
             separated = n[f"{m}_hi"] < o[f"{m}_lo"] or n[f"{m}_lo"] > o[f"{m}_hi"]
             deltas.append(Delta(agent, m, old_m, new_m, separated, new_m < old_m - tol))
         deltas.append(Delta(agent, "errors", o["errors"], n["errors"], False, n["errors"] > o["errors"]))
-    return Comparison(tuple(deltas), only_old, tuple(sorted(k[1] for k in set(new) - set(old))), tuple(notes),
-                      tuple(problems))
+    return Comparison(
+        tuple(deltas), only_old, tuple(sorted(k[1] for k in set(new) - set(old))), tuple(notes), tuple(problems)
+    )
 
 
 def _coverage(new_rows: list[dict], old_rows: list[dict]) -> list[str]:

@@ -42,14 +42,32 @@ def episode_seed(run_seed: int, jid: str) -> int:
     return int(state[0]) << 32 | int(state[1])
 
 
-def make_jobs(suite: str, suite_version: int, episodes: Sequence[Episode], agents: Sequence[AgentConfig],
-              run_seed: int, sealed: bool = False, pictures_per_scene: int = 0) -> list[Job]:
+def make_jobs(
+    suite: str,
+    suite_version: int,
+    episodes: Sequence[Episode],
+    agents: Sequence[AgentConfig],
+    run_seed: int,
+    sealed: bool = False,
+    pictures_per_scene: int = 0,
+) -> list[Job]:
     """Every (agent, episode) pair, ordered by scene so neighbours share a built scene; the first
     ``pictures_per_scene`` episodes of each scene save the agents' state pictures."""
     from .pictures import pictured_episodes
 
     ordered = sorted(episodes, key=lambda e: (e.scene_id, e.id))
     pictured = pictured_episodes(ordered, pictures_per_scene)
-    return [Job(job_id(suite, suite_version, a.hash, e.id, run_seed), suite, suite_version, a, e, run_seed, sealed,
-                e.id in pictured)
-            for e in ordered for a in agents]
+    return [
+        Job(
+            job_id(suite, suite_version, a.hash, e.id, run_seed),
+            suite,
+            suite_version,
+            a,
+            e,
+            run_seed,
+            sealed,
+            e.id in pictured,
+        )
+        for e in ordered
+        for a in agents
+    ]

@@ -15,14 +15,21 @@ from .store import ResultsError
 
 INDICES = tuple(metrics.REPORTED_INDICES)
 GROUPS = KINDS + MODALITIES
-RATES = (("SR", "SPL") + tuple(f"SR({i})" for i in INDICES) + tuple(f"Tasks_SR({i})" for i in INDICES)
-         + tuple(f"SPL({i})" for i in INDICES) + tuple(f"SR[{g}]" for g in GROUPS))
+RATES = (
+    ("SR", "SPL")
+    + tuple(f"SR({i})" for i in INDICES)
+    + tuple(f"Tasks_SR({i})" for i in INDICES)
+    + tuple(f"SPL({i})" for i in INDICES)
+    + tuple(f"SR[{g}]" for g in GROUPS)
+)
 MEASURES = RATES + ("mean_steps",)
 TEXT = ("suite", "agent", "agent_hash", "scene", "package_version", "git_sha")
 INTS = ("suite_version", "episodes", "goals", "errors")
-COLUMNS = (("suite", "suite_version", "agent", "agent_hash", "scene", "privileged", "episodes", "goals")
-           + tuple(c for m in MEASURES for c in (m, f"{m}_lo", f"{m}_hi"))
-           + ("errors", "package_version", "git_sha"))
+COLUMNS = (
+    ("suite", "suite_version", "agent", "agent_hash", "scene", "privileged", "episodes", "goals")
+    + tuple(c for m in MEASURES for c in (m, f"{m}_lo", f"{m}_hi"))
+    + ("errors", "package_version", "git_sha")
+)
 DECIMALS = 4  # in the CSV
 BOOTSTRAP = {"n_resamples": 1000, "seed": 0}
 ALL_SCENES = "all"
@@ -48,14 +55,26 @@ def _row(agent: pd.DataFrame, scene: str, goals: pd.DataFrame) -> dict:
     summary = metrics.summarize_table(goals, sequence="episode")
     intervals = metrics.bootstrap_table(goals, sequence="episode", **BOOTSTRAP)
     first = agent.iloc[0]
-    row = {"suite": first["suite"], "suite_version": int(first["suite_version"]), "agent": first["agent"],
-           "agent_hash": first["agent_hash"], "scene": scene, "privileged": bool(agent["privileged"].any()),
-           "episodes": int(summary["episodes"]), "goals": int(summary["goals"])}
+    row = {
+        "suite": first["suite"],
+        "suite_version": int(first["suite_version"]),
+        "agent": first["agent"],
+        "agent_hash": first["agent_hash"],
+        "scene": scene,
+        "privileged": bool(agent["privileged"].any()),
+        "episodes": int(summary["episodes"]),
+        "goals": int(summary["goals"]),
+    }
     for m in MEASURES:
         lo, hi = intervals[m]
         row.update({m: summary[m], f"{m}_lo": lo, f"{m}_hi": hi})
-    row.update({"errors": int(goals.loc[goals["failure"] == metrics.ERROR, "episode"].nunique()),
-                "package_version": first["package_version"], "git_sha": first["git_sha"]})
+    row.update(
+        {
+            "errors": int(goals.loc[goals["failure"] == metrics.ERROR, "episode"].nunique()),
+            "package_version": first["package_version"],
+            "git_sha": first["git_sha"],
+        }
+    )
     return row
 
 

@@ -28,10 +28,17 @@ def paired_rows(runs: list[AgentRun], reference: str | None = None, n_resamples:
     for run in agents:
         if run.label == reference:
             continue
-        row = {"agent": run.label, "reference": reference,
-               "sequences": len(shared_ids & {ep.episode_id for ep in run.records})}
+        row = {
+            "agent": run.label,
+            "reference": reference,
+            "sequences": len(shared_ids & {ep.episode_id for ep in run.records}),
+        }
         for metric, (diff, lo, hi) in paired_difference(run.records, ref.records, METRICS, n_resamples).items():
-            row |= {f"d{metric}": diff, f"d{metric}_lo": lo, f"d{metric}_hi": hi,
-                    f"d{metric}_excludes_0": bool(lo > 0 or hi < 0)}
+            row |= {
+                f"d{metric}": diff,
+                f"d{metric}_lo": lo,
+                f"d{metric}_hi": hi,
+                f"d{metric}_excludes_0": bool(lo > 0 or hi < 0),
+            }
         rows.append(row)
     return rows

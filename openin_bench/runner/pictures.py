@@ -54,7 +54,7 @@ def pictured_episodes(episodes: Iterable, per_scene: int) -> set[str]:
     by_scene: dict[str, list[str]] = {}
     for e in episodes:
         by_scene.setdefault(e.scene_id, []).append(e.id)
-    return {i for ids in by_scene.values() for i in sorted(ids)[:max(0, per_scene)]}
+    return {i for ids in by_scene.values() for i in sorted(ids)[: max(0, per_scene)]}
 
 
 def encode_png(image: np.ndarray) -> bytes:

@@ -12,10 +12,14 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn
 class RunProgress:
     def __init__(self, title: str, total: int, done: int, console: Console):
         self.console = console
-        self.progress = Progress(TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                 TextColumn("{task.fields[rate]} ep/min  ETA {task.fields[eta]}  "
-                                            "[red]{task.fields[failed]} failed"),
-                                 console=console, transient=False)
+        self.progress = Progress(
+            TextColumn("[bold]{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("{task.fields[rate]} ep/min  ETA {task.fields[eta]}  [red]{task.fields[failed]} failed"),
+            console=console,
+            transient=False,
+        )
         self.task = self.progress.add_task(title, total=total, completed=done, rate="-", eta="-", failed=0)
         self.total, self.done, self.new, self.failed = total, done, 0, 0
         self.t0 = time.perf_counter()
@@ -35,5 +39,6 @@ class RunProgress:
         if failed:
             self.console.print(f"[red]failed[/red] {label}: {note}")
         elif not self.console.is_terminal:  # a log (CI): the bar only renders at the end there
-            self.console.print(f"{self.done}/{self.total} {label} ({per_min:.1f} ep/min, ETA {eta}, "
-                               f"{self.failed} failed)")
+            self.console.print(
+                f"{self.done}/{self.total} {label} ({per_min:.1f} ep/min, ETA {eta}, {self.failed} failed)"
+            )

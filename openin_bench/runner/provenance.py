@@ -15,8 +15,7 @@ REPO = Path(__file__).resolve().parents[2]
 def git_sha() -> str:
     """``git rev-parse HEAD`` of the checkout the package runs from, or "unknown"."""
     try:
-        out = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True,
-                             timeout=10)
+        out = subprocess.run(["git", "-C", str(REPO), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.SubprocessError):
         return "unknown"
     return out.stdout.strip() if out.returncode == 0 else "unknown"

@@ -39,8 +39,12 @@ class RayPool:
         ray = self.ray = import_ray()
         self.owns_ray = not ray.is_initialized()
         if self.owns_ray:
-            ray.init(address=address, num_cpus=size if address is None else None, include_dashboard=False,
-                     log_to_driver=False)
+            ray.init(
+                address=address,
+                num_cpus=size if address is None else None,
+                include_dashboard=False,
+                log_to_driver=False,
+            )
         self.size = size or max(1, int(ray.cluster_resources().get("CPU", 1)))
         self.suite_ref = suite_ref
         self.actor_cls = ray.remote(num_cpus=1)(RayWorker)

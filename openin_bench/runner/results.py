@@ -47,24 +47,31 @@ def load_run(directory: Path) -> list[AgentRun]:
     runs: dict[tuple, AgentRun] = {}
     for line in store.view().values():
         key = (line["suite"], line["suite_version"], line["agent_hash"])
-        run = runs.setdefault(key, AgentRun(line["suite"], line["suite_version"], line["agent_label"],
-                                            line["agent_hash"]))
+        run = runs.setdefault(
+            key, AgentRun(line["suite"], line["suite_version"], line["agent_label"], line["agent_hash"])
+        )
         run.package_versions.add(line["package_version"])
         run.git_shas.add(line["git_sha"])
         if line["status"] != "ok":
             errored = _errored(line)
             if errored is None:
-                warnings.warn(f"{store.path}: job {line['job_id']} errored on {line['episode_id']}, whose goals are "
-                              f"unknown here (suite {line['suite']} v{line['suite_version']}); set aside",
-                              ResultsWarning, stacklevel=2)
+                warnings.warn(
+                    f"{store.path}: job {line['job_id']} errored on {line['episode_id']}, whose goals are "
+                    f"unknown here (suite {line['suite']} v{line['suite_version']}); set aside",
+                    ResultsWarning,
+                    stacklevel=2,
+                )
             else:
                 run.records.append(errored)
             continue
         try:
             run.records.append(decode(EpisodeRecord, line["record"], "record"))
         except DecodeError as e:
-            warnings.warn(f"{store.path}: job {line['job_id']}: {e}; set aside (rerun it into another --out)",
-                          ResultsWarning, stacklevel=2)
+            warnings.warn(
+                f"{store.path}: job {line['job_id']}: {e}; set aside (rerun it into another --out)",
+                ResultsWarning,
+                stacklevel=2,
+            )
             continue
         run.privileged = run.privileged or bool(line.get("privileged"))
     for run in runs.values():
@@ -81,9 +88,14 @@ def _errored(line: dict) -> EpisodeRecord | None:
         goals = _suite_goals(line["suite"], line["suite_version"]).get(line["episode_id"])
     if goals is None:
         return None
-    return EpisodeRecord(line["episode_id"], line["scene_id"], tuple(
-        GoalRecord(i, kind, modality, False, False, 0, math.nan, math.nan, metrics.ERROR, NOWHERE, NOWHERE)
-        for i, (kind, modality) in enumerate(goals)))
+    return EpisodeRecord(
+        line["episode_id"],
+        line["scene_id"],
+        tuple(
+            GoalRecord(i, kind, modality, False, False, 0, math.nan, math.nan, metrics.ERROR, NOWHERE, NOWHERE)
+            for i, (kind, modality) in enumerate(goals)
+        ),
+    )
 
 
 @functools.cache
@@ -101,9 +113,26 @@ def _suite_goals(suite: str, version: int) -> dict[str, tuple[tuple[str, str], .
     return {e.id: tuple((g.kind, g.modality) for g in e.goals) for e in load_episodes(config)}
 
 
-FRAME_COLUMNS = ("suite", "suite_version", "agent", "agent_hash", "privileged", "scene", "episode", "goal", "kind",
-                 "modality", "success", "spl", "path_length", "shortest_length", "steps", "failure",
-                 "package_version", "git_sha")
+FRAME_COLUMNS = (
+    "suite",
+    "suite_version",
+    "agent",
+    "agent_hash",
+    "privileged",
+    "scene",
+    "episode",
+    "goal",
+    "kind",
+    "modality",
+    "success",
+    "spl",
+    "path_length",
+    "shortest_length",
+    "steps",
+    "failure",
+    "package_version",
+    "git_sha",
+)
 
 
 def goal_frame(runs: list[AgentRun]) -> pd.DataFrame:
@@ -114,12 +143,24 @@ def goal_frame(runs: list[AgentRun]) -> pd.DataFrame:
         table = metrics.goal_columns(run.records)
         goals = [g for r in run.records for g in r.goals]
         episodes = [r for r in run.records for _ in r.goals]
-        parts.append(pd.DataFrame({
-            "suite": run.suite, "suite_version": run.suite_version, "agent": run.label, "agent_hash": run.agent_hash,
-            "privileged": run.privileged, "scene": [r.scene_id for r in episodes],
-            "episode": [r.episode_id for r in episodes], **{c: table[c] for c in metrics.GOAL_COLUMNS[1:]},
-            "path_length": [g.path_length for g in goals], "shortest_length": [g.shortest_length for g in goals],
-            "package_version": "+".join(sorted(run.package_versions)), "git_sha": "+".join(sorted(run.git_shas))},
-            columns=list(FRAME_COLUMNS)))
+        parts.append(
+            pd.DataFrame(
+                {
+                    "suite": run.suite,
+                    "suite_version": run.suite_version,
+                    "agent": run.label,
+                    "agent_hash": run.agent_hash,
+                    "privileged": run.privileged,
+                    "scene": [r.scene_id for r in episodes],
+                    "episode": [r.episode_id for r in episodes],
+                    **{c: table[c] for c in metrics.GOAL_COLUMNS[1:]},
+                    "path_length": [g.path_length for g in goals],
+                    "shortest_length": [g.shortest_length for g in goals],
+                    "package_version": "+".join(sorted(run.package_versions)),
+                    "git_sha": "+".join(sorted(run.git_shas)),
+                },
+                columns=list(FRAME_COLUMNS),
+            )
+        )
     frame = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=list(FRAME_COLUMNS))
     return frame.astype({"goal": int, "success": bool, "privileged": bool})

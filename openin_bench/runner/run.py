@@ -35,9 +35,18 @@ class RunSummary:
     sealed_ms_per_step: float | None = None  # pipe and pickling cost per step of sealed agents
 
 
-def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: int = 0, workers: int | None = None,
-              executor: str = "local", address: str | None = None, console: Console | None = None,
-              sealed: bool = False, pictures: int = DEFAULT_PER_SCENE) -> RunSummary:
+def run_suite(
+    suite_ref: str,
+    agents: Sequence[AgentConfig],
+    out: Path,
+    seed: int = 0,
+    workers: int | None = None,
+    executor: str = "local",
+    address: str | None = None,
+    console: Console | None = None,
+    sealed: bool = False,
+    pictures: int = DEFAULT_PER_SCENE,
+) -> RunSummary:
     """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
     each unprivileged agent in a process of its own (``runner.sealed``); the first ``pictures``
     episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``)."""
@@ -64,8 +73,10 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
         store.write_config(config)
         finished = store.finished()
         if finished and previous and previous.get("git_sha") != config["git_sha"]:
-            console.print(f"warning: {out} holds results of git {str(previous.get('git_sha'))[:12]}, this is "
-                          f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)")
+            console.print(
+                f"warning: {out} holds results of git {str(previous.get('git_sha'))[:12]}, this is "
+                f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)"
+            )
         todo = [j for j in jobs if j.id not in finished]
         done = len(jobs) - len(todo)
         failed = 0
@@ -80,8 +91,9 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
                         if pngs:  # before the line: a job whose line is written has its pictures
                             save_pictures(out, job.agent.label, job.episode.id, pngs)
                         if picture_error:
-                            console.print(f"warning: no state picture from {job.agent.label} on {job.episode.id}: "
-                                          f"{picture_error}")
+                            console.print(
+                                f"warning: no state picture from {job.agent.label} on {job.episode.id}: {picture_error}"
+                            )
                         writer.append(_line(job, result, meta))
                         bad = result["status"] != "ok"
                         sealed_steps += result.get("sealed", {}).get("steps", 0)
@@ -91,12 +103,14 @@ def run_suite(suite_ref: str, agents: Sequence[AgentConfig], out: Path, seed: in
                         bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
             except KeyboardInterrupt:
                 pool.abort()
-                raise RunInterrupted(f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again "
-                                     f"to resume") from None
+                raise RunInterrupted(
+                    f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume"
+                ) from None
             finally:
                 pool.close()
-    return RunSummary(len(jobs), len(jobs) - len(todo), len(todo), failed,
-                      1000 * sealed_s / sealed_steps if sealed_steps else None)
+    return RunSummary(
+        len(jobs), len(jobs) - len(todo), len(todo), failed, 1000 * sealed_s / sealed_steps if sealed_steps else None
+    )
 
 
 def _last_line(text: str) -> str:
@@ -120,31 +134,58 @@ def _line(job: Job, result: dict, meta: dict) -> dict:
     package_version, git_sha, privileged, timing {started (unix s), wall_s}, worker (host:pid), and
     record (``encode(EpisodeRecord)``) when ok, or error (the traceback) and goals ([kind, modality] per
     goal: an errored job's goals count as failed) when not."""
-    line = {"job_id": job.id, "status": result["status"], "episode_id": job.episode.id,
-            "scene_id": job.episode.scene_id, "agent_label": job.agent.label, "agent_name": job.agent.agent,
-            "agent_params": job.agent.params, "agent_hash": job.agent.hash, "episode_seed": job.seed,
-            **meta, **{k: v for k, v in result.items() if k != "job_id"}}
+    line = {
+        "job_id": job.id,
+        "status": result["status"],
+        "episode_id": job.episode.id,
+        "scene_id": job.episode.scene_id,
+        "agent_label": job.agent.label,
+        "agent_name": job.agent.agent,
+        "agent_params": job.agent.params,
+        "agent_hash": job.agent.hash,
+        "episode_seed": job.seed,
+        **meta,
+        **{k: v for k, v in result.items() if k != "job_id"},
+    }
     if result["status"] != "ok":
         line["goals"] = [[g.kind, g.modality] for g in job.episode.goals]
     return line
 
 
-def _config(store: ResultStore, suite, agents: list[AgentConfig], seed: int, executor: str, workers: int | None,
-            address: str | None) -> dict:
+def _config(
+    store: ResultStore,
+    suite,
+    agents: list[AgentConfig],
+    seed: int,
+    executor: str,
+    workers: int | None,
+    address: str | None,
+) -> dict:
     """The resolved config; a directory holds one suite version and one seed, agents accumulate."""
     old = store.read_config()
     if old is not None:
         mine = (suite.name, suite.version, seed)
         theirs = (old["suite"]["name"], old["suite"]["version"], old["seed"])
         if mine != theirs:
-            raise ResultsError(f"{store.dir}: holds suite {theirs[0]} v{theirs[1]} seed {theirs[2]}, not "
-                               f"{mine[0]} v{mine[1]} seed {mine[2]}; use another --out")
+            raise ResultsError(
+                f"{store.dir}: holds suite {theirs[0]} v{theirs[1]} seed {theirs[2]}, not "
+                f"{mine[0]} v{mine[1]} seed {mine[2]}; use another --out"
+            )
     known = {a["hash"]: a for a in (old or {}).get("agents", [])}
     for a in agents:
         clash = next((k for k in known.values() if k["label"] == a.label and k["hash"] != a.hash), None)
         if clash:
-            raise ResultsError(f"{store.dir}: agent {a.label} ran here with config {clash['hash']}, now {a.hash}; "
-                               f"use another --out")
+            raise ResultsError(
+                f"{store.dir}: agent {a.label} ran here with config {clash['hash']}, now {a.hash}; use another --out"
+            )
     known.update({a.hash: {**asdict(a), "hash": a.hash} for a in agents})
-    return {"suite": suite.model_dump(mode="json"), "seed": seed, "agents": list(known.values()),
-            "executor": executor, "workers": workers, "address": address, "updated": time.time(), **provenance()}
+    return {
+        "suite": suite.model_dump(mode="json"),
+        "seed": seed,
+        "agents": list(known.values()),
+        "executor": executor,
+        "workers": workers,
+        "address": address,
+        "updated": time.time(),
+        **provenance(),
+    }

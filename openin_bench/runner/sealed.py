@@ -45,8 +45,12 @@ def _serve(config: AgentConfig, conn) -> None:
         try:
             if verb == "build":
                 agent = config.build()
-                reply = (agent.name, bool(agent.privileged), bool(getattr(agent, "uses_survey", False)),
-                         callable(getattr(agent, "state_picture", None)))
+                reply = (
+                    agent.name,
+                    bool(agent.privileged),
+                    bool(getattr(agent, "uses_survey", False)),
+                    callable(getattr(agent, "state_picture", None)),
+                )
             elif verb == "reset":
                 reply = agent.reset(payload)
             elif verb == "prepare":

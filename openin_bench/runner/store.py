@@ -23,8 +23,18 @@ from ..fsutil import write_atomic
 EPISODES = "episodes.jsonl"
 CONFIG = "config.json"
 DAMAGED = ".damaged"  # a damaged config.json is moved to config.json.damaged before a new one is written
-REQUIRED = ("job_id", "status", "episode_id", "scene_id", "agent_label", "agent_hash", "suite", "suite_version",
-            "package_version", "git_sha")
+REQUIRED = (
+    "job_id",
+    "status",
+    "episode_id",
+    "scene_id",
+    "agent_label",
+    "agent_hash",
+    "suite",
+    "suite_version",
+    "package_version",
+    "git_sha",
+)
 
 
 class ResultsError(ValueError):
@@ -43,7 +53,7 @@ class Writer:
         data = (json.dumps(line, separators=(",", ":"), default=_plain) + "\n").encode()
         view = memoryview(data)
         while view:
-            view = view[os.write(self.fd, view):]
+            view = view[os.write(self.fd, view) :]
         os.fsync(self.fd)
 
 
@@ -71,8 +81,9 @@ class ResultStore:
             else:
                 out.append(line)
         if tail:
-            _warn(f"{self.path}: line {len(complete) + 1}: incomplete (a run killed mid-write, or writing now); "
-                  f"set aside")
+            _warn(
+                f"{self.path}: line {len(complete) + 1}: incomplete (a run killed mid-write, or writing now); set aside"
+            )
         return out
 
     def view(self) -> dict[str, dict]:

@@ -13,8 +13,7 @@ import traceback
 from ..codec import encode
 from .jobs import Job
 
-THREAD_LIMITS = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
-                 "OPENBLAS_NUM_THREADS": "1"}
+THREAD_LIMITS = {"LP_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 
 
 def limit_threads() -> None:
@@ -23,8 +22,14 @@ def limit_threads() -> None:
 
 
 def error_result(job: Job, message: str) -> dict:
-    return {"job_id": job.id, "status": "error", "error": message, "privileged": None,
-            "timing": {"started": time.time(), "wall_s": 0.0}, "worker": _worker_name()}
+    return {
+        "job_id": job.id,
+        "status": "error",
+        "error": message,
+        "privileged": None,
+        "timing": {"started": time.time(), "wall_s": 0.0},
+        "worker": _worker_name(),
+    }
 
 
 class Worker:

@@ -88,7 +88,7 @@ def _kenney_rgba(material) -> RGBA:
     if factor is None:
         return _DEFAULT_KENNEY_RGBA
     srgb = np.asarray(factor[:3], dtype=np.float64) / 255.0
-    r, g, b = (srgb ** 2.2).round(4)
+    r, g, b = (srgb**2.2).round(4)
     return (float(r), float(g), float(b), 1.0)
 
 
@@ -274,8 +274,9 @@ def _revolved(profile, role) -> Piece:
 
 
 def _cylinder(radius, z0, z1, role, transform=None) -> Piece:
-    cyl = trimesh.creation.cylinder(radius, z1 - z0, sections=_ROUND,
-                                    transform=trimesh.transformations.translation_matrix((0, 0, (z0 + z1) / 2)))
+    cyl = trimesh.creation.cylinder(
+        radius, z1 - z0, sections=_ROUND, transform=trimesh.transformations.translation_matrix((0, 0, (z0 + z1) / 2))
+    )
     if transform is not None:
         cyl.apply_transform(transform)
     return cyl, role
@@ -324,39 +325,61 @@ def _vase() -> list[Piece]:
 
 
 def _book() -> list[Piece]:
-    return [_box((-0.5, -0.36, 0), (0.5, 0.36, 0.02), BODY), _box((-0.5, -0.36, 0.13), (0.5, 0.36, 0.15), BODY),
-            _box((-0.5, -0.36, 0), (0.5, -0.34, 0.15), BODY),
-            _box((-0.485, -0.34, 0.02), (0.485, 0.35, 0.13), _PAPER)]
+    return [
+        _box((-0.5, -0.36, 0), (0.5, 0.36, 0.02), BODY),
+        _box((-0.5, -0.36, 0.13), (0.5, 0.36, 0.15), BODY),
+        _box((-0.5, -0.36, 0), (0.5, -0.34, 0.15), BODY),
+        _box((-0.485, -0.34, 0.02), (0.485, 0.35, 0.13), _PAPER),
+    ]
 
 
 def _clock() -> list[Piece]:
     hour = trimesh.transformations.rotation_matrix(0.5, (1, 0, 0))
-    return [_cylinder(0.45, -0.2, 0.15, BODY, trimesh.transformations.translation_matrix((0, 0, 0.55)) @ _ABOUT_Y),
-            _box((-0.1, -0.3, 0), (0.05, -0.18, 0.15), BODY), _box((-0.1, 0.18, 0), (0.05, 0.3, 0.15), BODY),
-            _cylinder(0.37, 0.15, 0.17, _PAPER, trimesh.transformations.translation_matrix((0, 0, 0.55)) @ _ABOUT_Y),
-            _box((0.17, -0.02, 0.55), (0.19, 0.02, 0.85), _DARK),
-            _box((0.17, -0.02, -0.02), (0.19, 0.02, 0.2), _DARK,
-                 trimesh.transformations.translation_matrix((0, 0, 0.55)) @ hour @ _ABOUT_X)]
+    return [
+        _cylinder(0.45, -0.2, 0.15, BODY, trimesh.transformations.translation_matrix((0, 0, 0.55)) @ _ABOUT_Y),
+        _box((-0.1, -0.3, 0), (0.05, -0.18, 0.15), BODY),
+        _box((-0.1, 0.18, 0), (0.05, 0.3, 0.15), BODY),
+        _cylinder(0.37, 0.15, 0.17, _PAPER, trimesh.transformations.translation_matrix((0, 0, 0.55)) @ _ABOUT_Y),
+        _box((0.17, -0.02, 0.55), (0.19, 0.02, 0.85), _DARK),
+        _box(
+            (0.17, -0.02, -0.02),
+            (0.19, 0.02, 0.2),
+            _DARK,
+            trimesh.transformations.translation_matrix((0, 0, 0.55)) @ hour @ _ABOUT_X,
+        ),
+    ]
 
 
 def _remote() -> list[Piece]:
-    buttons = [_box((x - 0.035, y - 0.04, 0.1), (x + 0.035, y + 0.04, 0.13), ACCENT)
-               for x in (-0.25, -0.1, 0.05, 0.2) for y in (-0.07, 0.07)]
-    return [_box((-0.5, -0.14, 0), (0.5, 0.14, 0.1), BODY), _box((0.33, -0.05, 0.1), (0.42, 0.05, 0.13), _POWER)] + buttons
+    buttons = [
+        _box((x - 0.035, y - 0.04, 0.1), (x + 0.035, y + 0.04, 0.13), ACCENT)
+        for x in (-0.25, -0.1, 0.05, 0.2)
+        for y in (-0.07, 0.07)
+    ]
+    return [
+        _box((-0.5, -0.14, 0), (0.5, 0.14, 0.1), BODY),
+        _box((0.33, -0.05, 0.1), (0.42, 0.05, 0.13), _POWER),
+    ] + buttons
 
 
 def _laptop() -> list[Piece]:
     lid = trimesh.transformations.translation_matrix((-0.5, 0, 0.05)) @ trimesh.transformations.rotation_matrix(
-        -0.26, (0, 1, 0))
-    return [_box((-0.5, -0.5, 0), (0.5, 0.5, 0.05), BODY), _box((-0.3, -0.42, 0.05), (0.35, 0.42, 0.055), _DARK),
-            _box((0, -0.5, 0), (0.04, 0.5, 0.9), BODY, lid), _box((0.04, -0.44, 0.06), (0.045, 0.44, 0.84), _SCREEN, lid)]
+        -0.26, (0, 1, 0)
+    )
+    return [
+        _box((-0.5, -0.5, 0), (0.5, 0.5, 0.05), BODY),
+        _box((-0.3, -0.42, 0.05), (0.35, 0.42, 0.055), _DARK),
+        _box((0, -0.5, 0), (0.04, 0.5, 0.9), BODY, lid),
+        _box((0.04, -0.44, 0.06), (0.045, 0.44, 0.84), _SCREEN, lid),
+    ]
 
 
 def _plant() -> list[Piece]:
     pot = _revolved([(0, 0), (0.3, 0), (0.4, 0.45), (0, 0.45)], _TERRACOTTA)
     leaves = [_ellipsoid((0, 0, 0.8), (0.32, 0.32, 0.35), BODY)] + [
         _ellipsoid((0.22 * math.cos(a), 0.22 * math.sin(a), 0.75), (0.22, 0.22, 0.3), BODY)
-        for a in np.arange(5) * 2 * math.pi / 5]
+        for a in np.arange(5) * 2 * math.pi / 5
+    ]
     return [pot, _cylinder(0.37, 0.43, 0.47, _SOIL)] + leaves + [_ellipsoid((0, 0, 1.1), (0.15, 0.15, 0.25), BODY)]
 
 
@@ -370,15 +393,28 @@ def _keys() -> list[Piece]:
     keys = []
     for angle in (-0.3, 0.25):
         turn = trimesh.transformations.rotation_matrix(angle, (0, 0, 1), point=(-0.2, 0, 0))
-        keys += [_box((-0.22, -0.09, 0), (0.05, 0.09, 0.04), BODY, turn),
-                 _box((0.05, -0.035, 0), (0.5, 0.035, 0.03), BODY, turn),
-                 _box((0.3, 0.035, 0), (0.45, 0.07, 0.03), BODY, turn)]
+        keys += [
+            _box((-0.22, -0.09, 0), (0.05, 0.09, 0.04), BODY, turn),
+            _box((0.05, -0.035, 0), (0.5, 0.035, 0.03), BODY, turn),
+            _box((0.3, 0.035, 0), (0.45, 0.07, 0.03), BODY, turn),
+        ]
     return [(ring, _METAL)] + keys
 
 
-_OBJECT_BUILDERS = {"cup": _cup, "mug": _mug, "bowl": _bowl, "bottle": _bottle, "vase": _vase, "book": _book,
-                    "clock": _clock, "remote": _remote, "laptop": _laptop, "plant": _plant, "phone": _phone,
-                    "keys": _keys}
+_OBJECT_BUILDERS = {
+    "cup": _cup,
+    "mug": _mug,
+    "bowl": _bowl,
+    "bottle": _bottle,
+    "vase": _vase,
+    "book": _book,
+    "clock": _clock,
+    "remote": _remote,
+    "laptop": _laptop,
+    "plant": _plant,
+    "phone": _phone,
+    "keys": _keys,
+}
 
 
 @lru_cache(maxsize=1024)
@@ -429,9 +465,15 @@ def _door_pieces(scene: Scene, door, wall_color: RGBA) -> list[tuple[trimesh.Tri
     cx, cy = door.center
     half = door.width / 2
     beside = [(cx + s * (half + 0.01), cy) if along == 0 else (cx, cy + s * (half + 0.01)) for s in (-1, 1)]
-    across = next(((w.bounds[1 - along], w.bounds[3 - along]) for w in scene.walls for x, y in beside
-                   if w.bounds[0] <= x <= w.bounds[2] and w.bounds[1] <= y <= w.bounds[3]),
-                  ((cy, cx)[along] - 0.05, (cy, cx)[along] + 0.05))
+    across = next(
+        (
+            (w.bounds[1 - along], w.bounds[3 - along])
+            for w in scene.walls
+            for x, y in beside
+            if w.bounds[0] <= x <= w.bounds[2] and w.bounds[1] <= y <= w.bounds[3]
+        ),
+        ((cy, cx)[along] - 0.05, (cy, cx)[along] + 0.05),
+    )
     mid = door.center[along]
 
     def rect(a0: float, a1: float, grow: float) -> Rect:
@@ -439,10 +481,14 @@ def _door_pieces(scene: Scene, door, wall_color: RGBA) -> list[tuple[trimesh.Tri
         return (a0, b0, a1, b1) if along == 0 else (b0, a0, b1, a1)
 
     # trims stand 1 cm proud of the wall faces and 5 mm into the opening (no coplanar faces)
-    pieces = [(_slab(rect(mid - half - _FRAME, mid - half + 0.005, 0.01), 0.0, DOOR_HEIGHT), DOOR_FRAME_COLOR),
-              (_slab(rect(mid + half - 0.005, mid + half + _FRAME, 0.01), 0.0, DOOR_HEIGHT), DOOR_FRAME_COLOR),
-              (_slab(rect(mid - half - _FRAME, mid + half + _FRAME, 0.01), DOOR_HEIGHT - 0.005, DOOR_HEIGHT + _FRAME),
-               DOOR_FRAME_COLOR)]
+    pieces = [
+        (_slab(rect(mid - half - _FRAME, mid - half + 0.005, 0.01), 0.0, DOOR_HEIGHT), DOOR_FRAME_COLOR),
+        (_slab(rect(mid + half - 0.005, mid + half + _FRAME, 0.01), 0.0, DOOR_HEIGHT), DOOR_FRAME_COLOR),
+        (
+            _slab(rect(mid - half - _FRAME, mid + half + _FRAME, 0.01), DOOR_HEIGHT - 0.005, DOOR_HEIGHT + _FRAME),
+            DOOR_FRAME_COLOR,
+        ),
+    ]
     if scene.wall_height > DOOR_HEIGHT:
         pieces.append((_slab(rect(mid - half, mid + half, 0.0), DOOR_HEIGHT, scene.wall_height), wall_color))
     return pieces
@@ -461,8 +507,9 @@ def structure_parts(scene: Scene) -> list[MeshPart]:
     """Floors (a finish per room), walls (one paint per home), ceilings and door frames, one part per colour."""
     floors, wall = home_finishes(scene)
     items = [(_slab(room.bounds, -_FLOOR_DEPTH, 0.0), floors[room.id]) for room in scene.rooms]
-    items += [(_slab(room.bounds, scene.wall_height, scene.wall_height + _FLOOR_DEPTH), CEILING_COLOR)
-              for room in scene.rooms]
+    items += [
+        (_slab(room.bounds, scene.wall_height, scene.wall_height + _FLOOR_DEPTH), CEILING_COLOR) for room in scene.rooms
+    ]
     items += [(_slab(w.bounds, 0.0, scene.wall_height), wall) for w in scene.walls]
     for door in scene.doors:
         items += _door_pieces(scene, door, wall)

@@ -39,25 +39,46 @@ FURNITURE: dict[str, FurnitureKind] = {
     for k in (
         FurnitureKind("sofa", "Sofa", ("loungeSofa", "loungeDesignSofa"), True, "wall", max_size=(2.4, 1.0, 1.0)),
         FurnitureKind("armchair", "ArmChair", ("loungeChair",), True, "wall", max_size=(1.1, 1.0, 1.0)),
-        FurnitureKind("coffee table", "CoffeeTable", ("tableCoffee", "tableCoffeeSquare"), True, "free",
-                      min_size=(0.6, 0.3, 0.4), max_size=(1.4, 0.55, 0.9)),
-        FurnitureKind("side table", "SideTable", ("sideTable", "sideTableDrawers"), True, "wall",
-                      min_size=(0.4, 0.4, 0.3), max_size=(1.1, 0.9, 0.7)),
+        FurnitureKind(
+            "coffee table",
+            "CoffeeTable",
+            ("tableCoffee", "tableCoffeeSquare"),
+            True,
+            "free",
+            min_size=(0.6, 0.3, 0.4),
+            max_size=(1.4, 0.55, 0.9),
+        ),
+        FurnitureKind(
+            "side table",
+            "SideTable",
+            ("sideTable", "sideTableDrawers"),
+            True,
+            "wall",
+            min_size=(0.4, 0.4, 0.3),
+            max_size=(1.1, 0.9, 0.7),
+        ),
         FurnitureKind("tv stand", "TVStand", ("cabinetTelevision",), True, "wall"),
         FurnitureKind("shelf", "ShelvingUnit", ("bookcaseOpenLow",), True, "wall", (0.9, 0.85, 0.4)),
-        FurnitureKind("dining table", "DiningTable", ("table", "tableCloth", "tableRound"), True, "free",
-                      min_size=(1.2, 0.65, 0.7), max_size=(2.2, 0.85, 1.2)),
-        FurnitureKind("counter", "CounterTop", ("kitchenCabinet", "kitchenCabinetDrawer"), True, "wall",
-                      (1.6, 0.92, 0.62)),
+        FurnitureKind(
+            "dining table",
+            "DiningTable",
+            ("table", "tableCloth", "tableRound"),
+            True,
+            "free",
+            min_size=(1.2, 0.65, 0.7),
+            max_size=(2.2, 0.85, 1.2),
+        ),
+        FurnitureKind(
+            "counter", "CounterTop", ("kitchenCabinet", "kitchenCabinetDrawer"), True, "wall", (1.6, 0.92, 0.62)
+        ),
         FurnitureKind("kitchen island", "CounterTop", ("kitchenBar",), True, "free", (1.4, 0.92, 0.7)),
-        FurnitureKind("desk", "Desk", ("desk",), True, "wall", min_size=(0.9, 0.65, 0.45),
-                      max_size=(1.8, 0.85, 0.9)),
-        FurnitureKind("bed", "Bed", ("bedDouble", "bedSingle"), True, "wall", min_size=(1.2, 0.4, 1.9),
-                      max_size=(2.1, 1.0, 2.4)),
+        FurnitureKind("desk", "Desk", ("desk",), True, "wall", min_size=(0.9, 0.65, 0.45), max_size=(1.8, 0.85, 0.9)),
+        FurnitureKind(
+            "bed", "Bed", ("bedDouble", "bedSingle"), True, "wall", min_size=(1.2, 0.4, 1.9), max_size=(2.1, 1.0, 2.4)
+        ),
         FurnitureKind("nightstand", "SideTable", ("cabinetBedDrawerTable",), True, "wall", (0.5, 0.55, 0.45)),
         FurnitureKind("dresser", "Dresser", ("cabinetBedDrawer",), True, "wall", max_size=(1.6, 1.1, 0.7)),
-        FurnitureKind("bathroom cabinet", "Dresser", ("kitchenCabinet",), True, "wall",
-                      (0.9, 0.85, 0.5)),
+        FurnitureKind("bathroom cabinet", "Dresser", ("kitchenCabinet",), True, "wall", (0.9, 0.85, 0.5)),
         FurnitureKind("fridge", "Fridge", ("kitchenFridge",), False, "wall"),
         FurnitureKind("stove", "Stove", ("kitchenStove",), False, "wall", (0.76, 0.92, 0.66)),
         FurnitureKind("toilet", "Toilet", ("toilet",), False, "wall"),
@@ -71,10 +92,17 @@ FURNITURE: dict[str, FurnitureKind] = {
 
 # Per room type: (furniture label, min count, max count). The first entries are placed first.
 ROOM_FURNITURE: dict[str, tuple[tuple[str, int, int], ...]] = {
-    "living room": (("sofa", 1, 1), ("coffee table", 1, 1), ("tv stand", 1, 1), ("side table", 1, 2),
-                    ("armchair", 0, 1), ("shelf", 0, 1), ("floor lamp", 0, 1), ("plant pot", 0, 1)),
-    "kitchen": (("counter", 1, 2), ("fridge", 1, 1), ("stove", 1, 1), ("kitchen island", 0, 1),
-                ("shelf", 0, 1)),
+    "living room": (
+        ("sofa", 1, 1),
+        ("coffee table", 1, 1),
+        ("tv stand", 1, 1),
+        ("side table", 1, 2),
+        ("armchair", 0, 1),
+        ("shelf", 0, 1),
+        ("floor lamp", 0, 1),
+        ("plant pot", 0, 1),
+    ),
+    "kitchen": (("counter", 1, 2), ("fridge", 1, 1), ("stove", 1, 1), ("kitchen island", 0, 1), ("shelf", 0, 1)),
     "dining room": (("dining table", 1, 1), ("side table", 0, 1), ("shelf", 0, 1), ("plant pot", 0, 1)),
     "bedroom": (("bed", 1, 1), ("nightstand", 1, 2), ("dresser", 0, 1), ("desk", 0, 1), ("armchair", 0, 1)),
     "bathroom": (("toilet", 1, 1), ("sink", 1, 1), ("bathroom cabinet", 1, 1), ("bathtub", 0, 1)),
@@ -117,8 +145,11 @@ def furniture_sizes(kind: FurnitureKind) -> tuple[tuple[float, float, float], ..
     """Candidate (width, height, depth) sizes of a furniture kind."""
     if kind.fixed_size is not None:
         return (kind.fixed_size,)
-    sizes = tuple(s for s in asset_sizes(kind.procthor_type)
-                  if all(lo <= v <= hi for lo, v, hi in zip(kind.min_size, s, kind.max_size)))
+    sizes = tuple(
+        s
+        for s in asset_sizes(kind.procthor_type)
+        if all(lo <= v <= hi for lo, v, hi in zip(kind.min_size, s, kind.max_size))
+    )
     if not sizes:
         raise ValueError(f"no ProcTHOR asset of type {kind.procthor_type} fits {kind.label}")
     return sizes
@@ -144,6 +175,7 @@ def asset_sizes(procthor_type: str, max_dimension: float = 1e9) -> tuple[tuple[f
 def receptacle_weights(procthor_type: str) -> tuple[tuple[str, float], ...]:
     """(category, weight) of our small-object categories on a receptacle type (ProcTHOR counts)."""
     counts = _data_json("receptacles.json").get(procthor_type, {})
-    weights = [(c.name, float(counts[c.procthor_type]["count"])) for c in SMALL_OBJECTS.values()
-               if c.procthor_type in counts]
+    weights = [
+        (c.name, float(counts[c.procthor_type]["count"])) for c in SMALL_OBJECTS.values() if c.procthor_type in counts
+    ]
     return tuple(weights)

@@ -45,8 +45,7 @@ class GeneratorParams(BaseModel):
     robot_radius: float = 0.18
 
 
-def generate(params: GeneratorParams, rng: np.random.Generator, scene_id: str = "home",
-             seed: int = -1) -> Scene:
+def generate(params: GeneratorParams, rng: np.random.Generator, scene_id: str = "home", seed: int = -1) -> Scene:
     """A new home drawn from ``rng``; ``seed`` is only recorded in the Scene."""
     for _ in range(HOME_TRIES):
         scene = _try_home(params, rng, scene_id, seed)
@@ -71,8 +70,17 @@ def _try_home(params: GeneratorParams, rng: np.random.Generator, scene_id: str, 
     furniture = _furnish(rooms, doors, params, rng)
     if furniture is None:
         return None
-    scene = Scene(id=scene_id, seed=seed, extent=extent, wall_height=params.wall_height, rooms=rooms,
-                  doors=doors, walls=walls, furniture=furniture, objects=())
+    scene = Scene(
+        id=scene_id,
+        seed=seed,
+        extent=extent,
+        wall_height=params.wall_height,
+        rooms=rooms,
+        doors=doors,
+        walls=walls,
+        furniture=furniture,
+        objects=(),
+    )
     scene = _drop_unreachable(scene, params)
     if scene is None or len(scene.carriers) < params.min_carriers:
         return None
@@ -138,10 +146,12 @@ def _shared_edge(a: Room, b: Room) -> tuple[str, float, float, float] | None:
     """The wall segment two rooms share: (axis the wall runs along, line, lo, hi)."""
     ax0, ay0, ax1, ay1 = a.bounds
     bx0, by0, bx1, by1 = b.bounds
-    for line_a, line_b, lo, hi, axis in ((ax1, bx0, max(ay0, by0), min(ay1, by1), "y"),
-                                         (ax0, bx1, max(ay0, by0), min(ay1, by1), "y"),
-                                         (ay1, by0, max(ax0, bx0), min(ax1, bx1), "x"),
-                                         (ay0, by1, max(ax0, bx0), min(ax1, bx1), "x")):
+    for line_a, line_b, lo, hi, axis in (
+        (ax1, bx0, max(ay0, by0), min(ay1, by1), "y"),
+        (ax0, bx1, max(ay0, by0), min(ay1, by1), "y"),
+        (ay1, by0, max(ax0, bx0), min(ax1, bx1), "x"),
+        (ay0, by1, max(ax0, bx0), min(ax1, bx1), "x"),
+    ):
         if abs(line_a - line_b) < 1e-6 and hi - lo > 0:
             return axis, line_a, lo, hi
     return None
@@ -150,8 +160,12 @@ def _shared_edge(a: Room, b: Room) -> tuple[str, float, float, float] | None:
 def _place_doors(rooms: tuple[Room, ...], params: GeneratorParams, rng) -> tuple[Door, ...]:
     """A random spanning tree of the room adjacency graph plus a few extra doors."""
     min_len = params.door_width[1] + 0.8
-    edges = [(a, b, e) for i, a in enumerate(rooms) for b in rooms[i + 1:]
-             if (e := _shared_edge(a, b)) is not None and e[3] - e[2] >= min_len]
+    edges = [
+        (a, b, e)
+        for i, a in enumerate(rooms)
+        for b in rooms[i + 1 :]
+        if (e := _shared_edge(a, b)) is not None and e[3] - e[2] >= min_len
+    ]
     order = rng.permutation(len(edges))
     parent = {r.id: r.id for r in rooms}
 
@@ -222,7 +236,9 @@ def _door_zones(doors: tuple[Door, ...]) -> list[Rect]:
     for d in doors:
         x, y = d.center
         half, depth = d.width / 2 + 0.15, 1.0
-        zones.append((x - half, y - depth, x + half, y + depth) if d.axis == "x" else (x - depth, y - half, x + depth, y + half))
+        zones.append(
+            (x - half, y - depth, x + half, y + depth) if d.axis == "x" else (x - depth, y - half, x + depth, y + half)
+        )
     return zones
 
 
@@ -244,8 +260,7 @@ def _furnish(rooms, doors, params: GeneratorParams, rng) -> tuple[Furniture, ...
     return tuple(placed)
 
 
-def _place_piece(kind, room: Room, placed: list[Furniture], keep_out: list[Rect], params, rng, number: int,
-                 tries: int):
+def _place_piece(kind, room: Room, placed: list[Furniture], keep_out: list[Rect], params, rng, number: int, tries: int):
     """One furniture piece in ``room`` at a free spot, with its support surface, or None."""
     sizes = furniture_sizes(kind)
     inset = params.wall_thickness / 2 + 0.02
@@ -283,8 +298,16 @@ def _place_piece(kind, room: Room, placed: list[Furniture], keep_out: list[Rect]
         size = (round(sx, 3), round(sy, 3), round(height, 3))
         mesh = kind.meshes[int(rng.integers(len(kind.meshes)))]
         surface = assets.support_surface(mesh, size, yaw, center) if kind.carrier else None
-        return Furniture(id=f"f{number}", kind=kind.label, room_id=room.id, center=center,
-                         yaw=round(yaw, 6), size=size, mesh=mesh, surface=surface)
+        return Furniture(
+            id=f"f{number}",
+            kind=kind.label,
+            room_id=room.id,
+            center=center,
+            yaw=round(yaw, 6),
+            size=size,
+            mesh=mesh,
+            surface=surface,
+        )
     return None
 
 
@@ -295,8 +318,12 @@ def _drop_unreachable(scene: Scene, params: GeneratorParams) -> Scene | None:
     if grid.unreachable_footprints([r.bounds for r in scene.rooms], within=main, success_distance=0.0):
         return None
     carriers = [f for f in scene.furniture if f.is_carrier]
-    cut = {carriers[i].id for i in grid.unreachable_footprints([f.footprint for f in carriers], within=main,
-                                                               success_distance=params.carrier_reach)}
+    cut = {
+        carriers[i].id
+        for i in grid.unreachable_footprints(
+            [f.footprint for f in carriers], within=main, success_distance=params.carrier_reach
+        )
+    }
     kept = tuple(f for f in scene.furniture if f.id not in cut)
     return replace(scene, furniture=kept)
 
@@ -320,8 +347,9 @@ def _populate(scene: Scene, params: GeneratorParams, rng) -> tuple[SmallObject, 
             continue
         category = choose(rng, weights)
         colors = SMALL_OBJECTS[category].colors
-        obj = new_object(f"o{len(objects) + 1}", category, colors[int(rng.integers(len(colors)))],
-                         carrier, objects, rng)
+        obj = new_object(
+            f"o{len(objects) + 1}", category, colors[int(rng.integers(len(colors)))], carrier, objects, rng
+        )
         if obj is not None:
             objects.append(obj)
     for _ in range(50):
@@ -343,9 +371,14 @@ def _distractor_pairs(objects: list[SmallObject]) -> int:
 
 def _add_distractor(objects: list[SmallObject], carriers, rng) -> SmallObject | None:
     """A same-category, other-colour instance of a category that has only one colour so far."""
-    single = sorted({o.category for o in objects
-                     if len({p.color for p in objects if p.category == o.category}) == 1
-                     and len(SMALL_OBJECTS[o.category].colors) > 1})
+    single = sorted(
+        {
+            o.category
+            for o in objects
+            if len({p.color for p in objects if p.category == o.category}) == 1
+            and len(SMALL_OBJECTS[o.category].colors) > 1
+        }
+    )
     if not single:
         return None
     category = single[int(rng.integers(len(single)))]
@@ -355,5 +388,4 @@ def _add_distractor(objects: list[SmallObject], carriers, rng) -> SmallObject | 
     if not hosts:
         return None
     carrier = hosts[int(rng.integers(len(hosts)))]
-    return new_object(f"o{len(objects) + 1}", category, colors[int(rng.integers(len(colors)))],
-                      carrier, objects, rng)
+    return new_object(f"o{len(objects) + 1}", category, colors[int(rng.integers(len(colors)))], carrier, objects, rng)

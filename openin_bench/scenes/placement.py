@@ -30,12 +30,14 @@ def is_valid_placement(obj: SmallObject, carrier: Furniture, others: list[SmallO
         return False
     return all(
         math.hypot(x - o.position[0], y - o.position[1]) >= r + o.radius + GAP
-        for o in others if o.id != obj.id and o.carrier_id == carrier.id
+        for o in others
+        if o.id != obj.id and o.carrier_id == carrier.id
     )
 
 
-def find_position(size: Vec3, carrier: Furniture, others: list[SmallObject],
-                  rng: np.random.Generator) -> tuple[Vec3, float] | None:
+def find_position(
+    size: Vec3, carrier: Furniture, others: list[SmallObject], rng: np.random.Generator
+) -> tuple[Vec3, float] | None:
     """A random valid (position, yaw) for an object of ``size`` on ``carrier``, or None."""
     surface = carrier.surface
     if surface is None:
@@ -69,16 +71,25 @@ def sample_size(category: str, rng: np.random.Generator) -> Vec3:
     return (round(width * scale, 3), round(depth * scale, 3), round(height * scale, 3))
 
 
-def new_object(object_id: str, category: str, color: str, carrier: Furniture,
-               others: list[SmallObject], rng: np.random.Generator) -> SmallObject | None:
+def new_object(
+    object_id: str, category: str, color: str, carrier: Furniture, others: list[SmallObject], rng: np.random.Generator
+) -> SmallObject | None:
     """A new small object of ``category``/``color`` placed validly on ``carrier``, or None."""
     size = sample_size(category, rng)
     found = find_position(size, carrier, others, rng)
     if found is None:
         return None
     position, yaw = found
-    return SmallObject(id=object_id, category=category, color=color, size=size, mesh=category,
-                       carrier_id=carrier.id, position=position, yaw=yaw)
+    return SmallObject(
+        id=object_id,
+        category=category,
+        color=color,
+        size=size,
+        mesh=category,
+        carrier_id=carrier.id,
+        position=position,
+        yaw=yaw,
+    )
 
 
 def choose(rng: np.random.Generator, weights: dict[str, float]) -> str:

@@ -44,7 +44,7 @@ def relocate(scene: Scene, params: RelocationParams, rng: np.random.Generator) -
         (movers if u < params.remove_prob + params.move_prob else kept).append(obj)
     for i, obj in enumerate(movers):
         # Movers not yet handled still hold their spots, so one that finds no room can stay put.
-        kept.append(_move(obj, by_id[obj.carrier_id], carriers, kept + movers[i + 1:], params, rng))
+        kept.append(_move(obj, by_id[obj.carrier_id], carriers, kept + movers[i + 1 :], params, rng))
     for _ in range(int(rng.integers(params.added[0], params.added[1] + 1))):
         added = _add(carriers, kept, next_object_id(list(scene.objects) + kept), rng)
         if added is not None:
@@ -52,8 +52,9 @@ def relocate(scene: Scene, params: RelocationParams, rng: np.random.Generator) -
     return scene.with_objects(tuple(sorted(kept, key=lambda o: int(o.id[1:]))))
 
 
-def _move(obj: SmallObject, current: Furniture, carriers, others: list[SmallObject],
-          params: RelocationParams, rng) -> SmallObject:
+def _move(
+    obj: SmallObject, current: Furniture, carriers, others: list[SmallObject], params: RelocationParams, rng
+) -> SmallObject:
     """``obj`` on another carrier (same room with ``same_room_prob``), or unchanged."""
     same_room = [c for c in carriers if c.room_id == current.room_id and c.id != current.id]
     other_rooms = [c for c in carriers if c.room_id != current.room_id]

@@ -33,8 +33,7 @@ def bench_poses(scene: Scene, n: int) -> list[Pose2D]:
     return poses
 
 
-def bench_render(scene: Scene, camera: CameraConfig = CameraConfig(), n_frames: int = 200,
-                 warmup: int = 10) -> dict:
+def bench_render(scene: Scene, camera: CameraConfig = CameraConfig(), n_frames: int = 200, warmup: int = 10) -> dict:
     """Frames per second of ``SceneRenderer.render`` and of the bare loop (median block), and their ratio."""
     renderer = SceneRenderer(scene, camera)
     poses = bench_poses(scene, n_frames)
@@ -63,6 +62,13 @@ def bench_render(scene: Scene, camera: CameraConfig = CameraConfig(), n_frames: 
                 loop(i)
             per_frame[loop].append((time.perf_counter() - t0) / len(frames))
     fps_sim, fps_bare = 1 / float(np.median(per_frame[sim])), 1 / float(np.median(per_frame[bare]))
-    return {"width": camera.width, "height": camera.height, "frames": n_frames,
-            "fps_sim": fps_sim, "fps_bare": fps_bare, "ratio": fps_sim / fps_bare,
-            "ms_sim": 1000 / fps_sim, "ms_bare": 1000 / fps_bare}
+    return {
+        "width": camera.width,
+        "height": camera.height,
+        "frames": n_frames,
+        "fps_sim": fps_sim,
+        "fps_bare": fps_bare,
+        "ratio": fps_sim / fps_bare,
+        "ms_sim": 1000 / fps_sim,
+        "ms_bare": 1000 / fps_bare,
+    }

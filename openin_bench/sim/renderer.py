@@ -22,7 +22,10 @@ from .shaders import minimal_shader_dir
 
 PICTURES = ("Color", "PositionSegmentation")
 AMBIENT = (0.2, 0.2, 0.2)
-LIGHTS = (((0.5, 0.7, -1.0), (2.0, 1.95, 1.85)), ((-0.7, -0.3, -0.4), (0.9, 0.92, 1.0)))  # emission / pi is the diffuse gain
+LIGHTS = (
+    ((0.5, 0.7, -1.0), (2.0, 1.95, 1.85)),
+    ((-0.7, -0.3, -0.4), (0.9, 0.92, 1.0)),
+)  # emission / pi is the diffuse gain
 
 
 def flat_shape(part: MeshPart) -> sr.RenderShapeTriangleMesh:
@@ -34,8 +37,13 @@ def flat_shape(part: MeshPart) -> sr.RenderShapeTriangleMesh:
     vertices = corners.reshape(-1, 3)
     faces = np.arange(len(vertices), dtype=np.uint32).reshape(-1, 3)
     material = sr.RenderMaterial(base_color=list(part.rgba), roughness=0.9, specular=0.2)
-    return sr.RenderShapeTriangleMesh(vertices, faces, np.repeat(normals, 3, axis=0).astype(np.float32),
-                                      np.zeros((len(vertices), 2), np.float32), material)
+    return sr.RenderShapeTriangleMesh(
+        vertices,
+        faces,
+        np.repeat(normals, 3, axis=0).astype(np.float32),
+        np.zeros((len(vertices), 2), np.float32),
+        material,
+    )
 
 
 def sapien_pose(position: Vec3, yaw: float, pitch: float = 0.0) -> sapien.Pose:
@@ -68,8 +76,9 @@ class SceneRenderer:
         for direction, color in LIGHTS:
             self._sapien.add_directional_light(list(direction), list(color), shadow=False)
         self._add_body("structure", structure_parts(scene), (0.0, 0.0, 0.0), 0.0)
-        self._furniture = [self._add_body(f.id, furniture_parts(f), (*f.center, 0.0), 0.0).entity
-                           for f in scene.furniture]
+        self._furniture = [
+            self._add_body(f.id, furniture_parts(f), (*f.center, 0.0), 0.0).entity for f in scene.furniture
+        ]
         self._objects: dict[str, _Placed] = {}
         self.objects: tuple[SmallObject, ...] = ()
         self._camera_entity = sapien.Entity()
@@ -137,8 +146,13 @@ class SceneRenderer:
         position_segmentation = self._camera.get_picture("PositionSegmentation")
         depth = np.multiply(position_segmentation[..., 2], -0.001, dtype=np.float32)
         instance = np.take(self._lookup, position_segmentation[..., 3])
-        return Frame(rgb=color[..., :3], depth=depth, instance=instance, ids=self.ids,
-                     pose=Pose2D(float(position[0]), float(position[1]), float(yaw)))
+        return Frame(
+            rgb=color[..., :3],
+            depth=depth,
+            instance=instance,
+            ids=self.ids,
+            pose=Pose2D(float(position[0]), float(position[1]), float(yaw)),
+        )
 
 
 def build(scene: Scene, camera: CameraConfig = CameraConfig()) -> SceneRenderer:

@@ -30,12 +30,12 @@ STOCK_MINIMAL = SAPIEN_SHADERS / "minimal"
 _EDITS = {
     "gbuffer.frag": (
         ("layout(set = 3, binding = 8) uniform sampler2D samplerBRDFLUT;\n", ""),
-        ("  vec2 envBRDF = texture(samplerBRDFLUT, vec2(roughness, dotNV)).xy;\n",
-         "  vec2 envBRDF = vec2(0.0);  // no BRDF lookup table: the environment map is black\n"),
+        (
+            "  vec2 envBRDF = texture(samplerBRDFLUT, vec2(roughness, dotNV)).xy;\n",
+            "  vec2 envBRDF = vec2(0.0);  // no BRDF lookup table: the environment map is black\n",
+        ),
     ),
-    "composite0.frag": (
-        ("layout(set = 2, binding = 8) uniform sampler2D samplerBRDFLUT;\n", ""),
-    ),
+    "composite0.frag": (("layout(set = 2, binding = 8) uniform sampler2D samplerBRDFLUT;\n", ""),),
 }
 
 
@@ -43,8 +43,10 @@ def _patch(path: Path, edits: tuple[tuple[str, str], ...]) -> None:
     text = path.read_text()
     for old, new in edits:
         if text.count(old) != 1:
-            raise RuntimeError(f"{path}: SAPIEN's minimal shader changed; cannot drop the BRDF lookup table "
-                               f"(expected one {old.strip()!r})")
+            raise RuntimeError(
+                f"{path}: SAPIEN's minimal shader changed; cannot drop the BRDF lookup table "
+                f"(expected one {old.strip()!r})"
+            )
         text = text.replace(old, new)
     path.write_text(text)
 

@@ -64,8 +64,11 @@ class ObjectStudio:
         radius = 0.5 * math.sqrt(sum(s * s for s in obj.size))
         vfov = 2 * math.atan(math.tan(math.radians(self.camera.hfov_deg) / 2) * self.camera.height / self.camera.width)
         dist = radius / math.tan(FILL * vfov / 2)
-        eye = (dist * math.cos(elevation) * math.cos(azimuth), dist * math.cos(elevation) * math.sin(azimuth),
-               centre_z + dist * math.sin(elevation))
+        eye = (
+            dist * math.cos(elevation) * math.cos(azimuth),
+            dist * math.cos(elevation) * math.sin(azimuth),
+            centre_z + dist * math.sin(elevation),
+        )
         self._camera_entity.set_pose(sapien_pose(eye, azimuth + math.pi, -elevation))
         self._sapien.update_render()
         self._camera.take_picture()
@@ -75,5 +78,10 @@ class ObjectStudio:
         hit = position[..., 3] == entity.per_scene_id
         rgb[~hit] = BACKGROUND
         depth[~hit] = 0.0
-        return Frame(rgb=rgb, depth=depth, instance=np.where(hit, 0, -1).astype(np.int32), ids=(obj.id,),
-                     pose=Pose2D(eye[0], eye[1], azimuth + math.pi))
+        return Frame(
+            rgb=rgb,
+            depth=depth,
+            instance=np.where(hit, 0, -1).astype(np.int32),
+            ids=(obj.id,),
+            pose=Pose2D(eye[0], eye[1], azimuth + math.pi),
+        )

@@ -35,10 +35,19 @@ from .. import metrics  # noqa: E402
 from ..runner.results import AgentRun  # noqa: E402
 from .plots import PALETTE, STYLE  # noqa: E402
 
-METHODS = {"vlfm": "Vlfm", "ofm-0.4": "Ofm-0.4", "ofm-0.55": "Ofm-0.55", "ofm-0.7": "Ofm-0.7", "openin": "Ours",
-           "openin-no-vlm": "w/o GPT-4o", "openin-no-text": "w/o text", "openin-no-rgb": "w/o RGB",
-           "openin-strategy-random": "only-carriers_Random", "openin-strategy-llm": "only-carriers_LLM",
-           "openin-no-update": "Ours-w/o-update"}
+METHODS = {
+    "vlfm": "Vlfm",
+    "ofm-0.4": "Ofm-0.4",
+    "ofm-0.55": "Ofm-0.55",
+    "ofm-0.7": "Ofm-0.7",
+    "openin": "Ours",
+    "openin-no-vlm": "w/o GPT-4o",
+    "openin-no-text": "w/o text",
+    "openin-no-rgb": "w/o RGB",
+    "openin-strategy-random": "only-carriers_Random",
+    "openin-strategy-llm": "only-carriers_LLM",
+    "openin-no-update": "Ours-w/o-update",
+}
 TABLE_II_AGENTS = ("vlfm", "ofm-0.4", "ofm-0.55", "ofm-0.7", "openin")
 TABLE_III_AGENTS = ("openin-no-vlm", "openin-no-text", "openin-no-rgb", "openin")
 TABLE_IV_AGENTS = ("openin-strategy-random", "openin-strategy-llm", "openin")
@@ -46,46 +55,112 @@ FIG5_AGENTS = ("openin", "openin-no-update")
 ALL = "all"  # the pooled "scene" of Table II and Fig. 3
 PINK, YELLOW = "#ffbfbf", "#fff101"  # the paper's tableone (255,191,191) and tabletwo (255,241,1)
 MARKERS = ("o", "s", "^", "D", "*", "v", "P")
-FILES = {"table_ii": "paper_table_ii.csv", "table_iii": "paper_table_iii.csv", "table_iv": "paper_table_iv.csv",
-         "fig3": "paper_fig3_spl.png", "fig5": "paper_fig5_update.png", "html": "paper_tables.html"}
+FILES = {
+    "table_ii": "paper_table_ii.csv",
+    "table_iii": "paper_table_iii.csv",
+    "table_iv": "paper_table_iv.csv",
+    "fig3": "paper_fig3_spl.png",
+    "fig5": "paper_fig5_update.png",
+    "html": "paper_tables.html",
+}
 
 # Paper, Table II (\label{exp-2}): percent, rows i = 1..5, columns in TABLE_II_AGENTS order, per paper
 # scene. Copied as printed, including Ofm-0.7's Tasks_SR(1) = 0.0 beside its SR(1) = 20.0 in scene 2.
 PAPER_TABLE_II: dict[str, dict[int, tuple[tuple[float, ...], ...]]] = {
     "SR": {
-        2: ((40.0, 40.0, 20.0, 20.0, 85.7), (40.0, 0.0, 40.0, 20.0, 85.7), (20.0, 20.0, 20.0, 40.0, 57.1),
-            (20.0, 20.0, 40.0, 40.0, 85.7), (0.0, 33.3, 33.3, 33.3, 75.0)),
-        3: ((20.0, 0.0, 20.0, 60.0, 80.0), (0.0, 0.0, 100.0, 40.0, 40.0), (40.0, 0.0, 0.0, 20.0, 100.0),
-            (40.0, 60.0, 40.0, 40.0, 80.0), (0.0, 66.7, 33.3, 33.3, 100.0)),
-        4: ((0.0, 0.0, 0.0, 40.0, 83.3), (20.0, 20.0, 0.0, 0.0, 83.3), (0.0, 40.0, 20.0, 0.0, 66.7),
-            (0.0, 20.0, 20.0, 0.0, 83.3), (0.0, 25.0, 25.0, 0.0, 75.0)),
-        5: ((0.0, 20.0, 20.0, 40.0, 40.0), (0.0, 40.0, 60.0, 80.0, 80.0), (0.0, 80.0, 60.0, 60.0, 100.0),
-            (20.0, 20.0, 60.0, 40.0, 40.0), (0.0, 33.3, 33.3, 0.0, 66.7)),
+        2: (
+            (40.0, 40.0, 20.0, 20.0, 85.7),
+            (40.0, 0.0, 40.0, 20.0, 85.7),
+            (20.0, 20.0, 20.0, 40.0, 57.1),
+            (20.0, 20.0, 40.0, 40.0, 85.7),
+            (0.0, 33.3, 33.3, 33.3, 75.0),
+        ),
+        3: (
+            (20.0, 0.0, 20.0, 60.0, 80.0),
+            (0.0, 0.0, 100.0, 40.0, 40.0),
+            (40.0, 0.0, 0.0, 20.0, 100.0),
+            (40.0, 60.0, 40.0, 40.0, 80.0),
+            (0.0, 66.7, 33.3, 33.3, 100.0),
+        ),
+        4: (
+            (0.0, 0.0, 0.0, 40.0, 83.3),
+            (20.0, 20.0, 0.0, 0.0, 83.3),
+            (0.0, 40.0, 20.0, 0.0, 66.7),
+            (0.0, 20.0, 20.0, 0.0, 83.3),
+            (0.0, 25.0, 25.0, 0.0, 75.0),
+        ),
+        5: (
+            (0.0, 20.0, 20.0, 40.0, 40.0),
+            (0.0, 40.0, 60.0, 80.0, 80.0),
+            (0.0, 80.0, 60.0, 60.0, 100.0),
+            (20.0, 20.0, 60.0, 40.0, 40.0),
+            (0.0, 33.3, 33.3, 0.0, 66.7),
+        ),
     },
     "Tasks_SR": {
-        2: ((40.0, 40.0, 20.0, 0.0, 85.7), (0.0, 0.0, 20.0, 0.0, 71.4), (0.0, 0.0, 0.0, 0.0, 57.1),
-            (0.0, 0.0, 0.0, 0.0, 42.9), (0.0, 0.0, 0.0, 0.0, 50.0)),
-        3: ((20.0, 0.0, 20.0, 60.0, 80.0), (0.0, 0.0, 20.0, 20.0, 20.0), (0.0, 0.0, 0.0, 0.0, 20.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0, 0.0)),
-        4: ((0.0, 0.0, 0.0, 40.0, 83.3), (0.0, 0.0, 0.0, 0.0, 83.3), (0.0, 0.0, 0.0, 0.0, 66.7),
-            (0.0, 0.0, 0.0, 0.0, 66.7), (0.0, 0.0, 0.0, 0.0, 50.0)),
-        5: ((0.0, 20.0, 20.0, 40.0, 40.0), (0.0, 0.0, 0.0, 20.0, 40.0), (0.0, 0.0, 0.0, 20.0, 40.0),
-            (0.0, 0.0, 0.0, 20.0, 20.0), (0.0, 0.0, 0.0, 0.0, 0.0)),
+        2: (
+            (40.0, 40.0, 20.0, 0.0, 85.7),
+            (0.0, 0.0, 20.0, 0.0, 71.4),
+            (0.0, 0.0, 0.0, 0.0, 57.1),
+            (0.0, 0.0, 0.0, 0.0, 42.9),
+            (0.0, 0.0, 0.0, 0.0, 50.0),
+        ),
+        3: (
+            (20.0, 0.0, 20.0, 60.0, 80.0),
+            (0.0, 0.0, 20.0, 20.0, 20.0),
+            (0.0, 0.0, 0.0, 0.0, 20.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0),
+        ),
+        4: (
+            (0.0, 0.0, 0.0, 40.0, 83.3),
+            (0.0, 0.0, 0.0, 0.0, 83.3),
+            (0.0, 0.0, 0.0, 0.0, 66.7),
+            (0.0, 0.0, 0.0, 0.0, 66.7),
+            (0.0, 0.0, 0.0, 0.0, 50.0),
+        ),
+        5: (
+            (0.0, 20.0, 20.0, 40.0, 40.0),
+            (0.0, 0.0, 0.0, 20.0, 40.0),
+            (0.0, 0.0, 0.0, 20.0, 40.0),
+            (0.0, 0.0, 0.0, 20.0, 20.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0),
+        ),
     },
 }
 # Paper, Table III (\label{goal-criteria-ablation}): scene 4 only; (SR(i), Tasks_SR(i)) percent per object i.
 PAPER_TABLE_III_SCENE = 4
 PAPER_TABLE_III: dict[int, dict[str, tuple[float, float]]] = {
-    1: {"openin-no-vlm": (66.7, 66.7), "openin-no-text": (83.3, 83.3), "openin-no-rgb": (83.3, 83.3),
-        "openin": (83.3, 83.3)},
-    2: {"openin-no-vlm": (66.7, 66.7), "openin-no-text": (50.0, 50.0), "openin-no-rgb": (50.0, 50.0),
-        "openin": (83.3, 83.3)},
-    3: {"openin-no-vlm": (66.7, 50.0), "openin-no-text": (66.7, 33.3), "openin-no-rgb": (66.7, 33.3),
-        "openin": (66.7, 66.7)},
-    4: {"openin-no-vlm": (83.3, 50.0), "openin-no-text": (50.0, 33.3), "openin-no-rgb": (50.0, 33.3),
-        "openin": (83.3, 66.7)},
-    5: {"openin-no-vlm": (50.0, 0.0), "openin-no-text": (25.0, 25.0), "openin-no-rgb": (25.0, 25.0),
-        "openin": (75.0, 50.0)},
+    1: {
+        "openin-no-vlm": (66.7, 66.7),
+        "openin-no-text": (83.3, 83.3),
+        "openin-no-rgb": (83.3, 83.3),
+        "openin": (83.3, 83.3),
+    },
+    2: {
+        "openin-no-vlm": (66.7, 66.7),
+        "openin-no-text": (50.0, 50.0),
+        "openin-no-rgb": (50.0, 50.0),
+        "openin": (83.3, 83.3),
+    },
+    3: {
+        "openin-no-vlm": (66.7, 50.0),
+        "openin-no-text": (66.7, 33.3),
+        "openin-no-rgb": (66.7, 33.3),
+        "openin": (66.7, 66.7),
+    },
+    4: {
+        "openin-no-vlm": (83.3, 50.0),
+        "openin-no-text": (50.0, 33.3),
+        "openin-no-rgb": (50.0, 33.3),
+        "openin": (83.3, 66.7),
+    },
+    5: {
+        "openin-no-vlm": (50.0, 0.0),
+        "openin-no-text": (25.0, 25.0),
+        "openin-no-rgb": (25.0, 25.0),
+        "openin": (75.0, 50.0),
+    },
 }
 # Paper, Table IV (\label{nav-strategy-ablation}): SPL of single-instance navigation in three scenes.
 PAPER_TABLE_IV = {"openin-strategy-random": 0.205, "openin-strategy-llm": 0.309, "openin": 0.342}
@@ -193,8 +268,9 @@ def table_ii(runs: Sequence[AgentRun]) -> list[dict]:
     rows = []
     for scene in groups:
         records = {a: (run.records if scene == ALL else run.by_scene().get(scene, [])) for a, run in chosen.items()}
-        values = {a: {"SR": metrics.sr_by_index(recs), "Tasks_SR": metrics.tasks_sr(recs)}
-                  for a, recs in records.items()}
+        values = {
+            a: {"SR": metrics.sr_by_index(recs), "Tasks_SR": metrics.tasks_sr(recs)} for a, recs in records.items()
+        }
         indices = _indices(r for recs in records.values() for r in recs)
         for metric in ("SR", "Tasks_SR"):
             for i in indices:
@@ -202,11 +278,20 @@ def table_ii(runs: Sequence[AgentRun]) -> list[dict]:
                 ours = {a: _pct(values[a][metric].get(i, math.nan)) for a in ran}
                 rank = ranks(ours)
                 for a in ran:
-                    rows.append({"scene": scene, "paper_scene": paper_scene(scene) if scene != ALL else None,
-                                 "metric": metric, "index": i, "agent": a, "method": METHODS[a],
-                                 "sequences": _sequences(records[a], i), "ours_pct": ours[a],
-                                 "paper_pct": _paper_ii(metric, scene, i, a) if scene != ALL else None,
-                                 "rank": rank.get(a)})
+                    rows.append(
+                        {
+                            "scene": scene,
+                            "paper_scene": paper_scene(scene) if scene != ALL else None,
+                            "metric": metric,
+                            "index": i,
+                            "agent": a,
+                            "method": METHODS[a],
+                            "sequences": _sequences(records[a], i),
+                            "ours_pct": ours[a],
+                            "paper_pct": _paper_ii(metric, scene, i, a) if scene != ALL else None,
+                            "rank": rank.get(a),
+                        }
+                    )
     return rows
 
 
@@ -219,8 +304,9 @@ def table_ii_html(rows: list[dict]) -> str:
     cell = {(r["scene"], r["metric"], r["index"], r["agent"]): r for r in rows}
     indices = sorted({r["index"] for r in rows})
     head1 = "".join(f"<th class=group colspan={len(agents)}>{_esc(_scene_title(s))}</th>" for s in scenes)
-    head2 = "".join(f"<th{' class=group' if k == 0 else ''}>{_esc(METHODS[a])}</th>"
-                    for _ in scenes for k, a in enumerate(agents))
+    head2 = "".join(
+        f"<th{' class=group' if k == 0 else ''}>{_esc(METHODS[a])}</th>" for _ in scenes for k, a in enumerate(agents)
+    )
     body = []
     for metric, title in (("SR", "SR (%)"), ("Tasks_SR", "Tasks_SR(i) (%)")):
         for n, i in enumerate(indices):
@@ -237,8 +323,10 @@ def table_ii_html(rows: list[dict]) -> str:
                     paper = "" if r["paper_pct"] is None else f"<span class=pv>({r['paper_pct']:.1f})</span>"
                     cells.append(f"<td class='{' '.join(classes)}'>{_num(r['ours_pct'])}{paper}</td>")
             body.append(f"<tr>{first}<td>{i}</td>{''.join(cells)}</tr>")
-    return (f"<div class=wide><table class=paper id=paper-table-ii><thead><tr><th colspan=2>Scenes</th>{head1}</tr>"
-            f"<tr><th colspan=2>Methods</th>{head2}</tr></thead><tbody>{''.join(body)}</tbody></table></div>")
+    return (
+        f"<div class=wide><table class=paper id=paper-table-ii><thead><tr><th colspan=2>Scenes</th>{head1}</tr>"
+        f"<tr><th colspan=2>Methods</th>{head2}</tr></thead><tbody>{''.join(body)}</tbody></table></div>"
+    )
 
 
 def _scene_title(scene: str) -> str:
@@ -254,7 +342,8 @@ TABLE_II_CAPTION = (
     "that scene (its scenes 2-5; our scene_N stands in for its scene N). Tasks_SR(i): goals 1..i of a sequence all "
     "succeeded; row i counts the sequences with an i-th goal. Best per scene and row in pink, second best in "
     "yellow, as in the paper (ties share a colour; zeros are not marked). The paper's Tasks_SR(1) of Ofm-0.7 in "
-    "scene 2 (0.0, beside its SR(1) of 20.0) is copied as printed.")
+    "scene 2 (0.0, beside its SR(1) of 20.0) is copied as printed."
+)
 
 
 # ---------------------------------------------------------------- Fig. 3
@@ -280,18 +369,27 @@ def fig3(runs: Sequence[AgentRun], path: Path) -> Path | None:
                     continue
                 xs = sorted(by_i)
                 ours = agent == "openin"
-                ax.plot(xs, [by_i[i] for i in xs], "-", marker=MARKERS[k % len(MARKERS)],
-                        color=PALETTE[k % len(PALETTE)], lw=2.4 if ours else 1.8, ms=7 if ours else 5,
-                        label=METHODS[agent], zorder=3 if ours else 2)
+                ax.plot(
+                    xs,
+                    [by_i[i] for i in xs],
+                    "-",
+                    marker=MARKERS[k % len(MARKERS)],
+                    color=PALETTE[k % len(PALETTE)],
+                    lw=2.4 if ours else 1.8,
+                    ms=7 if ours else 5,
+                    label=METHODS[agent],
+                    zorder=3 if ours else 2,
+                )
             ax.set_title("all scenes" if scene == ALL else scene)
             ax.set_xlabel("object number")
             ax.set_ylim(-0.02, 1.05)
-            xs = _indices(r for run in chosen.values() for r in
-                          (run.records if scene == ALL else run.by_scene().get(scene, [])))
+            xs = _indices(
+                r for run in chosen.values() for r in (run.records if scene == ALL else run.by_scene().get(scene, []))
+            )
             ax.set_xticks(xs)
         for ax in axes[:, 0]:
             ax.set_ylabel("SPL")
-        for ax in list(axes.flat)[len(panels):]:
+        for ax in list(axes.flat)[len(panels) :]:
             ax.set_visible(False)
         handles, labels = axes.flat[0].get_legend_handles_labels()
         fig.legend(handles, labels, loc="lower center", ncol=len(labels), bbox_to_anchor=(0.5, 0.0))
@@ -303,15 +401,18 @@ def fig3(runs: Sequence[AgentRun], path: Path) -> Path | None:
     return path
 
 
-FIG3_CAPTION = ("Fig. 3: SPL(i), the mean SPL of the i-th goal of a sequence, per method; one panel per scene and "
-                "one pooling all scenes (the paper plots SPL against the object number).")
+FIG3_CAPTION = (
+    "Fig. 3: SPL(i), the mean SPL of the i-th goal of a sequence, per method; one panel per scene and "
+    "one pooling all scenes (the paper plots SPL against the object number)."
+)
 
 
 # ---------------------------------------------------------------- Table III
 
 
-def table_iii(runs: Sequence[AgentRun], scenes: Sequence[str] | None = None, n_resamples: int = 1000,
-              seed: int = 0) -> list[dict]:
+def table_iii(
+    runs: Sequence[AgentRun], scenes: Sequence[str] | None = None, n_resamples: int = 1000, seed: int = 0
+) -> list[dict]:
     """Per goal index and agent: SR(i) / Tasks_SR(i) (%) on ``scenes`` (default all) with 95 % bootstrap
     intervals over sequences, the paper's scene-4 values; then an ``overall`` SR row per agent."""
     chosen = pick(runs, TABLE_III_AGENTS)
@@ -323,25 +424,43 @@ def table_iii(runs: Sequence[AgentRun], scenes: Sequence[str] | None = None, n_r
     records = {a: recs for a, recs in records.items() if recs}
     if not records:
         return []
-    stats = {a: (metrics.summarize(recs), metrics.bootstrap_summary(recs, n_resamples, seed)) for a, recs in
-             records.items()}
+    stats = {
+        a: (metrics.summarize(recs), metrics.bootstrap_summary(recs, n_resamples, seed)) for a, recs in records.items()
+    }
     rows = []
     indices = _indices(r for recs in records.values() for r in recs)
     for i in indices:
         for a, recs in records.items():
             value, ci = stats[a]
             paper = PAPER_TABLE_III.get(i, {}).get(a, (None, None))
-            rows.append({"scenes": label, "index": i, "agent": a, "method": METHODS[a],
-                         "sequences": _sequences(recs, i),
-                         **_with_ci("SR", value[f"SR({i})"], ci[f"SR({i})"]),
-                         **_with_ci("Tasks_SR", value[f"Tasks_SR({i})"], ci[f"Tasks_SR({i})"]),
-                         "SR_paper_pct": paper[0], "Tasks_SR_paper_pct": paper[1]})
+            rows.append(
+                {
+                    "scenes": label,
+                    "index": i,
+                    "agent": a,
+                    "method": METHODS[a],
+                    "sequences": _sequences(recs, i),
+                    **_with_ci("SR", value[f"SR({i})"], ci[f"SR({i})"]),
+                    **_with_ci("Tasks_SR", value[f"Tasks_SR({i})"], ci[f"Tasks_SR({i})"]),
+                    "SR_paper_pct": paper[0],
+                    "Tasks_SR_paper_pct": paper[1],
+                }
+            )
     for a, recs in records.items():
         value, ci = stats[a]
-        rows.append({"scenes": label, "index": "overall", "agent": a, "method": METHODS[a], "sequences": len(recs),
-                     **_with_ci("SR", value["SR"], ci["SR"]),
-                     **_with_ci("Tasks_SR", math.nan, (math.nan, math.nan)),
-                     "SR_paper_pct": None, "Tasks_SR_paper_pct": None})
+        rows.append(
+            {
+                "scenes": label,
+                "index": "overall",
+                "agent": a,
+                "method": METHODS[a],
+                "sequences": len(recs),
+                **_with_ci("SR", value["SR"], ci["SR"]),
+                **_with_ci("Tasks_SR", math.nan, (math.nan, math.nan)),
+                "SR_paper_pct": None,
+                "Tasks_SR_paper_pct": None,
+            }
+        )
     return rows
 
 
@@ -361,12 +480,16 @@ def table_iii_html(rows: list[dict]) -> str:
     for i in list(dict.fromkeys(r["index"] for r in rows)):
         here = [cell[(i, a)] for a in agents if (i, a) in cell]
         if i == "overall":
-            cells = "".join(f"<td>{_num(r['SR_pct'])}<span class=ci>{_num(r['SR_lo_pct'])} – "
-                            f"{_num(r['SR_hi_pct'])}</span></td>" for r in here)
+            cells = "".join(
+                f"<td>{_num(r['SR_pct'])}<span class=ci>{_num(r['SR_lo_pct'])} – {_num(r['SR_hi_pct'])}</span></td>"
+                for r in here
+            )
             body.append(f"<tr><td>overall SR (95 % CI)</td>{cells}</tr>")
             continue
-        best = {m: max((round(r[f"{m}_pct"], 1) for r in here if not math.isnan(r[f"{m}_pct"])), default=0.0)
-                for m in ("SR", "Tasks_SR")}
+        best = {
+            m: max((round(r[f"{m}_pct"], 1) for r in here if not math.isnan(r[f"{m}_pct"])), default=0.0)
+            for m in ("SR", "Tasks_SR")
+        }
         cells = []
         for a in agents:
             r = cell.get((i, a))
@@ -379,20 +502,27 @@ def table_iii_html(rows: list[dict]) -> str:
                 text = _num(v)
                 bold = not math.isnan(v) and best[m] > 0 and round(v, 1) == best[m]
                 parts.append(f"<b>{text}</b>" if bold else text)
-            paper = ("" if r["SR_paper_pct"] is None else
-                     f"<span class=pv>({r['SR_paper_pct']:.1f} / {r['Tasks_SR_paper_pct']:.1f})</span>")
+            paper = (
+                ""
+                if r["SR_paper_pct"] is None
+                else f"<span class=pv>({r['SR_paper_pct']:.1f} / {r['Tasks_SR_paper_pct']:.1f})</span>"
+            )
             cells.append(f"<td>{' / '.join(parts)}{paper}</td>")
         body.append(f"<tr><td>{i}</td>{''.join(cells)}</tr>")
-    return (f"<div class=wide><table class=paper id=paper-table-iii><thead><tr><th>Object</th>{head}</tr></thead>"
-            f"<tbody>{''.join(body)}</tbody></table></div>")
+    return (
+        f"<div class=wide><table class=paper id=paper-table-iii><thead><tr><th>Object</th>{head}</tr></thead>"
+        f"<tbody>{''.join(body)}</tbody></table></div>"
+    )
 
 
 def table_iii_caption(scenes: Sequence[str] | None) -> str:
     where = f"scenes {', '.join(sorted(scenes))}" if scenes else "all scenes of the run"
-    return (f"Table III: SR(i) / Tasks_SR(i) (%) with different criteria for goal determination, on {where}; "
-            f"in brackets the paper's, which used scene {PAPER_TABLE_III_SCENE} only (restrict ours with "
-            f"--scene scene_{PAPER_TABLE_III_SCENE}). Best per row and value in bold, as in the paper. Overall SR "
-            f"with its 95 % percentile-bootstrap interval over sequences (1000 resamples).")
+    return (
+        f"Table III: SR(i) / Tasks_SR(i) (%) with different criteria for goal determination, on {where}; "
+        f"in brackets the paper's, which used scene {PAPER_TABLE_III_SCENE} only (restrict ours with "
+        f"--scene scene_{PAPER_TABLE_III_SCENE}). Best per row and value in bold, as in the paper. Overall SR "
+        f"with its 95 % percentile-bootstrap interval over sequences (1000 resamples)."
+    )
 
 
 # ---------------------------------------------------------------- Table IV
@@ -407,11 +537,21 @@ def table_iv(runs: Sequence[AgentRun], n_resamples: int = 1000, seed: int = 0) -
     rows = []
     for a, run in chosen.items():
         value, ci = metrics.summarize(run.records), metrics.bootstrap_summary(run.records, n_resamples, seed)
-        rows.append({"agent": a, "method": METHODS[a], "episodes": len(run.records),
-                     "goals": sum(len(r.goals) for r in run.records),
-                     "SPL": value["SPL"], "SPL_lo": ci["SPL"][0], "SPL_hi": ci["SPL"][1],
-                     "SPL_paper": PAPER_TABLE_IV.get(a),
-                     "SPL(1)": value["SPL(1)"], "SPL(1)_lo": ci["SPL(1)"][0], "SPL(1)_hi": ci["SPL(1)"][1]})
+        rows.append(
+            {
+                "agent": a,
+                "method": METHODS[a],
+                "episodes": len(run.records),
+                "goals": sum(len(r.goals) for r in run.records),
+                "SPL": value["SPL"],
+                "SPL_lo": ci["SPL"][0],
+                "SPL_hi": ci["SPL"][1],
+                "SPL_paper": PAPER_TABLE_IV.get(a),
+                "SPL(1)": value["SPL(1)"],
+                "SPL(1)_lo": ci["SPL(1)"][0],
+                "SPL(1)_hi": ci["SPL(1)"][1],
+            }
+        )
     return rows
 
 
@@ -431,23 +571,27 @@ def table_iv_html(rows: list[dict]) -> str:
             out.append(f"<td>{text}{ci}{pv}</td>")
         return "".join(out)
 
-    return (f"<div class=wide><table class=paper id=paper-table-iv><thead><tr><th>Metric</th>{head}</tr></thead>"
-            f"<tbody><tr><td>SPL</td>{cells('SPL', True)}</tr><tr><td>SPL(1)</td>{cells('SPL(1)', False)}</tr>"
-            f"</tbody></table></div>")
+    return (
+        f"<div class=wide><table class=paper id=paper-table-iv><thead><tr><th>Metric</th>{head}</tr></thead>"
+        f"<tbody><tr><td>SPL</td>{cells('SPL', True)}</tr><tr><td>SPL(1)</td>{cells('SPL(1)', False)}</tr>"
+        f"</tbody></table></div>"
+    )
 
 
 TABLE_IV_CAPTION = (
     "Table IV: SPL by navigation strategy, with 95 % bootstrap intervals over sequences and the paper's value in "
     "brackets. SPL pools every goal of the run's long sequences; the paper ran single-instance navigation in three "
     "scenes, so SPL(1), the first goal of each sequence (no earlier goal has updated the map), is the closer "
-    "analogue. Best SPL in bold.")
+    "analogue. Best SPL in bold."
+)
 
 
 # ---------------------------------------------------------------- Fig. 5
 
 
-def fig5(runs: Sequence[AgentRun], path: Path, band: str = "range", n_resamples: int = 1000,
-         seed: int = 0) -> str | None:
+def fig5(
+    runs: Sequence[AgentRun], path: Path, band: str = "range", n_resamples: int = 1000, seed: int = 0
+) -> str | None:
     """SPL per goal index of Ours and Ours-w/o-update, pooled over all scenes, with a shaded band: the
     min-max over scenes (``band="range"``, the paper's "range of values"; needs two scenes, else the
     bootstrap band is used) or the 95 % bootstrap interval over sequences (``band="bootstrap"``).
@@ -465,11 +609,21 @@ def fig5(runs: Sequence[AgentRun], path: Path, band: str = "range", n_resamples:
         for k, (agent, run) in enumerate(chosen.items()):
             color = PALETTE[4] if agent == "openin" else PALETTE[3]  # Ours as in Fig. 3
             pooled = metrics.spl_by_index(run.records)
-            ax.plot(xs, [pooled.get(i, math.nan) for i in xs], "-", marker=MARKERS[k], color=color, lw=2.2, ms=6,
-                    label=METHODS[agent])
+            ax.plot(
+                xs,
+                [pooled.get(i, math.nan) for i in xs],
+                "-",
+                marker=MARKERS[k],
+                color=color,
+                lw=2.2,
+                ms=6,
+                label=METHODS[agent],
+            )
             if used == "range":
-                per_scene = np.array([[metrics.spl_by_index(recs).get(i, math.nan) for i in xs]
-                                      for recs in run.by_scene().values()], dtype=float)
+                per_scene = np.array(
+                    [[metrics.spl_by_index(recs).get(i, math.nan) for i in xs] for recs in run.by_scene().values()],
+                    dtype=float,
+                )
                 with np.errstate(all="ignore"), warnings.catch_warnings():
                     warnings.simplefilter("ignore", RuntimeWarning)  # an index no scene has: all-NaN column
                     low, high = np.nanmin(per_scene, 0), np.nanmax(per_scene, 0)
@@ -483,17 +637,21 @@ def fig5(runs: Sequence[AgentRun], path: Path, band: str = "range", n_resamples:
         ax.set_xticks(xs)
         ax.set_ylim(-0.02, 1.05)
         ax.legend(loc="upper left")
-        what = (f"min-max of the per-scene SPL(i) over {len(scenes)} scenes" if used == "range" else
-                "95 % bootstrap interval over sequences")
-        ax.text(1.0, -0.16, f"shaded: {what}", transform=ax.transAxes, ha="right", va="top", fontsize=8,
-                color="#666")
+        what = (
+            f"min-max of the per-scene SPL(i) over {len(scenes)} scenes"
+            if used == "range"
+            else "95 % bootstrap interval over sequences"
+        )
+        ax.text(1.0, -0.16, f"shaded: {what}", transform=ax.transAxes, ha="right", va="top", fontsize=8, color="#666")
         fig.tight_layout()
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=160)
         plt.close(fig)
     fallback = " (the run has one scene, so no range over scenes)" if used != band else ""
-    return (f"Fig. 5: SPL(i) of Ours and Ours-w/o-update, pooled over all scenes of the run; shaded: {what}"
-            f"{fallback}. The paper shades the range of values; it prints no numbers for this figure.")
+    return (
+        f"Fig. 5: SPL(i) of Ours and Ours-w/o-update, pooled over all scenes of the run; shaded: {what}"
+        f"{fallback}. The paper shades the range of values; it prints no numbers for this figure."
+    )
 
 
 # ---------------------------------------------------------------- all of it
@@ -506,8 +664,13 @@ class PaperOutputs:
     sections: list[str] = field(default_factory=list)  # HTML fragments, images relative to page_dir
 
 
-def write_paper_outputs(runs: Sequence[AgentRun], out_dir: Path, page_dir: Path | None = None,
-                        scenes: Sequence[str] | None = None, band: str = "range") -> PaperOutputs:
+def write_paper_outputs(
+    runs: Sequence[AgentRun],
+    out_dir: Path,
+    page_dir: Path | None = None,
+    scenes: Sequence[str] | None = None,
+    band: str = "range",
+) -> PaperOutputs:
     """Every table (CSV) and figure (PNG) whose agents the run has, into ``out_dir``; the HTML fragments
     reference the images relative to ``page_dir`` (default ``out_dir``)."""
     out_dir = Path(out_dir)
@@ -527,36 +690,44 @@ def write_paper_outputs(runs: Sequence[AgentRun], out_dir: Path, page_dir: Path 
     rows = table_ii(runs)
     if rows:
         res.files["table_ii"] = write_csv(rows, paths["table_ii"])
-        res.sections.append(f"<h3>Table II</h3><p class=caption>{_esc(TABLE_II_CAPTION)}</p>{table_ii_html(rows)}"
-                            f"{csv_link('table_ii')}")
+        res.sections.append(
+            f"<h3>Table II</h3><p class=caption>{_esc(TABLE_II_CAPTION)}</p>{table_ii_html(rows)}{csv_link('table_ii')}"
+        )
     else:
         res.skipped["table_ii"] = missing(TABLE_II_AGENTS)
     if fig3(runs, paths["fig3"]):
         res.files["fig3"] = paths["fig3"]
-        res.sections.append(f"<h3>Fig. 3</h3><p class=caption>{_esc(FIG3_CAPTION)}</p><div class=plots>"
-                            f"<img alt='paper Fig. 3' src='{rel(paths['fig3'])}' style='width:100%;max-width:1100px'>"
-                            f"</div>")
+        res.sections.append(
+            f"<h3>Fig. 3</h3><p class=caption>{_esc(FIG3_CAPTION)}</p><div class=plots>"
+            f"<img alt='paper Fig. 3' src='{rel(paths['fig3'])}' style='width:100%;max-width:1100px'>"
+            f"</div>"
+        )
     else:
         res.skipped["fig3"] = missing(TABLE_II_AGENTS)
     rows = table_iii(runs, scenes)
     if rows:
         res.files["table_iii"] = write_csv(rows, paths["table_iii"])
-        res.sections.append(f"<h3>Table III</h3><p class=caption>{_esc(table_iii_caption(scenes))}</p>"
-                            f"{table_iii_html(rows)}{csv_link('table_iii')}")
+        res.sections.append(
+            f"<h3>Table III</h3><p class=caption>{_esc(table_iii_caption(scenes))}</p>"
+            f"{table_iii_html(rows)}{csv_link('table_iii')}"
+        )
     else:
         res.skipped["table_iii"] = missing(TABLE_III_AGENTS[:-1]) + (f" on {', '.join(scenes)}" if scenes else "")
     rows = table_iv(runs)
     if rows:
         res.files["table_iv"] = write_csv(rows, paths["table_iv"])
-        res.sections.append(f"<h3>Table IV</h3><p class=caption>{_esc(TABLE_IV_CAPTION)}</p>{table_iv_html(rows)}"
-                            f"{csv_link('table_iv')}")
+        res.sections.append(
+            f"<h3>Table IV</h3><p class=caption>{_esc(TABLE_IV_CAPTION)}</p>{table_iv_html(rows)}{csv_link('table_iv')}"
+        )
     else:
         res.skipped["table_iv"] = missing(TABLE_IV_AGENTS[:-1])
     caption = fig5(runs, paths["fig5"], band)
     if caption:
         res.files["fig5"] = paths["fig5"]
-        res.sections.append(f"<h3>Fig. 5</h3><p class=caption>{_esc(caption)}</p><div class=plots>"
-                            f"<img alt='paper Fig. 5' src='{rel(paths['fig5'])}'></div>")
+        res.sections.append(
+            f"<h3>Fig. 5</h3><p class=caption>{_esc(caption)}</p><div class=plots>"
+            f"<img alt='paper Fig. 5' src='{rel(paths['fig5'])}'></div>"
+        )
     else:
         res.skipped["fig5"] = missing(FIG5_AGENTS[1:])
     return res
@@ -568,22 +739,27 @@ def section_html(res: PaperOutputs) -> str:
         return ""
     skipped = "".join(f"<li>{_esc(k)}: {_esc(v)}</li>" for k, v in res.skipped.items())
     note = f"<p class=meta>Not shown:</p><ul class=meta>{skipped}</ul>" if skipped else ""
-    return (f"<h2>Paper tables</h2><p class=meta>The paper's result tables and figures computed from this run; the "
-            f"paper's numbers in brackets where it prints them. Methods: "
-            f"{_esc(', '.join(f'{k} = {v}' for k, v in METHODS.items()))}.</p>{''.join(res.sections)}{note}")
+    return (
+        f"<h2>Paper tables</h2><p class=meta>The paper's result tables and figures computed from this run; the "
+        f"paper's numbers in brackets where it prints them. Methods: "
+        f"{_esc(', '.join(f'{k} = {v}' for k, v in METHODS.items()))}.</p>{''.join(res.sections)}{note}"
+    )
 
 
-def write_paper_tables(runs: Sequence[AgentRun], out_dir: Path, scenes: Sequence[str] | None = None,
-                       band: str = "range", title: str = "") -> PaperOutputs:
+def write_paper_tables(
+    runs: Sequence[AgentRun], out_dir: Path, scenes: Sequence[str] | None = None, band: str = "range", title: str = ""
+) -> PaperOutputs:
     """All outputs plus a standalone ``paper_tables.html`` (when there is anything to show)."""
     res = write_paper_outputs(runs, out_dir, out_dir, scenes, band)
     body = section_html(res)
     if body:
         from .report import CSS as REPORT_CSS
 
-        page = (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench paper tables"
-                f"{': ' + _esc(title) if title else ''}</title><style>{REPORT_CSS}{CSS}</style></head><body>"
-                f"<h1>openin-bench: the paper's tables{': ' + _esc(title) if title else ''}</h1>{body}</body></html>")
+        page = (
+            f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench paper tables"
+            f"{': ' + _esc(title) if title else ''}</title><style>{REPORT_CSS}{CSS}</style></head><body>"
+            f"<h1>openin-bench: the paper's tables{': ' + _esc(title) if title else ''}</h1>{body}</body></html>"
+        )
         path = Path(out_dir) / FILES["html"]
         path.write_text(page)
         res.files["html"] = path

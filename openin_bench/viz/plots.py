@@ -15,9 +15,19 @@ import numpy as np  # noqa: E402
 from .. import metrics  # noqa: E402
 from ..runner.results import AgentRun  # noqa: E402
 
-STYLE = {"axes.spines.top": False, "axes.spines.right": False, "axes.grid": True, "grid.color": "#e3e3e3",
-         "grid.linewidth": 0.8, "axes.edgecolor": "#888", "axes.titleweight": "bold", "axes.titlesize": 12,
-         "font.size": 10, "legend.frameon": False, "figure.dpi": 100}
+STYLE = {
+    "axes.spines.top": False,
+    "axes.spines.right": False,
+    "axes.grid": True,
+    "grid.color": "#e3e3e3",
+    "grid.linewidth": 0.8,
+    "axes.edgecolor": "#888",
+    "axes.titleweight": "bold",
+    "axes.titlesize": 12,
+    "font.size": 10,
+    "legend.frameon": False,
+    "figure.dpi": 100,
+}
 PALETTE = plt.get_cmap("tab10").colors
 FILES = {"SPL": "spl_by_goal.png", "SR": "sr_by_goal.png", "Tasks_SR": "tasks_sr.png"}
 
@@ -52,14 +62,23 @@ def plot_by_index(runs: list[AgentRun], metric: str, path: Path) -> None:
         for k, run in enumerate(runs):
             color, style = PALETTE[k % len(PALETTE)], "--" if run.privileged else "-"
             pooled = metrics.summarize(run.records)
-            ax.plot(xs, [pooled[f"{metric}({i})"] for i in xs], style, marker="o", color=color, lw=2, ms=5,
-                    label=_label(run))
-            per_scene = np.array([[metrics.summarize(recs)[f"{metric}({i})"] for i in xs]
-                                  for recs in run.by_scene().values()], dtype=float)
+            ax.plot(
+                xs,
+                [pooled[f"{metric}({i})"] for i in xs],
+                style,
+                marker="o",
+                color=color,
+                lw=2,
+                ms=5,
+                label=_label(run),
+            )
+            per_scene = np.array(
+                [[metrics.summarize(recs)[f"{metric}({i})"] for i in xs] for recs in run.by_scene().values()],
+                dtype=float,
+            )
             if len(per_scene) > 1:
                 with np.errstate(all="ignore"):
-                    ax.fill_between(xs, np.nanmin(per_scene, 0), np.nanmax(per_scene, 0), color=color, alpha=0.13,
-                                    lw=0)
+                    ax.fill_between(xs, np.nanmin(per_scene, 0), np.nanmax(per_scene, 0), color=color, alpha=0.13, lw=0)
         n_scenes = len({s for run in runs for s in run.by_scene()})
         ax.set_title(_title(runs, f"{metric} per goal index"))
         ax.set_xlabel("goal index in the sequence")
@@ -82,9 +101,19 @@ def plot_tasks_sr(runs: list[AgentRun], path: Path) -> None:
             bounds = np.array([ci.get(f"Tasks_SR({i})", (math.nan, math.nan)) for i in xs], dtype=float)
             err = np.abs(bounds.T - values) if len(xs) else None
             pos = np.array(xs) - 0.4 + width * (k + 0.5)
-            ax.bar(pos, np.nan_to_num(values), width * 0.92, yerr=err, capsize=2, color=PALETTE[k % len(PALETTE)],
-                   hatch="//" if run.privileged else None, edgecolor="white", lw=0.5, label=_label(run),
-                   error_kw={"elinewidth": 0.8, "ecolor": "#444"})
+            ax.bar(
+                pos,
+                np.nan_to_num(values),
+                width * 0.92,
+                yerr=err,
+                capsize=2,
+                color=PALETTE[k % len(PALETTE)],
+                hatch="//" if run.privileged else None,
+                edgecolor="white",
+                lw=0.5,
+                label=_label(run),
+                error_kw={"elinewidth": 0.8, "ecolor": "#444"},
+            )
         ax.set_title(_title(runs, "Tasks_SR(i): goals 1..i all found"))
         ax.set_xlabel("goal index i")
         ax.set_ylabel("Tasks_SR(i)")

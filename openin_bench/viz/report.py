@@ -56,21 +56,28 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
     rows = leaderboard_rows(goal_frame(runs))
     suite = f"{runs[0].suite} v{runs[0].suite_version}" if runs else "(empty run)"
     shas = sorted({s for r in runs for s in r.git_shas})
-    parts = [f"<h1>openin-bench report: {html.escape(suite)}</h1>",
-             f"<p class=meta>{len(runs)} agent configs, {sum(len(r.records) for r in runs)} episodes run; "
-             f"git {html.escape(', '.join(shas))}; run directory {html.escape(str(run_dir))}</p>",
-             "<h2>Leaderboard</h2>", _table("leaderboard", rows, MAIN),
-             "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
-             "sequence all succeeded.</p>",
-             _paired(runs),
-             "<h2>By instruction type, modality and goal index</h2>", _table("breakdown", rows, BREAKDOWN),
-             "<h2>Plots</h2><div class=plots>",
-             *(f"<img alt='{m}' src='{_rel(p, out)}'>" for m, p in plots.items()), "</div>",
-             section_html(write_paper_outputs(runs, assets / "paper", out.parent)),
-             _episodes(runs, out, assets / "maps", max_episodes, run_dir)]
-    page = (f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench: {html.escape(suite)}"
-            f"</title><style>{CSS}{PAPER_CSS}</style></head><body>{''.join(parts)}<script>{CHECK_IMAGES}</script>"
-            f"</body></html>")
+    parts = [
+        f"<h1>openin-bench report: {html.escape(suite)}</h1>",
+        f"<p class=meta>{len(runs)} agent configs, {sum(len(r.records) for r in runs)} episodes run; "
+        f"git {html.escape(', '.join(shas))}; run directory {html.escape(str(run_dir))}</p>",
+        "<h2>Leaderboard</h2>",
+        _table("leaderboard", rows, MAIN),
+        "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
+        "sequence all succeeded.</p>",
+        _paired(runs),
+        "<h2>By instruction type, modality and goal index</h2>",
+        _table("breakdown", rows, BREAKDOWN),
+        "<h2>Plots</h2><div class=plots>",
+        *(f"<img alt='{m}' src='{_rel(p, out)}'>" for m, p in plots.items()),
+        "</div>",
+        section_html(write_paper_outputs(runs, assets / "paper", out.parent)),
+        _episodes(runs, out, assets / "maps", max_episodes, run_dir),
+    ]
+    page = (
+        f"<!doctype html><html lang=en><head><meta charset=utf-8><title>openin-bench: {html.escape(suite)}"
+        f"</title><style>{CSS}{PAPER_CSS}</style></head><body>{''.join(parts)}<script>{CHECK_IMAGES}</script>"
+        f"</body></html>"
+    )
     out.write_text(page)
     return out
 
@@ -83,16 +90,21 @@ def _paired(runs: list[AgentRun]) -> str:
 
     def cell(row: dict, m: str) -> str:
         mark = " class=sep" if row[f"d{m}_excludes_0"] else ""
-        return (f"<td{mark}>{row[f'd{m}']:+.3f}<span class=ci>{row[f'd{m}_lo']:+.3f} – "
-                f"{row[f'd{m}_hi']:+.3f}</span></td>")
+        return (
+            f"<td{mark}>{row[f'd{m}']:+.3f}<span class=ci>{row[f'd{m}_lo']:+.3f} – {row[f'd{m}_hi']:+.3f}</span></td>"
+        )
 
-    body = "".join(f"<tr><td>{html.escape(r['agent'])}</td><td>{r['sequences']}</td>"
-                   f"{''.join(cell(r, m) for m in PAIRED)}</tr>" for r in rows)
+    body = "".join(
+        f"<tr><td>{html.escape(r['agent'])}</td><td>{r['sequences']}</td>{''.join(cell(r, m) for m in PAIRED)}</tr>"
+        for r in rows
+    )
     head = "".join(f"<th>d{m}</th>" for m in PAIRED)
-    return (f"<h2>Paired differences against {html.escape(rows[0]['reference'])}</h2><div class=wide>"
-            f"<table id=paired><thead><tr><th>agent</th><th>sequences</th>{head}</tr></thead><tbody>{body}"
-            f"</tbody></table></div><p class=meta>Agent minus reference over the sequences both ran, with a 95 % "
-            f"paired bootstrap interval (the same resampled sequences for both); bold where it excludes 0.</p>")
+    return (
+        f"<h2>Paired differences against {html.escape(rows[0]['reference'])}</h2><div class=wide>"
+        f"<table id=paired><thead><tr><th>agent</th><th>sequences</th>{head}</tr></thead><tbody>{body}"
+        f"</tbody></table></div><p class=meta>Agent minus reference over the sequences both ran, with a 95 % "
+        f"paired bootstrap interval (the same resampled sequences for both); bold where it excludes 0.</p>"
+    )
 
 
 def _rel(path: Path, out: Path) -> str:
@@ -114,14 +126,19 @@ def _table(table_id: str, rows: list[dict], metrics: tuple[str, ...]) -> str:
     for row in rows:
         priv = " <span class=priv>privileged</span>" if row["privileged"] else ""
         cells = "".join(_cell(row, m) for m in metrics)
-        body.append(f"<tr><td>{html.escape(row['agent'])}{priv}</td><td>{row['episodes']}</td><td>{row['goals']}</td>"
-                    f"{cells}<td>{row['errors']}</td></tr>")
-    return (f"<div class=wide><table id={table_id}><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody>"
-            f"</table></div>")
+        body.append(
+            f"<tr><td>{html.escape(row['agent'])}{priv}</td><td>{row['episodes']}</td><td>{row['goals']}</td>"
+            f"{cells}<td>{row['errors']}</td></tr>"
+        )
+    return (
+        f"<div class=wide><table id={table_id}><thead><tr>{head}</tr></thead><tbody>{''.join(body)}</tbody>"
+        f"</table></div>"
+    )
 
 
-def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int | None,
-              run_dir: Path | None = None) -> str:
+def _episodes(
+    runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int | None, run_dir: Path | None = None
+) -> str:
     from ..env.episodes import load_episodes, scene_by_id
     from ..env.suite import load_suite
 
@@ -134,10 +151,12 @@ def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int
             by_episode.setdefault(record.episode_id, {})[run.label] = record
     ids = sorted(i for i in by_episode if i in episodes)
     shown = ids if max_episodes is None else ids[:max_episodes]
-    parts = [f"<h2>Episodes</h2><p class=meta>Maps for {len(shown)} of {len(ids)} episodes. Each goal's trajectory "
-             f"in its colour (circle: start, cross: stop); ringed objects are that goal's targets. Beside "
-             f"a map, where the run saved them, the agent's own picture of its state at the end of each goal."
-             f"</p>"]
+    parts = [
+        f"<h2>Episodes</h2><p class=meta>Maps for {len(shown)} of {len(ids)} episodes. Each goal's trajectory "
+        f"in its colour (circle: start, cross: stop); ringed objects are that goal's targets. Beside "
+        f"a map, where the run saved them, the agent's own picture of its state at the end of each goal."
+        f"</p>"
+    ]
     for eid in shown:
         episode, records = episodes[eid], by_episode[eid]
         scene = scene_by_id(episode.scene_id)
@@ -146,12 +165,16 @@ def _episodes(runs: list[AgentRun], out: Path, maps_dir: Path, max_episodes: int
             path = maps_dir / f"{eid.replace('/', '_')}__{label}.png"
             _save_map(scene, episode, record, path)
             ok = sum(g.success for g in record.goals)
-            figures.append(f"<figure><img alt='{html.escape(label)}' src='{_rel(path, out)}'><figcaption>"
-                           f"{html.escape(label)}: {ok}/{len(record.goals)} goals</figcaption></figure>")
+            figures.append(
+                f"<figure><img alt='{html.escape(label)}' src='{_rel(path, out)}'><figcaption>"
+                f"{html.escape(label)}: {ok}/{len(record.goals)} goals</figcaption></figure>"
+            )
             if run_dir is not None:
                 figures += _pictures(run_dir, label, eid, out, maps_dir.parent / "pictures")
-        parts.append(f"<div class=episode id='{html.escape(eid)}'><h3>{html.escape(eid)}</h3>"
-                     f"{_goal_table(episode, records)}<div class=maps>{''.join(figures)}</div></div>")
+        parts.append(
+            f"<div class=episode id='{html.escape(eid)}'><h3>{html.escape(eid)}</h3>"
+            f"{_goal_table(episode, records)}<div class=maps>{''.join(figures)}</div></div>"
+        )
     return "".join(parts)
 
 
@@ -163,9 +186,11 @@ def _pictures(run_dir: Path, label: str, eid: str, out: Path, pictures_dir: Path
         dst.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(src, dst)
         color = GOAL_COLORS[index % len(GOAL_COLORS)]
-        figures.append(f"<figure class=state><img alt='{html.escape(label)} state after goal {index + 1}' "
-                       f"src='{_rel(dst, out)}'><figcaption><span class=swatch style='background:{color}'></span>"
-                       f"{html.escape(label)}: its state at the end of goal {index + 1}</figcaption></figure>")
+        figures.append(
+            f"<figure class=state><img alt='{html.escape(label)} state after goal {index + 1}' "
+            f"src='{_rel(dst, out)}'><figcaption><span class=swatch style='background:{color}'></span>"
+            f"{html.escape(label)}: its state at the end of goal {index + 1}</figcaption></figure>"
+        )
     return figures
 
 
@@ -184,11 +209,15 @@ def _goal_table(episode, records: dict) -> str:
             else:
                 cells.append(f"<td class=no>✗ {html.escape(g.failure or '')}</td>")
         text = goal.instruction or "(image only)"
-        rows.append(f"<tr><td><span class=swatch style='background:{color}'></span>{goal.index + 1}</td>"
-                    f"<td>{goal.kind}</td><td>{goal.modality}</td><td style='text-align:left'>{html.escape(text)}</td>"
-                    f"{''.join(cells)}</tr>")
-    return (f"<table><thead><tr><th>goal</th><th>type</th><th>modality</th><th>instruction</th>{head}</tr></thead>"
-            f"<tbody>{''.join(rows)}</tbody></table>")
+        rows.append(
+            f"<tr><td><span class=swatch style='background:{color}'></span>{goal.index + 1}</td>"
+            f"<td>{goal.kind}</td><td>{goal.modality}</td><td style='text-align:left'>{html.escape(text)}</td>"
+            f"{''.join(cells)}</tr>"
+        )
+    return (
+        f"<table><thead><tr><th>goal</th><th>type</th><th>modality</th><th>instruction</th>{head}</tr></thead>"
+        f"<tbody>{''.join(rows)}</tbody></table>"
+    )
 
 
 def _save_map(scene, episode, record, path: Path) -> None:

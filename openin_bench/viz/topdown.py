@@ -19,8 +19,9 @@ from ..scenes.colors import OBJECT_COLORS  # noqa: E402
 from ..types import Scene, SmallObject, Vec2  # noqa: E402
 
 
-def draw_scene(ax, scene: Scene, objects: Sequence[SmallObject] | None = None, labels: bool = True,
-               highlight: Sequence[str] = ()) -> None:
+def draw_scene(
+    ax, scene: Scene, objects: Sequence[SmallObject] | None = None, labels: bool = True, highlight: Sequence[str] = ()
+) -> None:
     """Draw ``scene`` (with ``objects`` instead of its own if given) on a matplotlib axis."""
     objects = scene.objects if objects is None else objects
     floors, _ = home_finishes(scene)
@@ -41,11 +42,20 @@ def draw_scene(ax, scene: Scene, objects: Sequence[SmallObject] | None = None, l
     for o in objects:
         x, y, _ = o.position
         edge = "#ff00ff" if o.id in highlight else "#111"
-        ax.add_patch(Circle((x, y), max(o.radius, 0.07), facecolor=OBJECT_COLORS[o.color][:3],
-                            edgecolor=edge, lw=1.6 if o.id in highlight else 0.6, zorder=5))
+        ax.add_patch(
+            Circle(
+                (x, y),
+                max(o.radius, 0.07),
+                facecolor=OBJECT_COLORS[o.color][:3],
+                edgecolor=edge,
+                lw=1.6 if o.id in highlight else 0.6,
+                zorder=5,
+            )
+        )
         if labels:
-            ax.annotate(o.description, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=5,
-                        color="#111", zorder=6)
+            ax.annotate(
+                o.description, (x, y), xytext=(3, 3), textcoords="offset points", fontsize=5, color="#111", zorder=6
+            )
     ax.set_xlim(-0.3, scene.extent[0] + 0.3)
     ax.set_ylim(-0.3, scene.extent[1] + 0.3)
     ax.set_aspect("equal")

@@ -47,8 +47,9 @@ class EpisodeVideo:
         goal = env.goal
         text = goal.spec.instruction or "<image goal>"
         title = f"goal {goal.spec.index + 1}/{len(env.episode.goals)}: {text}"
-        frame = compose_frame(observation, self._truth_map(env, info), picture if self.picture is not None else False,
-                              goal_text=title)
+        frame = compose_frame(
+            observation, self._truth_map(env, info), picture if self.picture is not None else False, goal_text=title
+        )
         self.writer.append_data(frame)
 
     def _truth_map(self, env, info: dict) -> np.ndarray:
@@ -62,14 +63,21 @@ class EpisodeVideo:
         goal = env.goal
         draw_scene(ax, env.w.scene, env.episode.objects, labels=False, highlight=goal.spec.target_ids)
         region = np.ma.masked_where(~goal.region, goal.region.astype(float))
-        ax.imshow(region, origin="lower", extent=(0, goal.region.shape[1] * env.w.grid.resolution,
-                                                  0, goal.region.shape[0] * env.w.grid.resolution),
-                  cmap="spring", alpha=0.35, zorder=3)
+        ax.imshow(
+            region,
+            origin="lower",
+            extent=(0, goal.region.shape[1] * env.w.grid.resolution, 0, goal.region.shape[0] * env.w.grid.resolution),
+            cmap="spring",
+            alpha=0.35,
+            zorder=3,
+        )
         draw_path(ax, goal.trajectory)
         draw_robot(ax, env.pose.x, env.pose.y, env.pose.yaw)
         text = goal.spec.instruction or "<image goal>"
-        ax.set_title(f"goal {goal.spec.index + 1}/{len(env.episode.goals)}: {text}  "
-                     f"(d={info['distance_to_goal']:.2f} m)", fontsize=9)
+        ax.set_title(
+            f"goal {goal.spec.index + 1}/{len(env.episode.goals)}: {text}  (d={info['distance_to_goal']:.2f} m)",
+            fontsize=9,
+        )
         return figure_rgb(self.fig)
 
     def close(self) -> None:
@@ -78,8 +86,9 @@ class EpisodeVideo:
             plt.close(self.fig)
 
 
-def compose_frame(observation: dict, map_rgb: np.ndarray, picture: np.ndarray | None | bool = False,
-                  goal_text: str = "") -> np.ndarray:
+def compose_frame(
+    observation: dict, map_rgb: np.ndarray, picture: np.ndarray | None | bool = False, goal_text: str = ""
+) -> np.ndarray:
     """One video frame: the view (with its detections) over the goal image or text, the agent's
     picture panel (``False``: no panel; ``None``: an empty one), the map; padded to 16 px.
 
@@ -167,5 +176,5 @@ def fit_panel(picture: np.ndarray | None, height: int, width: int) -> np.ndarray
     if (nh, nw) != (ph, pw):
         picture = np.asarray(Image.fromarray(picture).resize((nw, nh), Image.BILINEAR))
     y0, x0 = (height - nh) // 2, (width - nw) // 2
-    panel[y0:y0 + nh, x0:x0 + nw] = picture
+    panel[y0 : y0 + nh, x0 : x0 + nw] = picture
     return panel

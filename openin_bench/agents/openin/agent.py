@@ -81,8 +81,16 @@ class OpenINAgent:
     privileged = False
     uses_survey = True
 
-    def __init__(self, strategy: str = "openin", persist_graph: bool = True, criteria: list | tuple = COMPONENTS,
-                 sigma_1: float = 0.6, r: float = 1.5, observe_every: int = 3, llm: dict | None = None):
+    def __init__(
+        self,
+        strategy: str = "openin",
+        persist_graph: bool = True,
+        criteria: list | tuple = COMPONENTS,
+        sigma_1: float = 0.6,
+        r: float = 1.5,
+        observe_every: int = 3,
+        llm: dict | None = None,
+    ):
         """``sigma_1``: the CT_new threshold on SBERT similarity to the target; ``r``: the radius
         within which a carrier counts as observed and from which Explore views it; every
         ``observe_every``-th frame (and every look) updates the occupancy map and the graph (the
@@ -211,12 +219,23 @@ class OpenINAgent:
         captions = list(dict.fromkeys(o.caption for o in observations))
         features = dict(zip(captions, self.encoder.encode(captions))) if captions else {}
         evidence = self.graph.adapt(frame, observations, features, self.camera)
-        CR_observed = {c for c, view in evidence.carriers.items()
-                       if view.distance <= self.r and view.coverage >= MIN_COVERAGE and c in self.state.CR
-                       and all(self.ss(o) <= self.sigma_1 for o in self.graph.carried_by(c))}
-        CT_new = {} if self.strategy != "openin" else {
-            o: self._candidate(o) for o in evidence.seen
-            if o in self.graph.objects and o not in self.state.CT and self.ss(o) > self.sigma_1}
+        CR_observed = {
+            c
+            for c, view in evidence.carriers.items()
+            if view.distance <= self.r
+            and view.coverage >= MIN_COVERAGE
+            and c in self.state.CR
+            and all(self.ss(o) <= self.sigma_1 for o in self.graph.carried_by(c))
+        }
+        CT_new = (
+            {}
+            if self.strategy != "openin"
+            else {
+                o: self._candidate(o)
+                for o in evidence.seen
+                if o in self.graph.objects and o not in self.state.CT and self.ss(o) > self.sigma_1
+            }
+        )
         state = policy.observe(self.state, CR_observed, CT_new)
         gone = {k for k in state.CT if k not in self.graph.objects}  # removed from the graph: not there
         self.state = replace(state, CT={k: ct for k, ct in state.CT.items() if k not in gone})
@@ -264,8 +283,9 @@ class OpenINAgent:
         robot_room = self.graph.room_of_point(pose.x, pose.y)
         self.last_ratings = {k: self._rating(ct, field, robot_room) for k, ct in self.state.CT.items()}
         for _ in range(len(self.state.CR) + len(self.state.CT) + 1):
-            action = policy.pi(self.state, lambda ct: self.last_ratings.get(ct.id, 0.0),
-                               lambda CR: self._choose_carrier(CR, field))
+            action = policy.pi(
+                self.state, lambda ct: self.last_ratings.get(ct.id, 0.0), lambda CR: self._choose_carrier(CR, field)
+            )
             if action.kind == "stop":
                 return action
             if action.kind == "explore":
@@ -274,8 +294,9 @@ class OpenINAgent:
                 face = inst.center
             else:
                 o = self.graph.objects[action.target]
-                view = (field.view_point(o.box_min, o.box_max, MIN_VIEW_M, REACH_M)
-                        or field.view_point(o.box_min, o.box_max, MIN_VIEW_M, REACH_RETRY_M))
+                view = field.view_point(o.box_min, o.box_max, MIN_VIEW_M, REACH_M) or field.view_point(
+                    o.box_min, o.box_max, MIN_VIEW_M, REACH_RETRY_M
+                )
                 face = o.center
             if view is not None:
                 self.view, self.face, self.task_steps = view, (face[0], face[1]), 0
@@ -321,7 +342,10 @@ class OpenINAgent:
                 room_of.update({t: self.target_room for t in targets})
             best = np.max([self._llm.rank_carriers(t, labels, room_of) for t in targets], axis=0)
             for label, score in zip(labels, best.tolist()):
-                named = bool(self.parsed.carrier) and self.encoder.similarity(self.parsed.carrier, label) >= NAMED_CARRIER_SIM
+                named = (
+                    bool(self.parsed.carrier)
+                    and self.encoder.similarity(self.parsed.carrier, label) >= NAMED_CARRIER_SIM
+                )
                 self._carrier_scores[(context, label, room)] = float(score) + (1.0 if named else 0.0)
         return {c: self._carrier_scores[(context, *kinds[c])] for c in ids}
 
@@ -340,7 +364,9 @@ class OpenINAgent:
             o = self.graph.objects.get(object_id)
             if o is None or o.carrier != carrier:
                 continue
-            verdict = self.determiner.judge(self.target, obs.label, obs.caption, hist, self.graph.carrier_label(carrier))
+            verdict = self.determiner.judge(
+                self.target, obs.label, obs.caption, hist, self.graph.carrier_label(carrier)
+            )
             self.verdicts.append((object_id, obs.caption, verdict))
             if verdict.is_target:
                 self.found = (o.center[0], o.center[1])

@@ -98,8 +98,9 @@ class Determiner:
             sim = min(sim, self.encoder.similarity(target.carrier, carrier_label or ""))
         return sim
 
-    def judge(self, target: Target, label: str, caption: str, histogram: np.ndarray | None,
-              carrier_label: str | None = None) -> Verdict:
+    def judge(
+        self, target: Target, label: str, caption: str, histogram: np.ndarray | None, carrier_label: str | None = None
+    ) -> Verdict:
         """The verdict for one observed carried object (its label and caption, mask histogram, carrier label)."""
         p = self.params
         colors = color_words(caption)
@@ -109,9 +110,14 @@ class Determiner:
             sims["sim_sbert"] = self.sim_sbert(target, phrase, carrier_label)
         if "vlm" in p.components:
             with_image = target.histogram is not None and histogram is not None
-            sims["sim_vlm"] = max(float(self.llm.same_object(
-                text, phrase, target.histogram if with_image else None, histogram if with_image else None))
-                for text in target.texts)
+            sims["sim_vlm"] = max(
+                float(
+                    self.llm.same_object(
+                        text, phrase, target.histogram if with_image else None, histogram if with_image else None
+                    )
+                )
+                for text in target.texts
+            )
         if "rgb" in p.components and target.histogram is not None and histogram is not None:
             sims["sim_rgb"] = histogram_similarity(target.histogram, histogram)
         thresholds = {"sim_sbert": p.sbert_min, "sim_vlm": p.vlm_min, "sim_rgb": p.rgb_min}

@@ -50,7 +50,9 @@ def f(d_tilde: float, p: PriorityParams = PriorityParams()) -> float:
     return math.exp(-p.beta * (d_tilde - p.d_tilde_1))
 
 
-def priority_rating(ss: float, d: float, d_tilde: float, same_room: bool, p: PriorityParams = PriorityParams()) -> float:
+def priority_rating(
+    ss: float, d: float, d_tilde: float, same_room: bool, p: PriorityParams = PriorityParams()
+) -> float:
     """P_R = omega_r * omega_1 * ss * f(d~) / (1 + omega_2 * d)."""
     omega_r = p.omega_r_same_room if same_room else p.omega_r_other_room
     return omega_r * p.omega_1 * ss * f(d_tilde, p) / (1.0 + p.omega_2 * d)
@@ -112,7 +114,9 @@ def observe(state: State, CR_observed: Collection[int], CT_new: Mapping[int, Can
     return replace(state, CR=CR, CT=CT)
 
 
-def after_explore(state: State, cr: int, CR_observed: Collection[int] = (), CT_new: Mapping[int, Candidate] = {}) -> State:
+def after_explore(
+    state: State, cr: int, CR_observed: Collection[int] = (), CT_new: Mapping[int, Candidate] = {}
+) -> State:
     """Explore(cr) done: CR_{t+1} = CR_t \\ ({cr} u CR_observed), CT_{t+1} = CT_t* u CT_new."""
     state = observe(state, CR_observed, CT_new)
     return replace(state, CR=state.CR - {cr}, CT={k: ct for k, ct in state.CT.items() if ct.carrier != cr})

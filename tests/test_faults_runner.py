@@ -102,7 +102,8 @@ def test_resume_goes_on_past_a_truncated_config_and_a_foreign_line(tmp_path):
     )
     assert res.returncode == 0, res.stderr
     assert "8 jobs, 8 already finished, 0 ran, 0 failed" in res.stdout
-    assert f"warning: {run / 'config.json'}: line 1: not valid JSON" in res.stderr
+    torn_at = config[: len(config) // 2].count(b"\n") + 1  # the line the truncated JSON ends in
+    assert f"warning: {run / 'config.json'}: line {torn_at}: not valid JSON" in res.stderr
     foreign = lines.count(b"\n")
     assert f"{run / 'episodes.jsonl'}: line {foreign}: not a record (no job_id)" in res.stderr
     assert "Traceback" not in res.stderr

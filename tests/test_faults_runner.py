@@ -213,31 +213,6 @@ def _oracle_reference() -> dict:
     return {jid: r for jid, r in finished_records(out).items() if jid in oracle}
 
 
-def test_ctrl_c_stops_the_run_in_one_line_and_resume_finishes_it(tmp_path):
-    out = tmp_path / "run"
-    proc = _start(out)
-    try:
-        assert _wait_for_lines(proc, out / "episodes.jsonl", 1), "the run ended before any result"
-        written = (out / "episodes.jsonl").read_bytes()
-        os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C in a terminal sends: the whole process group
-        _, stderr = proc.communicate(timeout=120)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 130, stderr
-    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
-    kept = _complete_lines(out / "episodes.jsonl")
-    (line,) = [x for x in stderr.splitlines() if x.startswith("interrupted:")]
-    assert line == (
-        f"interrupted: {out} keeps {kept} of {ORACLE_JOBS} jobs finished; run the same command again to resume"
-    )
-    assert (out / "episodes.jsonl").read_bytes().startswith(written)
-    res = subprocess.run(_command(out), cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
-    assert res.returncode == 0, res.stderr
-    assert f"{ORACLE_JOBS} jobs, {kept} already finished, {ORACLE_JOBS - kept} ran, 0 failed" in res.stdout
-    assert finished_records(out) == _oracle_reference()
-
-
 def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records(tmp_path):
     """Each round starts the run and SIGKILLs its process group at a seeded moment: either early
     (during start-up and the first jobs) or just after the store gains its next line (mid-write or

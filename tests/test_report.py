@@ -36,7 +36,7 @@ def test_report_loads_in_chromium_with_one_row_per_agent(tmp_path):
     agents = re.findall(r"<tr><td>([\w-]+)", table)
     assert sorted(agents) == ["broken", "oracle", "random"]
     images = int(re.search(r'data-images="(\d+)"', dom).group(1))
-    assert images == 3 + 4 * 2  # three plots, a map per episode for oracle and random
+    assert images == 3 + 4 * 3  # three plots, a map per episode for each agent (broken's errored episodes count)
     assert 'data-broken-images="0"' in dom
     assert len(re.findall(r"<div class=\"episode\"", dom)) == 4
 

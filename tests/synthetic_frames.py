@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from openin_bench.maps.instances import Instance
 from openin_bench.nav.pointcloud import pixel_offsets
 from openin_bench.perception.detector import Detection, Detections
 from openin_bench.types import CameraConfig, Pose2D
@@ -92,3 +93,42 @@ def render(
             )
         )
     return Frame(pose, rgb, depth, Detections(label_image, tuple(items)))
+
+
+def box_points(lo, hi, step: float = 0.025) -> np.ndarray:
+    """Points on the six faces of an axis-aligned box, about ``step`` apart."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    axes = [np.linspace(lo[k], hi[k], max(2, int(np.ceil((hi[k] - lo[k]) / step)) + 1)) for k in range(3)]
+    faces = []
+    for k in range(3):
+        a, b = [axes[j] for j in range(3) if j != k]
+        ga, gb = np.meshgrid(a, b, indexing="ij")
+        for v in (lo[k], hi[k]):
+            face = np.empty((ga.size, 3))
+            face[:, [j for j in range(3) if j != k]] = np.stack([ga.ravel(), gb.ravel()], axis=1)
+            face[:, k] = v
+            faces.append(face)
+    return np.unique(np.concatenate(faces).round(6), axis=0).astype(np.float32)
+
+
+def box_instance(
+    i: int, lo, hi, caption: str, label: str, feature: np.ndarray, n_views: int = 5, mean_depth: float = 2.0
+) -> Instance:
+    """A fused instance whose points are the faces of the box ``lo``-``hi``, seen in ``n_views`` frames."""
+    points = box_points(lo, hi)
+    return Instance(
+        id=i,
+        captions=((caption, n_views),),
+        labels=((label, n_views),),
+        text_feature=np.asarray(feature, np.float32).copy(),
+        histogram=np.full(24, 1 / 24, np.float32),
+        crop=np.zeros((3, 4, 3), np.uint8),
+        best_view=(0, 12),
+        points=points,
+        box_min=tuple(float(v) for v in points.min(0)),
+        box_max=tuple(float(v) for v in points.max(0)),
+        n_views=n_views,
+        mean_confidence=0.8,
+        mean_depth=mean_depth,
+        frames=tuple(range(n_views)),
+    )

@@ -220,9 +220,12 @@ def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records
     out, rng = tmp_path / "run", np.random.default_rng(12)
     store_path = out / "episodes.jsonl"
     kills = 0
+
+    def written() -> bytes:  # a kill during start-up may come before the store exists
+        return store_path.read_bytes() if store_path.exists() else b""
+
     for _ in range(10):
-        written = store_path.read_bytes() if store_path.exists() else b""
-        complete = written[: written.rfind(b"\n") + 1]
+        complete = written()[: written().rfind(b"\n") + 1]
         proc = _start(out)
         try:
             if rng.random() < 0.5:
@@ -235,7 +238,7 @@ def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records
             pass
         finally:
             proc.communicate()
-        assert store_path.read_bytes().startswith(complete)  # complete lines already written stay
+        assert written().startswith(complete)  # complete lines already written stay
     assert kills >= 5  # most rounds were really cut short
     res = subprocess.run(_command(out), cwd=ROOT, capture_output=True, text=True, timeout=HANG_GUARD_S)
     assert res.returncode == 0, res.stderr

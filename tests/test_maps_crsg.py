@@ -30,6 +30,7 @@ from openin_bench.maps.crsg import (
 )
 from openin_bench.maps.instances import Instance
 from openin_bench.perception.sbert import get_encoder
+from synthetic_frames import box_instance, box_points
 
 
 @dataclass(frozen=True)
@@ -39,40 +40,8 @@ class PlanRoom:
     bounds: tuple[float, float, float, float]
 
 
-def box_points(lo, hi, step: float = 0.025) -> np.ndarray:
-    """Points on the six faces of an axis-aligned box, about ``step`` apart."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    axes = [np.linspace(lo[k], hi[k], max(2, int(np.ceil((hi[k] - lo[k]) / step)) + 1)) for k in range(3)]
-    faces = []
-    for k in range(3):
-        a, b = [axes[j] for j in range(3) if j != k]
-        ga, gb = np.meshgrid(a, b, indexing="ij")
-        for v in (lo[k], hi[k]):
-            face = np.empty((ga.size, 3))
-            face[:, [j for j in range(3) if j != k]] = np.stack([ga.ravel(), gb.ravel()], axis=1)
-            face[:, k] = v
-            faces.append(face)
-    return np.unique(np.concatenate(faces).round(6), axis=0).astype(np.float32)
-
-
 def make_instance(i: int, lo, hi, caption: str, label: str, n_views: int = 5) -> Instance:
-    points = box_points(lo, hi)
-    return Instance(
-        id=i,
-        captions=((caption, n_views),),
-        labels=((label, n_views),),
-        text_feature=get_encoder().encode([caption])[0].copy(),
-        histogram=np.full(24, 1 / 24, np.float32),
-        crop=np.zeros((3, 4, 3), np.uint8),
-        best_view=(0, 12),
-        points=points,
-        box_min=tuple(float(v) for v in points.min(0)),
-        box_max=tuple(float(v) for v in points.max(0)),
-        n_views=n_views,
-        mean_confidence=0.8,
-        mean_depth=2.0,
-        frames=tuple(range(n_views)),
-    )
+    return box_instance(i, lo, hi, caption, label, get_encoder().encode([caption])[0], n_views=n_views)
 
 
 TABLE = ((1.0, 1.0, 0.0), (2.2, 1.8, 0.75))

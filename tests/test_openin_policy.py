@@ -34,7 +34,7 @@ from openin_bench.maps.instances import Instance, Observation, frame_observation
 from openin_bench.perception.sbert import DIM
 from openin_bench.types import Pose2D
 from synthetic_frames import CAMERA, Box, PlanRoom, render
-from test_maps_crsg import box_points
+from synthetic_frames import box_instance, box_points
 
 # ============================================================================ f(d~) and P_R
 
@@ -410,23 +410,7 @@ def is_carrier(label: str) -> float:
 
 
 def instance(i: int, box: Box, feature: np.ndarray) -> Instance:
-    points = box_points(box.lo, box.hi)
-    return Instance(
-        id=i,
-        captions=((box.caption, 4),),
-        labels=((box.label, 4),),
-        text_feature=feature.astype(np.float32),
-        histogram=np.full(24, 1 / 24, np.float32),
-        crop=np.zeros((3, 4, 3), np.uint8),
-        best_view=(0, 12),
-        points=points,
-        box_min=tuple(float(v) for v in points.min(0)),
-        box_max=tuple(float(v) for v in points.max(0)),
-        n_views=4,
-        mean_confidence=0.8,
-        mean_depth=1.5,
-        frames=(0, 1, 2, 3),
-    )
+    return box_instance(i, box.lo, box.hi, box.caption, box.label, feature, n_views=4, mean_depth=1.5)
 
 
 ONE_MISS = AdaptParams(misses_to_remove=1)

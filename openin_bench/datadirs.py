@@ -6,7 +6,8 @@ place in a checkout, copied into the wheel as ``openin_bench/shipped/<dir>`` (``
 an installed package runs its suites from any working directory. The user's directories come
 from ``$OPENIN_SUITES_DIR``, ``$OPENIN_SCENES_DIR``, ``$OPENIN_BASELINES_DIR`` (``os.pathsep``
 lists) or the CLI's ``--suites-dir``, ``--scenes-dir``, ``--baselines-dir``, which set them so
-worker processes see the same.
+worker processes see the same. Derived files (surveys, generated homes and their episodes) go
+under ``cache_dir()``: ``$OPENIN_CACHE``, default ``~/.cache/openin-bench``.
 """
 
 from __future__ import annotations
@@ -48,3 +49,8 @@ def find(kind: str, filename: str) -> Path | None:
 def add_user_dir(kind: str, directory: Path) -> None:
     """Put ``directory`` first on the search path of this process and of those it starts."""
     os.environ[_DIRS[kind][1]] = os.pathsep.join([str(directory.resolve()), *map(str, user_dirs(kind))])
+
+
+def cache_dir() -> Path:
+    """Where derived files are cached: ``$OPENIN_CACHE``, default ``~/.cache/openin-bench``."""
+    return Path(os.environ.get("OPENIN_CACHE", Path.home() / ".cache" / "openin-bench"))

@@ -12,12 +12,11 @@ app = typer.Typer(no_args_is_help=True, help="Materialise a suite's episodes.")
 @app.command("generate")
 @user_errors
 def episodes_generate(suite: str):
-    """Materialise tasks/<suite>.json.gz deterministically."""
-    from ..env.episodes import generate_episodes, save_episodes
+    """Materialise tasks/<suite>.json.gz deterministically (a suite of generated homes: into the cache)."""
+    from ..env.episodes import describe, generate_suite, save_episodes
     from ..env.suite import load_suite
 
     config = load_suite(suite)
-    episodes = generate_episodes(config)
-    path = save_episodes(config, episodes)
-    goals = sum(len(e.goals) for e in episodes)
-    typer.echo(f"{path}: {len(episodes)} episodes, {goals} goals")
+    made = generate_suite(config)
+    path = save_episodes(config, made.episodes, skipped=made.skipped)
+    typer.echo(f"{path}: {describe(made)}")

@@ -1,37 +1,58 @@
 """Materialised episodes: a suite -> relocated scenes, start poses and goal sequences.
 
-Deterministic in the suite (seed, scenes, mixes); written beside the suite's YAML
-(``tasks/<suite>.json.gz``) and committed so everyone runs the same episodes. Seeds: suite seed
--> one SeedSequence child per (scene, sequence) -> generators for relocation, start pose and
-goals (DESIGN.md convention 1).
+Deterministic in the suite (seed, homes, mixes). Seeds: for committed scenes, suite seed -> one
+SeedSequence child per (scene, sequence); for generated homes, SeedSequence([suite seed, home
+seed]) -> one child per sequence, so a home's episodes do not depend on the other seeds of the
+suite (or on which were skipped) -> generators for relocation, start pose and goals (DESIGN.md
+convention 1).
+
+Where they live: a suite of committed scenes has its episodes beside its YAML
+(``tasks/<suite>.json.gz``), committed so everyone runs the same episodes. A suite of generated
+homes (``homes:``) has them in the cache, ``$OPENIN_CACHE/episodes/<suite>-v<version>-<key>.json.gz``
+with ``key`` a digest of its fingerprint: they are a pure function of the suite, made on first
+use (``load_episodes``) under a file lock, written atomically, never committed. A home the
+generator cannot make valid (no valid home after ``HOME_TRIES``), with no navigable cell, or
+unable to supply a sequence's goals is skipped: that seed gives no episodes and no other seed
+replaces it; the file lists the skipped seeds with the reason, and ``episodes generate`` /
+``run suite`` say how many.
 
 The file carries a fingerprint (``source``) of what it was made from: the suite fields
-generation reads (``EPISODE_FIELDS``) and every scene file, each as a sha256 prefix of its
-canonical JSON. Loading checks it, so a suite or scene edited after materialisation, or a
-copied suite reusing a committed name, is one line naming what differs, never a run on stale
-episodes. The fields a run reads instead (camera, detector, steps, success distance) are not in
-it: editing them needs no regeneration, and ``version`` is checked on its own. The fingerprint
-moves no number, so adding it (format 2) left the suites' versions as they were.
+generation reads (``EPISODE_FIELDS``; ``homes`` in place of ``scenes`` for generated homes) and
+every scene file, each as a sha256 prefix of its canonical JSON, or for generated homes the
+generator's version and params (``env.homes.generator_digest``). Loading checks it, so a suite or
+scene edited after materialisation, or a copied suite reusing a committed name, is one line
+naming what differs, never a run on stale episodes (generated homes' episodes are made again
+instead: the key moves with the fingerprint). The fields a run reads instead (camera, detector,
+steps, success distance) are not in it: editing them needs no regeneration, and ``version`` is
+checked on its own. The fingerprint moves no number, so adding it (format 2) left the suites'
+versions as they were.
 """
 
 from __future__ import annotations
 
+import fcntl
 import hashlib
 import json
 import math
+import sys
+import time
+import warnings
+from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from ..codec import DecodeError, decode, encode
-from ..datadirs import find, shipped_dir
+from ..datadirs import cache_dir, find, shipped_dir
 from ..fsutil import DamagedFileError, gzip_json, read_gzip_json, write_atomic
 from ..nav.navgrid import NavGrid
+from ..scenes.generators import parse_home_id
 from ..scenes.io import SceneFileError, load_scene, scene_to_json
 from ..scenes.placement import choose
 from ..scenes.relocate import relocate
 from ..types import Episode, Goal, Pose2D, Scene, SmallObject
+from .homes import HomeUnavailable, generated_home, generator_digest
 from .instructions import available_demands, demand_goal, instance_goal, semantic_goal
 from .suite import SuiteConfig, SuiteError
 
@@ -46,8 +67,20 @@ EPISODE_FIELDS = (
     "relocation",
     "min_goal_separation",
     "instruction_grammar",
-)  # what ``generate_episodes`` reads
+)  # what ``generate_episodes`` reads (``homes`` in place of ``scenes`` for generated homes)
 GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before taking the best
+
+
+class NoGoalError(SuiteError):
+    """A home that cannot supply one of a sequence's goals; one line."""
+
+
+@dataclass(frozen=True)
+class Materialised:
+    """A suite's episodes, and the generated homes skipped as (seed, why)."""
+
+    episodes: tuple[Episode, ...]
+    skipped: tuple[tuple[int, str], ...] = ()
 
 
 def scene_file(scene_id: str) -> Path:
@@ -57,8 +90,9 @@ def scene_file(scene_id: str) -> Path:
 
 @lru_cache(maxsize=16)
 def scene_by_id(scene_id: str) -> Scene:
-    """A scene file (``<id>.json`` on the scenes search path, ``datadirs``)."""
-    return load_scene(scene_file(scene_id))
+    """A generated home (``gen-<generator>-<seed>``, ``env.homes``) or a scene file (``<id>.json`` on
+    the scenes search path, ``datadirs``)."""
+    return generated_home(scene_id) if parse_home_id(scene_id) else load_scene(scene_file(scene_id))
 
 
 def suite_scene(suite: SuiteConfig, index: int) -> Scene:
@@ -70,6 +104,15 @@ def suite_scene(suite: SuiteConfig, index: int) -> Scene:
 
 
 def generate_episodes(suite: SuiteConfig) -> tuple[Episode, ...]:
+    return generate_suite(suite).episodes
+
+
+def generate_suite(suite: SuiteConfig) -> Materialised:
+    """The suite's episodes, in the order of its scenes or seeds, then sequences."""
+    return _generate_homes(suite) if suite.homes is not None else Materialised(_generate_scenes(suite))
+
+
+def _generate_scenes(suite: SuiteConfig) -> tuple[Episode, ...]:
     episodes = []
     root = np.random.SeedSequence(suite.seed)
     scene_seqs = root.spawn(len(suite.scenes))
@@ -81,24 +124,52 @@ def generate_episodes(suite: SuiteConfig) -> tuple[Episode, ...]:
                 f"{scene_file(spec.scene)}: no navigable cell (the robot's "
                 f"{grid.robot_radius} m footprint fits nowhere): suite {suite.ref} cannot use it"
             )
-        for k, seq in enumerate(scene_seq.spawn(spec.sequences)):
-            reloc_rng, start_rng, goal_rng = (np.random.default_rng(s) for s in seq.spawn(3))
-            moved = relocate(scene, suite.relocation, reloc_rng)
-            goals = _goals(suite, moved.objects, moved, goal_rng)
-            first = [o for o in moved.objects if o.id in goals[0].target_ids]
-            start = _start_pose(grid, start_rng, first, suite.min_goal_separation)
-            episodes.append(
-                Episode(
-                    id=f"{spec.scene}/{k:02d}",
-                    suite=suite.name,
-                    scene_id=scene.id,
-                    sequence_index=k,
-                    start=start,
-                    objects=moved.objects,
-                    goals=goals,
-                )
-            )
+        episodes += _home_episodes(suite, scene, grid, scene_seq.spawn(spec.sequences))
     return tuple(episodes)
+
+
+def _generate_homes(suite: SuiteConfig) -> Materialised:
+    """Episodes of every usable generated home; the others skipped (seed, why), not replaced."""
+    homes = suite.homes
+    episodes, skipped = [], []
+    for seed, scene_id in zip(homes.seeds, homes.scene_ids()):
+        try:
+            scene = scene_by_id(scene_id)
+            grid = NavGrid.from_scene(scene)
+            if not grid.largest_component().any():
+                raise NoGoalError(f"{scene_id}: no navigable cell")
+            seqs = np.random.SeedSequence([suite.seed, seed]).spawn(homes.sequences)
+            episodes += _home_episodes(suite, scene, grid, seqs)
+        except (HomeUnavailable, NoGoalError) as e:
+            skipped.append((seed, str(e)))
+    if not episodes:
+        raise SuiteError(
+            f"{suite.source}: field homes.seeds: none of the {len(homes.seeds)} homes is usable ({skipped[0][1]})"
+        )
+    return Materialised(tuple(episodes), tuple(skipped))
+
+
+def _home_episodes(suite: SuiteConfig, scene: Scene, grid: NavGrid, seqs) -> list[Episode]:
+    """One episode per sequence seed: relocated objects, goals, a start pose."""
+    episodes = []
+    for k, seq in enumerate(seqs):
+        reloc_rng, start_rng, goal_rng = (np.random.default_rng(s) for s in seq.spawn(3))
+        moved = relocate(scene, suite.relocation, reloc_rng)
+        goals = _goals(suite, moved.objects, moved, goal_rng)
+        first = [o for o in moved.objects if o.id in goals[0].target_ids]
+        start = _start_pose(grid, start_rng, first, suite.min_goal_separation)
+        episodes.append(
+            Episode(
+                id=f"{scene.id}/{k:02d}",
+                suite=suite.name,
+                scene_id=scene.id,
+                sequence_index=k,
+                start=start,
+                objects=moved.objects,
+                goals=goals,
+            )
+        )
+    return episodes
 
 
 def _start_pose(
@@ -147,7 +218,7 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
             if gap >= suite.min_goal_separation:
                 break
         if best is None:
-            raise SuiteError(f"suite {suite.name}: scene {scene.id} cannot supply goal {len(goals) + 1}")
+            raise NoGoalError(f"suite {suite.name}: scene {scene.id} cannot supply goal {len(goals) + 1}")
         goals.append(best)
         used.update(best.target_ids)
     return tuple(goals)
@@ -177,31 +248,46 @@ def _separation(ids_a, ids_b, by_id: dict[str, SmallObject]) -> float:
 
 
 def episodes_path(suite: SuiteConfig) -> Path:
-    """The materialised file beside the suite's YAML: ``tasks/smoke-v0.yaml`` -> ``tasks/smoke-v0.json.gz``."""
-    return suite.source.with_name(f"{suite.source.stem}.json.gz")
+    """The materialised file: beside the suite's YAML (``tasks/smoke-v0.yaml`` -> ``tasks/smoke-v0.json.gz``),
+    or for generated homes in the cache, keyed by the suite's version and fingerprint."""
+    if suite.homes is None:
+        return suite.source.with_name(f"{suite.source.stem}.json.gz")
+    key = _digest(json.dumps(fingerprint(suite), sort_keys=True))
+    return cache_dir() / "episodes" / f"{suite.name}-v{suite.version}-{key}.json.gz"
 
 
 def _digest(text: str) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def _episode_fields(suite: SuiteConfig) -> tuple[str, ...]:
+    return EPISODE_FIELDS if suite.homes is None else tuple("homes" if f == "scenes" else f for f in EPISODE_FIELDS)
+
+
 def fingerprint(suite: SuiteConfig) -> dict:
-    """What the episodes are a function of: the suite's generation fields and each scene file."""
-    fields = json.dumps(suite.model_dump(mode="json", include=set(EPISODE_FIELDS)), sort_keys=True)
+    """What the episodes are a function of: the suite's generation fields and each scene file (for
+    generated homes: the generator's version and params)."""
+    fields = json.dumps(suite.model_dump(mode="json", include=set(_episode_fields(suite))), sort_keys=True)
+    if suite.homes is not None:
+        return {"suite": _digest(fields), "generator": generator_digest(suite.homes.generator)}
     return {
         "suite": _digest(fields),
         "scenes": {s.scene: _digest(scene_to_json(suite_scene(suite, i))) for i, s in enumerate(suite.scenes)},
     }
 
 
-def save_episodes(suite: SuiteConfig, episodes: tuple[Episode, ...], path: Path | None = None) -> Path:
-    """Deterministic gzip (mtime 0) so regenerating an unchanged suite gives identical bytes."""
+def save_episodes(
+    suite: SuiteConfig, episodes: tuple[Episode, ...], path: Path | None = None, skipped: tuple = ()
+) -> Path:
+    """Deterministic gzip (mtime 0) so regenerating an unchanged suite gives identical bytes; a suite of
+    generated homes also lists its ``skipped`` seeds."""
     path = path or episodes_path(suite)
     payload = {
         "format": EPISODES_FORMAT,
         "suite": suite.name,
         "version": suite.version,
         "source": fingerprint(suite),
+        **({"skipped": [list(s) for s in skipped]} if suite.homes is not None else {}),
         "episodes": [encode(e) for e in episodes],
     }
     write_atomic(path, gzip_json(payload))
@@ -209,9 +295,57 @@ def save_episodes(suite: SuiteConfig, episodes: tuple[Episode, ...], path: Path 
 
 
 def load_episodes(suite: SuiteConfig, path: Path | None = None) -> tuple[Episode, ...]:
-    """The materialised episodes; a missing, damaged or stale file is one ``SuiteError`` line."""
+    """The materialised episodes (generated homes': made on first use); a missing, damaged or stale
+    file of committed scenes is one ``SuiteError`` line."""
+    return load_suite_episodes(suite, path).episodes
+
+
+def load_suite_episodes(suite: SuiteConfig, path: Path | None = None) -> Materialised:
+    """``load_episodes`` with the skipped homes."""
+    if suite.homes is not None and path is None:
+        return _cached_homes(suite)
     path = path or episodes_path(suite)
-    regen = f"run `openin-bench episodes generate {suite.ref}`"
+    return _read(path, suite, f"run `openin-bench episodes generate {suite.ref}`")
+
+
+def _cached_homes(suite: SuiteConfig) -> Materialised:
+    """The generated homes' episodes from the cache, else generated and cached. A lock makes a second
+    process wait for the first instead of generating too; a damaged file is made again (warning)."""
+    path = episodes_path(suite)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(f".{path.name}.lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if path.exists():
+            try:
+                return _read(path, suite, "it is made again")
+            except SuiteError as e:
+                warnings.warn(f"damaged episode cache: {e}", RuntimeWarning, stacklevel=3)
+        homes = suite.homes
+        print(
+            f"suite {suite.name}: generating {len(homes.seeds)} homes x {homes.sequences} sequences "
+            f"(once; cached in {path})",
+            file=sys.stderr,
+            flush=True,
+        )
+        t0 = time.perf_counter()
+        made = generate_suite(suite)
+        save_episodes(suite, made.episodes, path, made.skipped)
+        print(f"suite {suite.name}: {describe(made)} in {time.perf_counter() - t0:.0f} s", file=sys.stderr, flush=True)
+        return made
+
+
+def describe(made: Materialised) -> str:
+    """``N episodes (G goals)``, and for generated homes how many were skipped."""
+    goals = sum(len(e.goals) for e in made.episodes)
+    homes = len({e.scene_id for e in made.episodes})
+    text = f"{len(made.episodes)} episodes ({goals} goals) in {homes} homes"
+    if made.skipped:
+        seeds = ", ".join(str(seed) for seed, _ in made.skipped[:5]) + (", ..." if len(made.skipped) > 5 else "")
+        text += f"; {len(made.skipped)} generated homes skipped (seeds {seeds}: not valid or no goals)"
+    return text
+
+
+def _read(path: Path, suite: SuiteConfig, regen: str) -> Materialised:
     if not path.exists():
         raise SuiteError(f"{path}: missing; {regen}")
     try:
@@ -225,20 +359,26 @@ def load_episodes(suite: SuiteConfig, path: Path | None = None) -> tuple[Episode
         raise SuiteError(f"{path}: field version: {payload.get('version')!r} != suite version {suite.version}; {regen}")
     _check_source(path, payload.get("source"), suite, regen)
     try:
-        return tuple(decode(Episode, e, f"episodes[{i}]") for i, e in enumerate(payload["episodes"]))
-    except (DecodeError, KeyError, TypeError) as e:
+        episodes = tuple(decode(Episode, e, f"episodes[{i}]") for i, e in enumerate(payload["episodes"]))
+        skipped = tuple((int(seed), str(why)) for seed, why in payload.get("skipped", ()))
+    except (DecodeError, KeyError, TypeError, ValueError) as e:
         raise SuiteError(f"{path}: field {e}") from None
+    return Materialised(episodes, skipped)
 
 
 def _check_source(path: Path, source, suite: SuiteConfig, regen: str) -> None:
-    """One line naming the first input the file was not made from (the suite, then scene by scene)."""
+    """One line naming the first input the file was not made from (the suite, then scene by scene, or
+    the generator)."""
     now = fingerprint(suite)
     source = source if isinstance(source, dict) else {}
     if source.get("suite") != now["suite"]:
         raise SuiteError(
-            f"{path} was made from another {suite.source.name} (one of {', '.join(EPISODE_FIELDS)} differs): {regen}"
+            f"{path} was made from another {suite.source.name} (one of {', '.join(_episode_fields(suite))} "
+            f"differs): {regen}"
         )
+    if "generator" in now and source.get("generator") != now["generator"]:
+        raise SuiteError(f"{path} was made by another version or params of generator {suite.homes.generator}: {regen}")
     made = source.get("scenes") if isinstance(source.get("scenes"), dict) else {}
-    for scene_id, digest in now["scenes"].items():
+    for scene_id, digest in now.get("scenes", {}).items():
         if made.get(scene_id) != digest:
             raise SuiteError(f"{path} was made from another {scene_id}.json: {regen}")

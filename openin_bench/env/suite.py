@@ -1,14 +1,20 @@
 """Suite definitions (``<name>.yaml`` on the suites search path, ``datadirs``): validated, unknown
-keys rejected, errors name the field."""
+keys rejected, errors name the field.
+
+A suite's homes are either committed scene files (``scenes: [{scene: scene_2, sequences: 7}]``)
+or generated ones (``homes: {generator: default, seeds: 9001-9100, sequences: 3}``; seeds an
+inclusive range "a-b" or a list, the generator a name of ``scenes.generators``), exactly one.
+"""
 
 from __future__ import annotations
 
 import difflib
 from pathlib import Path
 
-from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, model_validator
+from pydantic import BaseModel, ConfigDict, Field, PrivateAttr, field_validator, model_validator
 
 from ..datadirs import find, search_path, shipped_dir
+from ..scenes.generators import GENERATORS, home_id
 from ..scenes.relocate import RelocationParams
 from ..types import CameraConfig
 from ..validation import check_mix, load_yaml_model
@@ -43,13 +49,54 @@ class SceneSequences(_Strict):
     sequences: int = Field(ge=1)
 
 
+class HomesSpec(_Strict):
+    """Generated homes: one per seed (``gen-<generator>-<seed>``), ``sequences`` sequences each."""
+
+    generator: str = "default"
+    seeds: tuple[int, ...]
+    sequences: int = Field(ge=1)
+
+    @field_validator("generator")
+    @classmethod
+    def _known_generator(cls, name: str) -> str:
+        if name not in GENERATORS:
+            raise ValueError(f"unknown generator {name!r} (known: {', '.join(sorted(GENERATORS))})")
+        return name
+
+    @field_validator("seeds", mode="before")
+    @classmethod
+    def _seed_list(cls, value):
+        """ "a-b" (inclusive, a <= b) or a list of distinct non-negative integers."""
+        if isinstance(value, str):
+            lo, sep, hi = value.partition("-")
+            if not (sep and lo.strip().isdigit() and hi.strip().isdigit()):
+                raise ValueError(f"{value!r} is not a range a-b of non-negative integers (or give a list)")
+            lo, hi = int(lo), int(hi)
+            if lo > hi:
+                raise ValueError(f"{value!r} is an empty range ({lo} > {hi})")
+            return tuple(range(lo, hi + 1))
+        if isinstance(value, list | tuple):
+            if not value:
+                raise ValueError("no seeds (an empty list)")
+            if any(isinstance(v, bool) or not isinstance(v, int) or v < 0 for v in value):
+                raise ValueError("seeds must be non-negative integers")
+            if len(set(value)) != len(value):
+                raise ValueError(f"seed {next(v for v in value if value.count(v) > 1)} is listed twice")
+            return tuple(value)
+        raise ValueError(f"{value!r} is neither a range a-b nor a list of seeds")
+
+    def scene_ids(self) -> tuple[str, ...]:
+        return tuple(home_id(self.generator, s) for s in self.seeds)
+
+
 class SuiteConfig(_Strict):
     """Everything that defines a suite's episodes; bump ``version`` on any change that moves a number."""
 
     name: str
     version: int = Field(ge=0)
     seed: int = 0
-    scenes: tuple[SceneSequences, ...]
+    scenes: tuple[SceneSequences, ...] | None = None  # committed scene files, or ...
+    homes: HomesSpec | None = None  # ... generated homes: exactly one of the two
     goals_per_sequence: tuple[int, int] = (4, 5)
     instruction_mix: dict[str, float] = Field(default_factory=lambda: {"semantic": 0.2, "instance": 0.5, "demand": 0.3})
     modality_mix: dict[str, float] = Field(default_factory=lambda: {"text": 0.6, "image": 0.2, "both": 0.2})
@@ -74,6 +121,8 @@ class SuiteConfig(_Strict):
 
     @model_validator(mode="after")
     def _check_mixes(self):
+        if (self.scenes is None) == (self.homes is None):
+            raise ValueError("give exactly one of scenes (committed files) and homes (generated)")
         check_mix("instruction_mix", self.instruction_mix, KINDS)
         check_mix("modality_mix", self.modality_mix, MODALITIES)
         lo, hi = self.goals_per_sequence

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ..codec import decode, encode
+from ..datadirs import cache_dir
 from ..fsutil import DamagedFileError, unusable_path
 from ..perception.detector import NOISE_VERSION, Detection, DetectorNoise, Detections, detect
 from ..scenes.io import scene_to_json
@@ -114,10 +115,6 @@ def collect_survey(world: World, noise: DetectorNoise, seed: int = 0) -> Survey:
         frames.append(SurveyFrame(pose, frame.rgb.copy(), frame.depth.copy(), detect(frame, front, rng, noise)))
     plan = tuple(FloorPlanRoom(r.name, r.type, r.bounds) for r in scene.rooms)
     return Survey(opaque(scene.id), world.renderer.camera, tuple(frames), plan)
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("OPENIN_CACHE", Path.home() / ".cache" / "openin-bench"))
 
 
 def cache_dir_problem() -> str | None:

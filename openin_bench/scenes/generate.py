@@ -23,6 +23,11 @@ BASE_ROOMS = ("living room", "kitchen", "bedroom", "bathroom")
 EXTRA_ROOMS = ("dining room", "bedroom", "office", "hallway")
 FURNITURE_TRIES = 40  # random spots tried per optional piece; required ones (min count >= 1) get 4x
 HOME_TRIES = 30
+GENERATOR_VERSION = 1  # bump on any change that alters the home drawn for given params and seed
+
+
+class HomeGenerationError(RuntimeError):
+    """The generator found no valid home for these params and this generator state."""
 
 
 class GeneratorParams(BaseModel):
@@ -51,7 +56,7 @@ def generate(params: GeneratorParams, rng: np.random.Generator, scene_id: str = 
         scene = _try_home(params, rng, scene_id, seed)
         if scene is not None:
             return scene
-    raise RuntimeError(f"no valid home after {HOME_TRIES} attempts; loosen the generator params")
+    raise HomeGenerationError(f"no valid home after {HOME_TRIES} attempts; loosen the generator params")
 
 
 def generate_from_seed(params: GeneratorParams, seed: int, scene_id: str = "home") -> Scene:
@@ -184,7 +189,7 @@ def _place_doors(rooms: tuple[Room, ...], params: GeneratorParams, rng) -> tuple
         elif rng.random() < params.extra_door_prob:
             chosen.append(edges[k])
     if len({find(r.id) for r in rooms}) > 1:
-        raise RuntimeError("rooms cannot all be connected")  # min_room_side guarantees shared edges
+        raise HomeGenerationError("rooms cannot all be connected")  # min_room_side guarantees shared edges
     doors = []
     for a, b, (axis, line, lo, hi) in sorted(chosen, key=lambda t: (t[0].id, t[1].id)):
         width = round(float(rng.uniform(*params.door_width)), 2)

@@ -24,7 +24,7 @@ EXPECTED_COLUMNS = (
         + ["mean_steps"]
         for b in BOOT
     ]
-    + ["errors", "package_version", "git_sha"]
+    + ["errors", "package_version", "git_sha", "subset"]
 )
 
 

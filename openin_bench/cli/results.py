@@ -43,6 +43,8 @@ def print_leaderboard(rows: list[dict], by_scene: bool = False) -> None:
             str(r["errors"]),
         )
     Console().print(table)
+    for part in sorted({r["subset"] for r in rows} - {""}):
+        Console().print(f"note: these rows are a subset of the suite ({part}), not the whole suite")
 
 
 @app.command("leaderboard")

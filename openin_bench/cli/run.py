@@ -69,12 +69,16 @@ def run_suite_cmd(
     pictures: int = typer.Option(
         1, min=0, help="episodes per scene whose agents' state pictures are saved (one PNG per goal)"
     ),
+    shard: str = typer.Option(None, help="i/n: the i-th of n disjoint parts of the episodes (sorted by id)"),
+    limit: str = typer.Option(None, help="N: only the first N episodes (sorted by id; after --shard), every agent"),
 ):
     """Run every agent on every episode of a suite; a rerun into the same --out resumes."""
     from ..agents.registry import resolve_agents
     from ..env.suite import load_suite
     from ..runner.run import run_suite
+    from ..runner.subset import parse_subset
 
+    subset = parse_subset(shard, limit)
     configs = resolve_agents(agents)
     out = out or RESULTS / "runs" / load_suite(suite).name
     s = run_suite(
@@ -87,8 +91,12 @@ def run_suite_cmd(
         address=address,
         sealed=sealed,
         pictures=pictures,
+        subset=subset,
     )
-    typer.echo(f"{out}: {s.total} jobs, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
+    part = f" ({s.subset} of the suite's episodes)" if s.subset else ""
+    typer.echo(f"{out}: {s.total} jobs{part}, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
+    if s.homes_skipped:
+        typer.echo(f"the suite skipped {s.homes_skipped} generated homes the generator could not make usable")
     if s.sealed_ms_per_step is not None:
         typer.echo(f"sealed: {s.sealed_ms_per_step:.2f} ms per step for the pipe and pickling")
     if s.failed:

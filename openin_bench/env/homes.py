@@ -53,7 +53,9 @@ def generated_home(scene_id: str) -> Scene:
     try:
         scene = generate_from_seed(generator_params(generator), seed, scene_id)
     except HomeGenerationError as e:
-        raise HomeUnavailable(f"{scene_id}: generator {generator!r} makes no valid home from seed {seed} ({e})") from None
+        raise HomeUnavailable(
+            f"{scene_id}: generator {generator!r} makes no valid home from seed {seed} ({e})"
+        ) from None
     text = scene_to_json(scene)
     write_atomic(path, f"{_sha256(text)}\n{text}")
     return scene

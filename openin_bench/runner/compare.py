@@ -2,7 +2,7 @@
 
 An agent regresses when a rate drops by more than ``tol`` or it has more errored jobs than before.
 The check also fails when it cannot vouch for the new run: no results, an agent or episodes of
-the old side missing, another suite or suite version. A changed agent config is a note.
+the old side missing, another suite or suite version, another part of it (``runner.subset``). A changed agent config is a note.
 """
 
 from __future__ import annotations
@@ -107,4 +107,7 @@ def _coverage(new_rows: list[dict], old_rows: list[dict]) -> list[str]:
     new_suites, old_suites = sorted({r["suite"] for r in new_rows}), sorted({r["suite"] for r in old_rows})
     if new_suites != old_suites:
         return [f"new ran suite {', '.join(new_suites)}, old {', '.join(old_suites)}"]
+    new_parts, old_parts = ({r["subset"] or "the whole suite" for r in rows} for rows in (new_rows, old_rows))
+    if new_parts != old_parts:
+        return [f"new ran {', '.join(sorted(new_parts))}, old {', '.join(sorted(old_parts))}"]
     return []

@@ -1,5 +1,8 @@
 """The leaderboard: one row per agent config (or per agent and scene), fixed columns, 95 % bootstrap
-intervals over sequences (seeded) on every rate and mean, CSV in and out."""
+intervals over sequences (seeded) on every rate and mean, CSV in and out. The last column,
+``subset``, is empty for a run of the whole suite and names the part otherwise ("shard 2/8",
+``runner.subset``), so a subset's row is never taken for the suite's; CSVs written before it
+existed read as whole-suite rows."""
 
 from __future__ import annotations
 
@@ -23,12 +26,12 @@ RATES = (
     + tuple(f"SR[{g}]" for g in GROUPS)
 )
 MEASURES = RATES + ("mean_steps",)
-TEXT = ("suite", "agent", "agent_hash", "scene", "package_version", "git_sha")
+TEXT = ("suite", "agent", "agent_hash", "scene", "package_version", "git_sha", "subset")
 INTS = ("suite_version", "episodes", "goals", "errors")
 COLUMNS = (
     ("suite", "suite_version", "agent", "agent_hash", "scene", "privileged", "episodes", "goals")
     + tuple(c for m in MEASURES for c in (m, f"{m}_lo", f"{m}_hi"))
-    + ("errors", "package_version", "git_sha")
+    + ("errors", "package_version", "git_sha", "subset")
 )
 DECIMALS = 4  # in the CSV
 BOOTSTRAP = {"n_resamples": 1000, "seed": 0}
@@ -73,6 +76,7 @@ def _row(agent: pd.DataFrame, scene: str, goals: pd.DataFrame) -> dict:
             "errors": int(goals.loc[goals["failure"] == metrics.ERROR, "episode"].nunique()),
             "package_version": first["package_version"],
             "git_sha": first["git_sha"],
+            "subset": first["subset"],
         }
     )
     return row
@@ -99,10 +103,13 @@ def read_csv(path: Path) -> list[dict]:
     """Rows typed like ``leaderboard_rows``."""
     with open(path, newline="") as f:
         reader = csv.DictReader(f)
-        missing = [c for c in COLUMNS if c not in (reader.fieldnames or [])]
+        missing = [c for c in COLUMNS if c not in (reader.fieldnames or []) and c != "subset"]
         if missing:
             raise ResultsError(f"{path}: not a leaderboard CSV (missing column {missing[0]})")
-        return [{c: _parse(path, reader.line_num, c, row[c]) for c in COLUMNS} for row in reader]
+        return [
+            {c: _parse(path, reader.line_num, c, row.get(c) or "" if c == "subset" else row[c]) for c in COLUMNS}
+            for row in reader
+        ]
 
 
 def _parse(path: Path, line: int, column: str, text: str):

@@ -15,6 +15,7 @@ from .. import metrics
 from ..codec import DecodeError, decode
 from ..types import EpisodeRecord, GoalRecord, Pose2D
 from .store import ResultsError, ResultStore, ResultsWarning
+from .subset import Subset
 
 
 NOWHERE = Pose2D(math.nan, math.nan, math.nan)
@@ -30,6 +31,7 @@ class AgentRun:
     records: list[EpisodeRecord] = field(default_factory=list)  # an errored job's goals fail with ERROR
     package_versions: set[str] = field(default_factory=set)
     git_shas: set[str] = field(default_factory=set)
+    subset: str = ""  # the run directory's ``Subset.label``: "" when it ran the whole suite
 
     def by_scene(self) -> dict[str, list[EpisodeRecord]]:
         scenes: dict[str, list[EpisodeRecord]] = {}
@@ -40,15 +42,18 @@ class AgentRun:
 
 def load_run(directory: Path) -> list[AgentRun]:
     """Agent runs in order of first appearance; records sorted by episode id. A job that ended in an
-    error counts as an episode whose every goal failed with cause ``error``."""
+    error counts as an episode whose every goal failed with cause ``error``. ``subset`` is the one
+    config.json records (``runner.subset``)."""
     store = ResultStore(directory)
     if not store.path.exists():
         raise ResultsError(f"{store.path}: no results (run `openin-bench run suite ...` first)")
+    subset = Subset.from_config((store.read_config() or {}).get("subset")).label
     runs: dict[tuple, AgentRun] = {}
     for line in store.view().values():
         key = (line["suite"], line["suite_version"], line["agent_hash"])
         run = runs.setdefault(
-            key, AgentRun(line["suite"], line["suite_version"], line["agent_label"], line["agent_hash"])
+            key,
+            AgentRun(line["suite"], line["suite_version"], line["agent_label"], line["agent_hash"], subset=subset),
         )
         run.package_versions.add(line["package_version"])
         run.git_shas.add(line["git_sha"])
@@ -132,12 +137,14 @@ FRAME_COLUMNS = (
     "failure",
     "package_version",
     "git_sha",
+    "subset",
 )
 
 
 def goal_frame(runs: list[AgentRun]) -> pd.DataFrame:
     """One row per goal of every run (``FRAME_COLUMNS``): ``goal`` 1-based, ``shortest_length`` the
-    geodesic ``l`` of SPL, ``package_version`` / ``git_sha`` those of the agent's run ("+"-joined)."""
+    geodesic ``l`` of SPL, ``package_version`` / ``git_sha`` those of the agent's run ("+"-joined),
+    ``subset`` the part of the suite it ran ("" for the whole, ``runner.subset``)."""
     parts = []
     for run in runs:
         table = metrics.goal_columns(run.records)
@@ -158,6 +165,7 @@ def goal_frame(runs: list[AgentRun]) -> pd.DataFrame:
                     "shortest_length": [g.shortest_length for g in goals],
                     "package_version": "+".join(sorted(run.package_versions)),
                     "git_sha": "+".join(sorted(run.git_shas)),
+                    "subset": run.subset,
                 },
                 columns=list(FRAME_COLUMNS),
             )

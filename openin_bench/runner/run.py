@@ -18,6 +18,7 @@ from .progress import RunProgress
 from .provenance import provenance
 from .schedule import execute
 from .store import ResultsError, ResultStore
+from .subset import Subset
 
 EXECUTORS = ("local", "ray")
 
@@ -33,6 +34,8 @@ class RunSummary:
     ran: int
     failed: int
     sealed_ms_per_step: float | None = None  # pipe and pickling cost per step of sealed agents
+    homes_skipped: int = 0  # generated homes the suite skipped (``env.episodes``)
+    subset: str = ""  # ``Subset.label``: "" for the whole suite
 
 
 def run_suite(
@@ -46,11 +49,13 @@ def run_suite(
     console: Console | None = None,
     sealed: bool = False,
     pictures: int = DEFAULT_PER_SCENE,
+    subset: Subset = Subset(),
 ) -> RunSummary:
     """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
     each unprivileged agent in a process of its own (``runner.sealed``); the first ``pictures``
-    episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``)."""
-    from ..env.episodes import load_episodes
+    episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``);
+    ``subset`` runs a deterministic part of the suite's episodes (``runner.subset``)."""
+    from ..env.episodes import load_suite_episodes
     from ..env.suite import load_suite
 
     if not agents:
@@ -63,12 +68,16 @@ def run_suite(
     preflight(agents)
     out_dir(out)
     agents = list({a.hash: a for a in agents}.values())
-    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
+    made = load_suite_episodes(suite)
+    episodes = subset.select(made.episodes)
+    if not episodes:
+        raise ResultsError(f"{subset.label} of suite {suite.name} ({len(made.episodes)} episodes) holds no episode")
+    jobs = make_jobs(suite.name, suite.version, episodes, agents, seed, sealed, pictures)
     store = ResultStore(out)
     console = console or Console(stderr=True)
     with store.writer() as writer:
         previous = store.read_config()
-        config = _config(store, suite, agents, seed, executor, workers, address)
+        config = _config(store, suite, agents, seed, executor, workers, address, subset)
         config["pictures_per_scene"] = pictures
         store.write_config(config)
         finished = store.finished()
@@ -109,7 +118,13 @@ def run_suite(
             finally:
                 pool.close()
     return RunSummary(
-        len(jobs), len(jobs) - len(todo), len(todo), failed, 1000 * sealed_s / sealed_steps if sealed_steps else None
+        len(jobs),
+        len(jobs) - len(todo),
+        len(todo),
+        failed,
+        1000 * sealed_s / sealed_steps if sealed_steps else None,
+        len(made.skipped),
+        subset.label,
     )
 
 
@@ -160,8 +175,9 @@ def _config(
     executor: str,
     workers: int | None,
     address: str | None,
+    subset: Subset,
 ) -> dict:
-    """The resolved config; a directory holds one suite version and one seed, agents accumulate."""
+    """The resolved config; a directory holds one suite version, one seed and one subset, agents accumulate."""
     old = store.read_config()
     if old is not None:
         mine = (suite.name, suite.version, seed)
@@ -170,6 +186,12 @@ def _config(
             raise ResultsError(
                 f"{store.dir}: holds suite {theirs[0]} v{theirs[1]} seed {theirs[2]}, not "
                 f"{mine[0]} v{mine[1]} seed {mine[2]}; use another --out"
+            )
+        theirs = Subset.from_config(old.get("subset"))
+        if theirs != subset:
+            raise ResultsError(
+                f"{store.dir}: holds {theirs.label or 'the whole suite'} of {suite.name}, not "
+                f"{subset.label or 'the whole suite'}; use another --out"
             )
     known = {a["hash"]: a for a in (old or {}).get("agents", [])}
     for a in agents:
@@ -182,6 +204,7 @@ def _config(
     return {
         "suite": suite.model_dump(mode="json"),
         "seed": seed,
+        "subset": subset.to_config(),
         "agents": list(known.values()),
         "executor": executor,
         "workers": workers,

@@ -55,6 +55,8 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
     plots = save_plots(runs, assets)
     rows = leaderboard_rows(goal_frame(runs))
     suite = f"{runs[0].suite} v{runs[0].suite_version}" if runs else "(empty run)"
+    if runs and runs[0].subset:
+        suite += f" ({runs[0].subset} of its episodes, not the whole suite)"
     shas = sorted({s for r in runs for s in r.git_shas})
     parts = [
         f"<h1>openin-bench report: {html.escape(suite)}</h1>",

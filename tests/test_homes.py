@@ -8,7 +8,6 @@ import json
 import os
 import subprocess
 import sys
-import threading
 from pathlib import Path
 
 import pytest
@@ -23,7 +22,6 @@ from openin_bench.scenes.generate import GeneratorParams, HomeGenerationError, g
 from openin_bench.scenes.generators import GENERATORS, home_id, parse_home_id
 from openin_bench.scenes.io import scene_to_json
 
-CLI = [sys.executable, "-m", "openin_bench.cli"]
 TINY = """name: tiny-homes
 version: 0
 seed: 3
@@ -169,22 +167,6 @@ def test_episodes_are_made_on_first_use_into_the_cache_and_read_after(fresh_cach
     assert first == episodes.generate_episodes(suite)
 
 
-def test_two_processes_starting_at_once_make_the_episodes_once(fresh_cache, tmp_path, capsys):
-    suite = load_suite(str(tiny_suite(tmp_path / "suite")))
-    results = [None, None]
-
-    def load(i):  # a flock is per open file: two threads contend as two processes would
-        results[i] = episodes.load_episodes(suite)
-
-    threads = [threading.Thread(target=load, args=(i,)) for i in range(2)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
-    assert results[0] == results[1] and len(results[0]) == 2
-    assert capsys.readouterr().err.count("generating 2 homes") == 1
-
-
 def test_a_damaged_episode_cache_is_made_again(cache, tmp_path):
     suite = load_suite(str(tiny_suite(tmp_path)))
     good = episodes.load_episodes(suite)
@@ -241,12 +223,17 @@ def test_params_no_home_can_satisfy_are_a_skip_then_one_line_when_nothing_is_lef
 # ---------------------------------------------------------------- determinism across processes
 
 
-def test_the_same_seeds_give_byte_equal_homes_and_episodes_in_two_fresh_processes(tmp_path):
+LOAD = "from openin_bench.env.suite import load_suite; from openin_bench.env.episodes import load_episodes; "
+
+
+def test_the_same_seeds_give_byte_equal_homes_and_episodes_in_fresh_processes_made_once_per_cache(tmp_path):
+    """Three fresh processes: one with a cache of its own, two starting at once on another cache
+    (they must make it once, without corrupting it). Every cache ends with the same bytes."""
     suite = tiny_suite(tmp_path / "suite")
-    caches = [tmp_path / "one", tmp_path / "two"]
+    caches = [tmp_path / "one", tmp_path / "two", tmp_path / "two"]
     procs = [
         subprocess.Popen(
-            [*CLI, "episodes", "generate", str(suite)],
+            [sys.executable, "-c", LOAD + f"print([e.id for e in load_episodes(load_suite({str(suite)!r}))])"],
             env={**os.environ, "OPENIN_CACHE": str(c)},
             stdout=subprocess.PIPE,
             stderr=subprocess.PIPE,
@@ -254,11 +241,14 @@ def test_the_same_seeds_give_byte_equal_homes_and_episodes_in_two_fresh_processe
         )
         for c in caches
     ]
-    for p in procs:
-        out, err = p.communicate(timeout=120)
-        assert p.returncode == 0, err
-        assert "2 episodes (2 goals) in 2 homes" in out
-    files = [{p.relative_to(c): p.read_bytes() for p in sorted(c.rglob("*")) if p.is_file()} for c in caches]
+    outputs = [p.communicate(timeout=180) for p in procs]
+    assert [p.returncode for p in procs] == [0, 0, 0], outputs
+    assert {out for out, _ in outputs} == {"['gen-default-9001/00', 'gen-default-9002/00']\n"}
+    assert sum(err.count("generating 2 homes") for _, err in outputs[1:]) == 1  # the second waited for the first
+    files = [
+        {p.relative_to(c): p.read_bytes() for p in sorted(c.rglob("*")) if p.is_file() and not p.name.startswith(".")}
+        for c in caches[:2]
+    ]
     assert files[0] == files[1]
     assert sorted(str(p.parent) for p in files[0]) == ["episodes", "homes", "homes"]
 

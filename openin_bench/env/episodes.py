@@ -239,6 +239,8 @@ def _draw_goal(suite: SuiteConfig, index: int, objects, contested, used: set[str
             index, categories[int(rng.integers(len(categories)))], objects, rng, suite.instruction_grammar
         )
     demands = available_demands(objects)
+    if not demands:  # a home with no object any demand asks for (a drawn slot that fails, as an empty pool)
+        return None
     return demand_goal(index, demands[int(rng.integers(len(demands)))], objects)
 
 

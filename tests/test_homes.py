@@ -275,3 +275,9 @@ def test_a_tiny_homes_suite_runs_end_to_end_with_a_subset(cache, tmp_path):
     board = CliRunner().invoke(app, ["leaderboard", str(out), "--out", str(tmp_path / "lb.csv")])
     assert "note: these rows are a subset of the suite (limit 1), not the whole suite" in board.output
     assert (tmp_path / "lb.csv").read_text().splitlines()[1].endswith(",limit 1")
+
+
+def test_scenes_show_takes_a_generated_home_id(cache, tmp_path):
+    res = CliRunner().invoke(app, ["scenes", "show", "gen-default-9001", "--out", str(tmp_path / "home.png")])
+    assert res.exit_code == 0, res.output
+    assert (tmp_path / "home.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -26,7 +26,7 @@ def offline_llm():
 
 
 def scene_ref(ref: str):
-    """A committed scene id (``scene_1``) or a scene JSON path."""
+    """A scene JSON path, a committed scene id (``scene_1``) or a generated home's (``gen-default-9001``)."""
     from ..env.episodes import scene_by_id
     from ..scenes.io import load_scene
 

@@ -51,13 +51,16 @@ def scenes_regenerate():
 
 @app.command("show")
 @user_errors
-def scenes_show(scene: Path, out: Path = typer.Option(..., help="PNG to write")):
+def scenes_show(
+    scene: str = typer.Argument(..., help="scene JSON, committed id (scene_2) or generated id (gen-default-9001)"),
+    out: Path = typer.Option(..., help="PNG to write"),
+):
     """A labelled top-down map of a scene."""
     from ..fsutil import out_file
-    from ..scenes.io import load_scene
     from ..viz.topdown import save_scene_map
+    from .crsg import scene_ref
 
-    s = load_scene(scene)
+    s = scene_ref(scene)
     out_file(out)
     save_scene_map(s, out, title=f"{s.id} (seed {s.seed})")
     typer.echo(str(out))
@@ -66,7 +69,7 @@ def scenes_show(scene: Path, out: Path = typer.Option(..., help="PNG to write"))
 @app.command("render")
 @user_errors
 def scenes_render(
-    scene: Path,
+    scene: str = typer.Argument(..., help="scene JSON, committed id (scene_2) or generated id (gen-default-9001)"),
     out: Path = typer.Option(..., help="directory for the images"),
     width: int = 320,
     height: int = 240,
@@ -74,8 +77,8 @@ def scenes_render(
 ):
     """RGB, depth and segmentation images from several viewpoints in every room."""
     from ..fsutil import out_dir
-    from ..scenes.io import load_scene
     from ..viz.scene_render import render_scene_views
+    from .crsg import scene_ref
 
-    written = render_scene_views(load_scene(scene), out_dir(out), width, height, views)
+    written = render_scene_views(scene_ref(scene), out_dir(out), width, height, views)
     typer.echo(f"{out}: {written} views")

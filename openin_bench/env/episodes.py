@@ -45,7 +45,7 @@ import numpy as np
 
 from ..codec import DecodeError, decode, encode
 from ..datadirs import cache_dir, find, shipped_dir
-from ..fsutil import DamagedFileError, gzip_json, read_gzip_json, write_atomic
+from ..fsutil import DamagedFileError, OutputError, gzip_json, read_gzip_json, write_atomic
 from ..nav.navgrid import NavGrid
 from ..scenes.generators import parse_home_id
 from ..scenes.io import SceneFileError, load_scene, scene_to_json
@@ -314,8 +314,12 @@ def _cached_homes(suite: SuiteConfig) -> Materialised:
     """The generated homes' episodes from the cache, else generated and cached. A lock makes a second
     process wait for the first instead of generating too; a damaged file is made again (warning)."""
     path = episodes_path(suite)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path.with_name(f".{path.name}.lock"), "w") as lock:
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        lock = open(path.with_name(f".{path.name}.lock"), "w")
+    except OSError as e:
+        raise OutputError(f"{path.parent}: cannot hold the episode cache ({e.strerror}); set OPENIN_CACHE") from None
+    with lock:
         fcntl.flock(lock, fcntl.LOCK_EX)
         if path.exists():
             try:

@@ -15,4 +15,5 @@ relocation: {move_prob: 0.6, same_room_prob: 0.7, remove_prob: 0.05, added: [0, 
 camera: {width: 320, height: 240}
 max_steps_per_goal: 500
 instruction_grammar: 1  # "Where is a keys?": these episodes and their results predate grammar 2
+goal_sampling: 1  # a kind per candidate: these episodes and their results predate sampling 2
 success_distance: 1.0

@@ -9,3 +9,4 @@ goals_per_sequence: [3, 3]
 camera: {width: 160, height: 120}
 max_steps_per_goal: 500
 instruction_grammar: 1  # "Where is a keys?": these episodes and their results predate grammar 2
+goal_sampling: 1  # a kind per candidate: these episodes and their results predate sampling 2

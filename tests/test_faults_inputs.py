@@ -112,9 +112,8 @@ def test_episodes_made_from_another_suite_file_are_refused(copied_suite, run_dir
     before = snapshot(run_dir)
     one_line_error(
         ["run", "suite", suite, "--agents", "oracle", "--out", run_dir],
-        f"{suite.with_name('my.json.gz')} was made from another my.yaml (one of name, seed, scenes, "
-        f"goals_per_sequence, instruction_mix, modality_mix, relocation, min_goal_separation, "
-        f"instruction_grammar differs): run `openin-bench episodes generate {suite}`",
+        f"{suite.with_name('my.json.gz')} was made from another my.yaml (one of {', '.join(episodes.EPISODE_FIELDS)} "
+        f"differs): run `openin-bench episodes generate {suite}`",
     )
     assert snapshot(run_dir) == before
 

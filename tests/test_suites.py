@@ -167,3 +167,21 @@ def test_grammar_2_changes_only_the_wording_of_plural_goals():
                 reworded += 1
                 assert "a keys" in g.instruction and "some keys" in h.instruction
     assert reworded >= 1
+
+
+def _kind_shares(episodes) -> dict[str, float]:
+    goals = [g for e in episodes for g in e.goals]
+    return {k: sum(g.kind == k for g in goals) / len(goals) for k in ("semantic", "instance", "demand")}
+
+
+def test_goal_sampling_2_gives_the_suites_instruction_mix():
+    """Sampling 1 (pinned by the committed suites) drew a kind per candidate and kept the best
+    separated, which favours single-target instance goals; sampling 2 draws the kind per slot."""
+    config = load_suite("paper-v0")
+    assert config.goal_sampling == 1 and load_suite("smoke-v0").goal_sampling == 1
+    many = config.model_copy(update={"scenes": tuple(s.model_copy(update={"sequences": 15}) for s in config.scenes)})
+    biased = _kind_shares(generate_episodes(many))
+    fair = _kind_shares(generate_episodes(many.model_copy(update={"goal_sampling": 2})))
+    assert biased["instance"] > config.instruction_mix["instance"] + 0.1  # 60 sequences, ~270 goals
+    for kind, share in config.instruction_mix.items():
+        assert abs(fair[kind] - share) < 0.07, (kind, fair)

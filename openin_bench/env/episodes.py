@@ -67,6 +67,7 @@ EPISODE_FIELDS = (
     "relocation",
     "min_goal_separation",
     "instruction_grammar",
+    "goal_sampling",
 )  # what ``generate_episodes`` reads (``homes`` in place of ``scenes`` for generated homes)
 GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before taking the best
 
@@ -197,6 +198,12 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     region, which measures nothing; so each slot draws up to ``GOAL_DRAWS`` candidates and keeps
     the first whose targets are all ``min_goal_separation`` from the previous targets (or the
     best-separated one).
+
+    ``goal_sampling`` 2 draws the slot's kind once from ``instruction_mix`` and the candidates
+    within it, so the suite gets its mix; 1 (smoke-v0, paper-v0) drew a kind per candidate,
+    which favours the best-separated kind: single-target instance goals (69 % of paper-v0's
+    goals against the mix's 50 %). A kind with no candidate left in the home falls back to 1
+    for that slot.
     """
     lo, hi = suite.goals_per_sequence
     n = int(rng.integers(lo, hi + 1))
@@ -207,9 +214,15 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     goals: list[Goal] = []
     used: set[str] = set()
     while len(goals) < n:
+        slot_kind = choose(rng, suite.instruction_mix) if suite.goal_sampling >= 2 else None
         best, best_gap = None, -1.0
-        for _ in range(GOAL_DRAWS):
-            goal = _draw_goal(suite, len(goals), objects, contested, used, carriers, rng)
+        for draw in range(2 * GOAL_DRAWS):
+            if draw == GOAL_DRAWS:
+                if best is not None or slot_kind is None:
+                    break
+                slot_kind = None  # the slot's kind has no candidate here: any kind
+            kind = slot_kind or choose(rng, suite.instruction_mix)
+            goal = _draw_goal(suite, kind, len(goals), objects, contested, used, carriers, rng)
             if goal is None or (goals and set(goal.target_ids) & set(goals[-1].target_ids)):
                 continue
             gap = _separation(goal.target_ids, goals[-1].target_ids, by_id) if goals else math.inf
@@ -224,8 +237,9 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     return tuple(goals)
 
 
-def _draw_goal(suite: SuiteConfig, index: int, objects, contested, used: set[str], carriers, rng) -> Goal | None:
-    kind = choose(rng, suite.instruction_mix)
+def _draw_goal(
+    suite: SuiteConfig, kind: str, index: int, objects, contested, used: set[str], carriers, rng
+) -> Goal | None:
     if kind == "instance":
         pool = [o for o in (contested or objects) if o.id not in used]
         if not pool:

@@ -107,6 +107,7 @@ class SuiteConfig(_Strict):
     success_distance: float = Field(1.0, gt=0)
     min_goal_separation: float = Field(4.0, ge=0)  # metres between consecutive goals' targets
     instruction_grammar: int = Field(2, ge=1, le=2)  # env.instructions: 1 "Where is a keys?", 2 "Where are some keys?"
+    goal_sampling: int = Field(2, ge=1, le=2)  # env.episodes._goals: 1 a kind per candidate (biased), 2 a kind per slot
     _source: Path | None = PrivateAttr(default=None)  # the YAML file it was read from (``load_suite``)
 
     @property

@@ -145,6 +145,35 @@ def paired_cmd(
     typer.echo("*: the paired interval excludes 0")
 
 
+@app.command("project")
+@user_errors
+def project_cmd(
+    run_dir: Path = typer.Argument(..., help="run directory (a part of a suite: --shard / --limit)"),
+    workers: str = typer.Option("1,8,64", help="comma list of worker counts"),
+):
+    """The whole suite's wall time on each worker count and its interval widths, from a part's measured jobs."""
+    from ..results import load
+    from ..runner.leaderboard import leaderboard_rows
+    from ..runner.projection import project
+    from ..runner.store import ResultsError
+
+    try:
+        counts = tuple(int(w) for w in workers.split(","))
+    except ValueError:
+        counts = ()
+    if not counts or min(counts) < 1:
+        raise ResultsError(f"--workers {workers}: need a comma list of positive whole numbers")
+    p = project(run_dir, leaderboard_rows(load(run_dir)), counts)
+    typer.echo(f"suite {p['suite']}: {p['episodes']} episodes per agent")
+    for a in p["agents"]:
+        typer.echo(
+            f"  {a['agent']}: {a['jobs']} jobs measured, {a['mean_job_s']:.1f} s per job (longest "
+            f"{a['longest_job_s']:.0f} s), whole suite {a['suite_job_h']:.2f} job-hours; 95 % interval width "
+            f"SR {a['SR_width']:.3f} -> {a['SR_width_whole']:.3f}, SPL {a['SPL_width']:.3f} -> {a['SPL_width_whole']:.3f}"
+        )
+    typer.echo("  wall time: " + ", ".join(f"{w} workers {h:.2f} h" for w, h in p["wall_h"].items()))
+
+
 @app.command("plot")
 @user_errors
 def plot_cmd(

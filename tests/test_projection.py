@@ -1,0 +1,58 @@
+"""``project``: the whole suite's wall time and interval widths from a part's measured jobs."""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+
+import pytest
+from test_runner_fixtures import reference_run
+from typer.testing import CliRunner
+
+from openin_bench.cli import app
+from openin_bench.results import load
+from openin_bench.runner.leaderboard import leaderboard_rows
+from openin_bench.runner.projection import project
+from openin_bench.runner.store import ResultStore
+
+
+def _ok_seconds(run_dir) -> dict[str, list[float]]:
+    out: dict[str, list[float]] = {}
+    for line in ResultStore(run_dir).view().values():
+        if line["status"] == "ok":
+            out.setdefault(line["agent_label"], []).append(line["timing"]["wall_s"])
+    return out
+
+
+def test_a_whole_run_projects_its_own_job_time_and_widths():
+    run_dir = reference_run()[0]
+    p = project(run_dir, leaderboard_rows(load(run_dir)), (1, 2, 1000))
+    seconds = _ok_seconds(run_dir)
+    total_h = sum(sum(s) for s in seconds.values()) / 3600
+    assert p["episodes"] == 4 and {a["agent"] for a in p["agents"]} == set(seconds)
+    assert p["wall_h"][1] == pytest.approx(total_h)
+    assert p["wall_h"][2] == pytest.approx(total_h / 2)
+    assert p["wall_h"][1000] == pytest.approx(max(max(s) for s in seconds.values()) / 3600)  # the longest job
+    for a in p["agents"]:
+        assert a["SPL_width_whole"] == pytest.approx(a["SPL_width"])  # the whole suite: nothing to shrink
+
+
+def test_half_the_episodes_project_twice_the_job_time_and_narrower_intervals(tmp_path):
+    part = tmp_path / "part"
+    shutil.copytree(reference_run()[0], part)
+    keep = {"scene_1/00", "scene_1/01"}
+    lines = [line for line in ResultStore(part).lines() if line["episode_id"] in keep]
+    (part / "episodes.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    p = project(part, leaderboard_rows(load(part)))
+    for a in p["agents"]:
+        measured = _ok_seconds(part)[a["agent"]]
+        assert a["jobs"] == len(measured) == 2
+        assert a["suite_job_h"] == pytest.approx(sum(measured) / 2 * 4 / 3600)
+        if not math.isnan(a["SPL_width"]):
+            assert a["SPL_width_whole"] == pytest.approx(a["SPL_width"] * math.sqrt(2 / 4))
+
+
+def test_bad_worker_counts_are_one_line():
+    res = CliRunner().invoke(app, ["project", str(reference_run()[0]), "--workers", "8,x"])
+    assert res.exit_code == 2 and "--workers 8,x" in res.output and len(res.output.strip().splitlines()) == 1

@@ -80,6 +80,21 @@ def read_gzip_json(path: Path):
         raise DamagedFileError(f"corrupt: {str(e).splitlines()[0] if str(e) else type(e).__name__}") from None
 
 
+def read_materialised(path: Path, fmt: int, error: type[Exception], regen: str) -> dict:
+    """A materialised ``.json.gz`` (episodes, queries): a dict whose ``format`` is ``fmt``; else one
+    ``error`` line naming the file and what to do (``regen``: "run `openin-bench ... generate X`")."""
+    if not path.exists():
+        raise error(f"{path}: missing; {regen}")
+    try:
+        payload = read_gzip_json(path)
+    except DamagedFileError as e:
+        raise error(f"{path}: unreadable ({e}); {regen}") from None
+    if not isinstance(payload, dict) or payload.get("format") != fmt:
+        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
+        raise error(f"{path}: field format: {found!r}, this harness reads {fmt}; {regen}")
+    return payload
+
+
 def unusable_path(path: Path, directory: bool) -> str | None:
     """Why ``path`` cannot be, or become, a directory (``directory``) or a regular file: it is the
     other kind, or an existing parent is a file. None when it can."""

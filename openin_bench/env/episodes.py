@@ -45,7 +45,7 @@ import numpy as np
 
 from ..codec import DecodeError, decode, encode
 from ..datadirs import cache_dir, find, shipped_dir
-from ..fsutil import DamagedFileError, OutputError, gzip_json, read_gzip_json, write_atomic
+from ..fsutil import OutputError, gzip_json, read_materialised, write_atomic
 from ..nav.navgrid import NavGrid
 from ..scenes.generators import parse_home_id
 from ..scenes.io import SceneFileError, load_scene, scene_to_json
@@ -366,15 +366,7 @@ def describe(made: Materialised) -> str:
 
 
 def _read(path: Path, suite: SuiteConfig, regen: str) -> Materialised:
-    if not path.exists():
-        raise SuiteError(f"{path}: missing; {regen}")
-    try:
-        payload = read_gzip_json(path)
-    except DamagedFileError as e:
-        raise SuiteError(f"{path}: unreadable ({e}); {regen}") from None
-    if not isinstance(payload, dict) or payload.get("format") != EPISODES_FORMAT:
-        found = payload.get("format") if isinstance(payload, dict) else type(payload).__name__
-        raise SuiteError(f"{path}: field format: {found!r}, this harness reads {EPISODES_FORMAT}; {regen}")
+    payload = read_materialised(path, EPISODES_FORMAT, SuiteError, regen)
     if payload.get("version") != suite.version:
         raise SuiteError(f"{path}: field version: {payload.get('version')!r} != suite version {suite.version}; {regen}")
     _check_source(path, payload.get("source"), suite, regen)

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from ..codec import DecodeError, decode, encode
-from ..fsutil import DamagedFileError, gzip_json, read_gzip_json, write_atomic
+from ..fsutil import gzip_json, read_materialised, write_atomic
 from ..env.episodes import scene_by_id
 from ..env.instructions import (
     DEMANDS,
@@ -284,15 +284,8 @@ def save_queries(config: QueryBenchConfig, queries: tuple[BenchQuery, ...], path
 
 def load_queries(config: QueryBenchConfig, path: Path) -> tuple[BenchQuery, ...]:
     """The materialised queries; stale or damaged files are one-line errors."""
-    regen = f"regenerate with `openin-bench query generate {config.name}`"
-    if not path.exists():
-        raise QueryError(f"{path}: missing; run `openin-bench query generate {config.name}`")
-    try:
-        payload = read_gzip_json(path)
-    except DamagedFileError as e:
-        raise QueryError(f"{path}: unreadable ({e}); {regen}") from None
-    if not isinstance(payload, dict) or payload.get("format") != QUERIES_FORMAT:
-        raise QueryError(f"{path}: field format: expected {QUERIES_FORMAT}; {regen}")
+    regen = f"run `openin-bench query generate {config.name}`"
+    payload = read_materialised(path, QUERIES_FORMAT, QueryError, regen)
     for field, want in (("name", config.name), ("version", config.version), ("source", source_hash(config))):
         if payload.get(field) != want:
             raise QueryError(f"{path}: field {field}: {payload.get(field)!r} != {want!r} (stale file); {regen}")

@@ -286,6 +286,29 @@ def test_a_language_model_that_would_fail_is_one_line_before_the_run(tmp_path, r
     assert (snapshot(run_dir), snapshot(path)) == before
 
 
+def test_run_episode_makes_the_same_checks_before_any_work(tmp_path, monkeypatch):
+    """``run episode`` refuses what ``run suite`` refuses, before the env is built (one line, exit 2)."""
+    cache = tmp_path / "cache-file"
+    cache.write_text("not a directory")
+    monkeypatch.setenv("OPENIN_CACHE", str(cache))
+    one_line_error(
+        ["run", "episode", "smoke-v0", "scene_1/00", "--agent", "oracle"],
+        f"error: OPENIN_CACHE: {cache} is a file, not a directory",
+    )
+    monkeypatch.delenv("OPENIN_CACHE")
+    monkeypatch.delenv("OPENIN_TEST_UNSET_KEY", raising=False)
+    mine = tmp_path / "baselines"
+    mine.mkdir()
+    (mine / "vlfm-keyed.yaml").write_text(
+        "agent: vlfm\nparams:\n  llm: {backend: openai, model: m, api_key_env: OPENIN_TEST_UNSET_KEY}\n"
+    )
+    monkeypatch.setenv("OPENIN_BASELINES_DIR", str(mine))
+    one_line_error(
+        ["run", "episode", "smoke-v0", "scene_1/00", "--agent", "vlfm-keyed"],
+        "error: agent vlfm-keyed: llm config: api_key_env: $OPENIN_TEST_UNSET_KEY is not set",
+    )
+
+
 def test_a_damaged_survey_cache_entry_is_rebuilt_atomically(tmp_path, monkeypatch):
     from openin_bench.env.survey import cached_survey, load_survey
     from openin_bench.env.world import World

@@ -112,6 +112,19 @@ def test_resume_goes_on_past_a_truncated_config_and_a_foreign_line(tmp_path):
     assert (run / "episodes.jsonl").read_bytes() == lines
 
 
+def test_leaderboard_writes_beside_the_run_by_default_never_the_committed_csv(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # where ``results/leaderboard.csv`` would be
+    run = two_episode_run(tmp_path / "run")
+    res = CliRunner().invoke(app, ["leaderboard", str(run)])
+    assert res.exit_code == 0, res.output
+    assert res.output.strip().splitlines()[-1] == str(run / "leaderboard.csv")
+    (row,) = read_csv(run / "leaderboard.csv")
+    assert (row["agent"], row["goals"]) == ("oracle", 2)
+    assert not (tmp_path / "results").exists()
+    res = CliRunner().invoke(app, ["leaderboard", str(tmp_path / "nowhere")])
+    assert res.exit_code == 2 and not (tmp_path / "nowhere").exists()
+
+
 # ---------------------------------------------------------------- user errors: one line, exit 2
 
 

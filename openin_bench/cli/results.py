@@ -49,10 +49,11 @@ def print_leaderboard(rows: list[dict], by_scene: bool = False) -> None:
 @user_errors
 def leaderboard_cmd(
     run_dir: Path = typer.Argument(..., help="run directory"),
-    out: Path = typer.Option(RESULTS / "leaderboard.csv", help="CSV to write"),
+    out: Path = typer.Option(None, help="CSV to write (default RUN_DIR/leaderboard.csv)"),
     by: str = typer.Option(None, help="scene: one row per agent and scene"),
 ):
-    """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals)."""
+    """Leaderboard CSV of a run (fixed columns, 95 % bootstrap intervals), by default beside its results:
+    the committed ``results/leaderboard.csv`` is written only when named (``--out``) or by ``main``."""
     from ..fsutil import out_file
     from ..results import load
     from ..runner.leaderboard import leaderboard_rows, write_csv
@@ -60,8 +61,8 @@ def leaderboard_cmd(
 
     if by not in (None, "scene"):
         raise ResultsError(f"--by {by}: only 'scene' is supported")
-    out_file(out)
-    rows = leaderboard_rows(load(run_dir), by_scene=by == "scene")
+    rows = leaderboard_rows(load(run_dir), by_scene=by == "scene")  # first: a missing run creates nothing
+    out = out_file(out or run_dir / "leaderboard.csv")
     write_csv(rows, out)
     print_leaderboard(rows, by_scene=by == "scene")
     typer.echo(str(out))

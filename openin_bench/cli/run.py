@@ -26,11 +26,13 @@ def run_episode_cmd(
     from ..env.rollout import make_env, run_episode
     from ..env.suite import load_suite
     from ..metrics import spl
+    from ..runner.preflight import preflight
 
     config = load_suite(suite)
     configs = resolve_agents(agent)
     if len(configs) != 1:
         raise AgentError(f"--agent {agent!r}: takes one agent, got {len(configs)} (`run suite --agents` runs several)")
+    preflight(configs)
     (agent_config,) = configs
     env = make_env(config)
     episode = env.unwrapped.episode_by(episode_id)

@@ -56,14 +56,67 @@ class TurnerAgent:
 '''
 
 
-def write_plugin(root: Path) -> Path:
-    """A distribution ``turner-plugin`` under ``root`` (its module and ``.dist-info``) declaring the
-    agent ``turner`` in the entry-point group ``openin_bench.agents``; put ``root`` on the path."""
-    info = root / "turner_plugin-0.1.dist-info"
+GATED_MODULE = '''"""An agent for the stop tests: stops at once on every goal, but from the second episode of a
+run on it first waits (at most ``WAIT_S``) for the file ``<gate>/open``, after writing
+``<gate>/waiting-<pid>``: a run that is surely mid-job. Every process it runs in is named by a
+``<gate>/worker-<pid>``."""
+
+import os
+import time
+from pathlib import Path
+
+from openin_bench.vocab import STOP
+
+WAIT_S = 120.0  # a guard against a test that never opens the gate
+
+
+class GatedAgent:
+    """stops at once; from the second episode of a run on, waits for <gate>/open first"""
+
+    name = "gated"
+    privileged = False
+    uses_survey = False
+
+    def __init__(self, gate: str = "."):
+        self.gate = Path(gate)
+
+    def reset(self, start):
+        (self.gate / f"worker-{os.getpid()}").touch()
+        self.waits = _claim(self.gate) > 0
+
+    def act(self, observation):
+        if self.waits:
+            (self.gate / f"waiting-{os.getpid()}").touch()
+            deadline = time.monotonic() + WAIT_S
+            while not (self.gate / "open").exists() and time.monotonic() < deadline:
+                time.sleep(0.05)
+            self.waits = False
+        return STOP
+
+
+def _claim(gate: Path) -> int:
+    """The number of this episode in the run (across worker processes): the first free ``episode-<n>``."""
+    n = 0
+    while True:
+        try:
+            os.close(os.open(gate / f"episode-{n}", os.O_CREAT | os.O_EXCL | os.O_WRONLY))
+            return n
+        except FileExistsError:
+            n += 1
+'''
+
+
+def write_plugin(
+    root: Path, module: str = "turner_plugin", source: str = PLUGIN_MODULE, agent: str = "turner:TurnerAgent"
+) -> Path:
+    """A distribution under ``root`` (``module``.py and its ``.dist-info``) declaring ``agent``
+    (name:class of ``module``) in the entry-point group ``openin_bench.agents``; put ``root`` on the path."""
+    name, cls = agent.split(":")
+    info = root / f"{module}-0.1.dist-info"
     info.mkdir(parents=True)
-    (root / "turner_plugin.py").write_text(PLUGIN_MODULE)
-    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: turner-plugin\nVersion: 0.1\n")
-    (info / "entry_points.txt").write_text("[openin_bench.agents]\nturner = turner_plugin:TurnerAgent\n")
+    (root / f"{module}.py").write_text(source)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {module.replace('_', '-')}\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[openin_bench.agents]\n{name} = {module}:{cls}\n")
     return root
 
 

@@ -15,11 +15,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import GATED_MODULE, write_plugin
 from test_runner_fixtures import finished_records, record, reference_run, write_run
 from typer.testing import CliRunner
 
 from openin_bench.agents.registry import AgentConfig
 from openin_bench.cli import app
+from openin_bench.cli.errors import INTERRUPTED_EXIT, TERMINATED_EXIT
+from openin_bench.datadirs import shipped_dir
 from openin_bench.runner.leaderboard import read_csv
 from openin_bench.runner.store import ResultStore
 
@@ -255,3 +258,135 @@ def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records
     lines = ResultStore(out).lines()
     assert len(lines) == ORACLE_JOBS and Counter(x["job_id"] for x in lines).most_common(1)[0][1] == 1
     assert finished_records(out) == _oracle_reference()
+
+
+# ---------------------------------------------------------------- stopped runs: Ctrl-C, SIGTERM, a killed parent
+
+GATED_JOBS = 3  # ``tiny_suite``: 3 one-goal episodes, one gated agent
+STOP_GUARD_S = 120
+
+
+@pytest.fixture(scope="module")
+def tiny_suite(tmp_path_factory) -> Path:
+    """smoke-v0's scene_1 alone, 3 one-goal sequences at 64x48, its episodes made once per module."""
+    from openin_bench.env.episodes import generate_episodes, save_episodes
+    from openin_bench.env.suite import load_suite
+
+    path = tmp_path_factory.mktemp("tiny") / "tiny.yaml"
+    text = (shipped_dir("suites") / "smoke-v0.yaml").read_text()
+    for old, new in (
+        ("name: smoke-v0", "name: tiny"),
+        ("{width: 160, height: 120}", "{width: 64, height: 48}"),
+        ("goals_per_sequence: [3, 3]", "goals_per_sequence: [1, 1]"),
+        ("  - {scene: scene_2, sequences: 2}\n", ""),
+        ("{scene: scene_1, sequences: 2}", "{scene: scene_1, sequences: 3}"),
+    ):
+        assert old in text
+        text = text.replace(old, new)
+    path.write_text(text)
+    suite = load_suite(str(path))
+    save_episodes(suite, generate_episodes(suite))
+    return path
+
+
+class GatedRun:
+    """``tiny_suite`` with the plug-in agent ``gated`` (conftest ``GATED_MODULE``) on 2 workers: the
+    first job finishes, each later one waits for ``gate/open``, so the run is surely mid-job."""
+
+    def __init__(self, tmp_path: Path, suite: Path):
+        self.gate, self.out, baselines = tmp_path / "gate", tmp_path / "run", tmp_path / "baselines"
+        self.gate.mkdir()
+        baselines.mkdir()
+        (baselines / "gated.yaml").write_text(f"agent: gated\nparams: {{gate: '{self.gate}'}}\n")
+        site = write_plugin(tmp_path / "site", "gated_plugin", GATED_MODULE, "gated:GatedAgent")
+        self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(ROOT)])}
+        self.command = CLI + ["--baselines-dir", str(baselines), "run", "suite", str(suite), "--agents", "gated"]
+        self.command += ["--workers", "2", "--out", str(self.out)]
+
+    def start_and_wait_mid_job(self) -> tuple[subprocess.Popen, list[int]]:
+        """The run, once one job is written and both workers wait inside a job; the workers' pids."""
+        proc = subprocess.Popen(
+            self.command,
+            cwd=ROOT,
+            env=self.env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.PIPE,
+            text=True,
+            start_new_session=True,  # a process group of its own, as a command started in a terminal
+        )
+        deadline = time.monotonic() + STOP_GUARD_S
+        while _complete_lines(self.out / "episodes.jsonl") < 1 or len(self.pids("waiting")) < 2:
+            assert proc.poll() is None, proc.communicate()
+            assert time.monotonic() < deadline, "the run never got mid-job"
+            time.sleep(0.05)
+        assert self.pids("waiting") == self.pids("worker")
+        return proc, self.pids("worker")
+
+    def pids(self, kind: str) -> list[int]:
+        return sorted(int(p.name.split("-")[1]) for p in self.gate.glob(f"{kind}-*"))
+
+    def resume(self) -> subprocess.CompletedProcess:
+        (self.gate / "open").touch()
+        return subprocess.run(
+            self.command, cwd=ROOT, env=self.env, capture_output=True, text=True, timeout=STOP_GUARD_S
+        )
+
+
+def _alive(pid: int) -> bool:
+    """Whether ``pid`` runs (a zombie waiting to be reaped does not)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
+
+
+def _gone_within(pids: list[int], seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while any(map(_alive, pids)):
+        if time.monotonic() > deadline:
+            return False
+        time.sleep(0.05)
+    return True
+
+
+def _stopped_in_one_line(run: GatedRun, send, code: int, word: str) -> None:
+    """``send(proc)`` mid-job: exit ``code`` and one ``word:`` line, no traceback from any process, the
+    workers gone, the finished line intact."""
+    proc, workers = run.start_and_wait_mid_job()
+    written = (run.out / "episodes.jsonl").read_bytes()
+    send(proc)
+    _, stderr = proc.communicate(timeout=STOP_GUARD_S)
+    assert proc.returncode == code, stderr
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
+    assert [x for x in stderr.splitlines() if x.startswith(f"{word}:")] == [
+        f"{word}: {run.out} keeps 1 of {GATED_JOBS} jobs finished; run the same command again to resume"
+    ]
+    assert _gone_within(workers, 2.0)
+    assert (run.out / "episodes.jsonl").read_bytes() == written and written.count(b"\n") == 1
+
+
+def test_ctrl_c_mid_job_stops_in_one_line_and_a_rerun_resumes(tmp_path, tiny_suite):
+    """What Ctrl-C in a terminal sends: SIGINT to the whole process group, workers included."""
+    run = GatedRun(tmp_path, tiny_suite)
+    _stopped_in_one_line(run, lambda p: os.killpg(p.pid, signal.SIGINT), INTERRUPTED_EXIT, "interrupted")
+    res = run.resume()
+    assert res.returncode == 0, res.stderr
+    assert f"{GATED_JOBS} jobs, 1 already finished, {GATED_JOBS - 1} ran, 0 failed" in res.stdout
+    lines = ResultStore(run.out).lines()
+    assert len(lines) == GATED_JOBS and len({x["job_id"] for x in lines}) == GATED_JOBS
+
+
+def test_sigterm_mid_job_stops_like_ctrl_c_with_exit_143(tmp_path, tiny_suite):
+    """What ``kill PID`` sends: SIGTERM to the parent alone (resume is the Ctrl-C test's path)."""
+    run = GatedRun(tmp_path, tiny_suite)
+    _stopped_in_one_line(run, lambda p: p.send_signal(signal.SIGTERM), TERMINATED_EXIT, "terminated")
+
+
+def test_workers_end_within_2_s_of_their_parent_killed_mid_job(tmp_path, tiny_suite):
+    """SIGKILL to the parent alone: no handler runs; the workers, each inside a job that would wait a
+    further ``WAIT_S``, must still end (they are no one's to stop)."""
+    run = GatedRun(tmp_path, tiny_suite)
+    proc, workers = run.start_and_wait_mid_job()
+    proc.kill()
+    proc.communicate()
+    assert len(workers) == 2 and _gone_within(workers, 2.0)

@@ -1,14 +1,17 @@
-"""The CLI's convention for errors a user can cause: one line on stderr, exit code 2."""
+"""The CLI's convention for errors a user can cause: one line on stderr, exit code 2; a stopped run:
+one line, exit code 130 (Ctrl-C) or 143 (SIGTERM)."""
 
 from __future__ import annotations
 
 import functools
+import signal
 import warnings
 
 import typer
 
 USER_ERROR_EXIT = 2
 INTERRUPTED_EXIT = 130  # 128 + SIGINT, what a shell reports for a command stopped by Ctrl-C
+TERMINATED_EXIT = 143  # 128 + SIGTERM: a run stopped by ``kill`` stops as on Ctrl-C, with this code
 
 
 def user_errors(fn):
@@ -34,7 +37,11 @@ def user_errors(fn):
             typer.echo(f"error: {e}", err=True)
             raise typer.Exit(USER_ERROR_EXIT) from None
         except RunInterrupted as e:
-            typer.echo(f"interrupted: {e}", err=True)
+            terminated = e.signum == signal.SIGTERM
+            typer.echo(f"{'terminated' if terminated else 'interrupted'}: {e}", err=True)
+            raise typer.Exit(TERMINATED_EXIT if terminated else INTERRUPTED_EXIT) from None
+        except KeyboardInterrupt:  # Ctrl-C outside a run's job loop: nothing half-done to report
+            typer.echo("interrupted", err=True)
             raise typer.Exit(INTERRUPTED_EXIT) from None
 
     return wrapper

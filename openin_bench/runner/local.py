@@ -1,9 +1,9 @@
 """Local executor: ``size`` worker processes (spawn), each with one ``Worker`` and one job at a time.
 
 A worker whose process dies (a crash in native code) has its job recorded as an error and is
-replaced. Workers exit on their own when the parent disappears (e.g. SIGKILL). Workers start with
-SIGINT ignored (inherited, so also by the sealed agents' processes they start): Ctrl-C reaches the
-parent alone, which ``abort``s them.
+replaced. A worker ends within moments of its parent's death (SIGKILL included), mid-job too
+(``orphans.exit_with_parent``). Workers start with SIGINT ignored (inherited, so also by the
+sealed agents' processes they start): Ctrl-C reaches the parent alone, which ``abort``s them.
 """
 
 from __future__ import annotations
@@ -22,21 +22,15 @@ _ctx = mp.get_context("spawn")
 
 
 def _worker_main(suite_ref: str, inbox, outbox) -> None:
+    from .orphans import exit_with_parent
     from .worker import Worker, limit_threads
 
+    exit_with_parent()
     limit_threads()
     worker = Worker(suite_ref)
-    parent = mp.parent_process()
     try:
-        while parent.is_alive():
-            try:
-                job = inbox.get(timeout=POLL_S)
-            except queue.Empty:
-                continue
-            if job is None:
-                return
+        for job in iter(inbox.get, None):
             outbox.put(worker.run(job))
-        outbox.cancel_join_thread()
     finally:
         worker.close()
 

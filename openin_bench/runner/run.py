@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -17,13 +18,19 @@ from .preflight import preflight
 from .progress import RunProgress
 from .provenance import provenance
 from .schedule import execute
+from .stop import Stoppable, Terminated
 from .store import ResultsError, ResultStore
 
 EXECUTORS = ("local", "ray")
 
 
 class RunInterrupted(Exception):
-    """Ctrl-C during a run: the workers are stopped; the message says what is kept and how to resume."""
+    """Ctrl-C (SIGINT) or SIGTERM during a run: the workers are stopped; the message says what is kept
+    and how to resume; ``signum`` is the signal (the CLI exits 128 + signum: 130 or 143)."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = signum
 
 
 @dataclass(frozen=True)
@@ -82,10 +89,14 @@ def run_suite(
         failed = 0
         sealed_steps, sealed_s = 0, 0.0
         if todo:
-            pool = _pool(executor, workers, suite_ref, address, len(todo))
             meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
+            pool = None
             try:
-                with RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar:
+                with (
+                    Stoppable() as stop,
+                    RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar,
+                ):
+                    pool = _pool(executor, workers, suite_ref, address, len(todo))
                     for job, result in execute(todo, pool):
                         pngs, picture_error = result.pop("pictures", None), result.pop("picture_error", None)
                         if pngs:  # before the line: a job whose line is written has its pictures
@@ -94,20 +105,24 @@ def run_suite(
                             console.print(
                                 f"warning: no state picture from {job.agent.label} on {job.episode.id}: {picture_error}"
                             )
-                        writer.append(_line(job, result, meta))
                         bad = result["status"] != "ok"
+                        with stop.held():  # the line and its count, or neither
+                            writer.append(_line(job, result, meta))
+                            failed += bad
+                            done += not bad
                         sealed_steps += result.get("sealed", {}).get("steps", 0)
                         sealed_s += result.get("sealed", {}).get("ipc_s", 0.0)
-                        failed += bad
-                        done += not bad
                         bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
-            except KeyboardInterrupt:
-                pool.abort()
+            except KeyboardInterrupt as e:
+                if pool is not None:
+                    pool.abort()
                 raise RunInterrupted(
-                    f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume"
+                    f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume",
+                    signal.SIGTERM if isinstance(e, Terminated) else signal.SIGINT,
                 ) from None
             finally:
-                pool.close()
+                if pool is not None:
+                    pool.close()
     return RunSummary(
         len(jobs), len(jobs) - len(todo), len(todo), failed, 1000 * sealed_s / sealed_steps if sealed_steps else None
     )

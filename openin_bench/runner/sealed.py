@@ -33,12 +33,17 @@ class SealedAgentError(RuntimeError):
 
 def _serve(config: AgentConfig, conn) -> None:
     """The child: build the agent per job, answer reset / prepare / act until told to stop."""
+    from .orphans import exit_with_parent
     from .worker import limit_threads
 
+    exit_with_parent()
     limit_threads()
     agent = None
     while True:
-        message = conn.recv()
+        try:
+            message = conn.recv()
+        except EOFError:  # the worker went without a word (it was stopped)
+            return
         if message is None:
             return
         verb, payload = message

@@ -1,0 +1,63 @@
+"""How a run is stopped from outside: Ctrl-C (SIGINT) and SIGTERM both raise ``KeyboardInterrupt`` in
+the main thread (``Terminated`` for SIGTERM), never while a result line is being written.
+
+SIGTERM is what ``kill``, ``timeout`` and service managers send; treating it as Ctrl-C means the
+workers are stopped and the run says how to resume, instead of the parent dying with its workers
+left behind. A SIGINT that was ignored when the run started (a background job of a script) stays
+ignored.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C raises ``KeyboardInterrupt``."""
+
+
+class Stoppable:
+    """Installs the handlers while it is entered (main thread only; elsewhere signals stay as they are)."""
+
+    def __init__(self):
+        self._held = False
+        self._pending: int | None = None
+        self._previous: dict[int, object] = {}
+
+    def __enter__(self) -> Stoppable:
+        if threading.current_thread() is threading.main_thread():
+            for signum in (signal.SIGINT, signal.SIGTERM):
+                if signum == signal.SIGINT and signal.getsignal(signum) is not signal.default_int_handler:
+                    continue  # ignored (or handled) by whoever started us
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+        self._previous.clear()
+
+    @contextmanager
+    def held(self) -> Iterator[None]:
+        """A signal arriving inside takes effect on leaving it."""
+        self._held = True
+        try:
+            yield
+        finally:
+            self._held = False
+            if self._pending is not None:
+                signum, self._pending = self._pending, None
+                _raise(signum)
+
+    def _handle(self, signum, frame) -> None:
+        if self._held:
+            self._pending = signum
+        else:
+            _raise(signum)
+
+
+def _raise(signum: int) -> None:
+    raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt

@@ -16,13 +16,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 from conftest import GATED_MODULE, write_plugin
-from test_runner_fixtures import finished_records, record, reference_run, write_run
+from test_runner_fixtures import finished_records, record, reference_run, result, write_run
 from typer.testing import CliRunner
 
 from openin_bench.agents.registry import AgentConfig
 from openin_bench.cli import app
 from openin_bench.cli.errors import INTERRUPTED_EXIT, TERMINATED_EXIT
 from openin_bench.datadirs import shipped_dir
+from openin_bench.env.episodes import fingerprint
+from openin_bench.env.suite import load_suite
 from openin_bench.runner.leaderboard import read_csv
 from openin_bench.runner.store import ResultStore
 
@@ -262,7 +264,7 @@ def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records
 
 # ---------------------------------------------------------------- stopped runs: Ctrl-C, SIGTERM, a killed parent
 
-GATED_JOBS = 3  # ``tiny_suite``: 3 one-goal episodes, one gated agent
+TINY_JOBS = 3  # ``tiny_suite``: 3 one-goal episodes, one agent
 STOP_GUARD_S = 120
 
 
@@ -289,6 +291,13 @@ def tiny_suite(tmp_path_factory) -> Path:
     return path
 
 
+@pytest.fixture
+def gated(tmp_path, tiny_suite):
+    run = GatedRun(tmp_path, tiny_suite)
+    yield run
+    run.kill_leftovers()
+
+
 class GatedRun:
     """``tiny_suite`` with the plug-in agent ``gated`` (conftest ``GATED_MODULE``) on 2 workers: the
     first job finishes, each later one waits for ``gate/open``, so the run is surely mid-job."""
@@ -302,6 +311,7 @@ class GatedRun:
         self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(ROOT)])}
         self.command = CLI + ["--baselines-dir", str(baselines), "run", "suite", str(suite), "--agents", "gated"]
         self.command += ["--workers", "2", "--out", str(self.out)]
+        self.procs: list[subprocess.Popen] = []
 
     def start_and_wait_mid_job(self) -> tuple[subprocess.Popen, list[int]]:
         """The run, once one job is written and both workers wait inside a job; the workers' pids."""
@@ -314,6 +324,7 @@ class GatedRun:
             text=True,
             start_new_session=True,  # a process group of its own, as a command started in a terminal
         )
+        self.procs.append(proc)
         deadline = time.monotonic() + STOP_GUARD_S
         while _complete_lines(self.out / "episodes.jsonl") < 1 or len(self.pids("waiting")) < 2:
             assert proc.poll() is None, proc.communicate()
@@ -324,6 +335,16 @@ class GatedRun:
 
     def pids(self, kind: str) -> list[int]:
         return sorted(int(p.name.split("-")[1]) for p in self.gate.glob(f"{kind}-*"))
+
+    def kill_leftovers(self) -> None:
+        """After the test, pass or fail: whatever of this run still runs is killed (it ran the test's code)."""
+        for proc in self.procs:
+            if proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        for pid in self.pids("worker"):
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
 
     def resume(self) -> subprocess.CompletedProcess:
         (self.gate / "open").touch()
@@ -359,34 +380,101 @@ def _stopped_in_one_line(run: GatedRun, send, code: int, word: str) -> None:
     assert proc.returncode == code, stderr
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
     assert [x for x in stderr.splitlines() if x.startswith(f"{word}:")] == [
-        f"{word}: {run.out} keeps 1 of {GATED_JOBS} jobs finished; run the same command again to resume"
+        f"{word}: {run.out} keeps 1 of {TINY_JOBS} jobs finished; run the same command again to resume"
     ]
     assert _gone_within(workers, 2.0)
     assert (run.out / "episodes.jsonl").read_bytes() == written and written.count(b"\n") == 1
 
 
-def test_ctrl_c_mid_job_stops_in_one_line_and_a_rerun_resumes(tmp_path, tiny_suite):
+def test_ctrl_c_mid_job_stops_in_one_line_and_a_rerun_resumes(gated):
     """What Ctrl-C in a terminal sends: SIGINT to the whole process group, workers included."""
-    run = GatedRun(tmp_path, tiny_suite)
+    run = gated
     _stopped_in_one_line(run, lambda p: os.killpg(p.pid, signal.SIGINT), INTERRUPTED_EXIT, "interrupted")
     res = run.resume()
     assert res.returncode == 0, res.stderr
-    assert f"{GATED_JOBS} jobs, 1 already finished, {GATED_JOBS - 1} ran, 0 failed" in res.stdout
+    assert f"{TINY_JOBS} jobs, 1 already finished, {TINY_JOBS - 1} ran, 0 failed" in res.stdout
     lines = ResultStore(run.out).lines()
-    assert len(lines) == GATED_JOBS and len({x["job_id"] for x in lines}) == GATED_JOBS
+    assert len(lines) == TINY_JOBS and len({x["job_id"] for x in lines}) == TINY_JOBS
 
 
-def test_sigterm_mid_job_stops_like_ctrl_c_with_exit_143(tmp_path, tiny_suite):
+def test_sigterm_mid_job_stops_like_ctrl_c_with_exit_143(gated):
     """What ``kill PID`` sends: SIGTERM to the parent alone (resume is the Ctrl-C test's path)."""
-    run = GatedRun(tmp_path, tiny_suite)
-    _stopped_in_one_line(run, lambda p: p.send_signal(signal.SIGTERM), TERMINATED_EXIT, "terminated")
+    _stopped_in_one_line(gated, lambda p: p.send_signal(signal.SIGTERM), TERMINATED_EXIT, "terminated")
 
 
-def test_workers_end_within_2_s_of_their_parent_killed_mid_job(tmp_path, tiny_suite):
+def test_workers_end_within_2_s_of_their_parent_killed_mid_job(gated):
     """SIGKILL to the parent alone: no handler runs; the workers, each inside a job that would wait a
-    further ``WAIT_S``, must still end (they are no one's to stop)."""
-    run = GatedRun(tmp_path, tiny_suite)
-    proc, workers = run.start_and_wait_mid_job()
+    further ``WAIT_S`` and then wait for the next, must still end (no one is left to stop them)."""
+    proc, workers = gated.start_and_wait_mid_job()
     proc.kill()
-    proc.communicate()
+    proc.wait()  # not communicate(): a surviving worker would hold the pipes open
     assert len(workers) == 2 and _gone_within(workers, 2.0)
+
+
+# ---------------------------------------------------------------- resuming into a run directory: episodes, code
+
+
+def finished_tiny_run(out: Path, suite_path: Path) -> Path:
+    """A run directory holding every oracle job of ``tiny_suite`` as finished (hand-made records,
+    real job ids and config, as ``run suite`` writes them)."""
+    from openin_bench.env.episodes import load_episodes
+    from openin_bench.env.suite import load_suite
+    from openin_bench.runner.jobs import make_jobs
+    from openin_bench.runner.provenance import provenance
+    from openin_bench.runner.run import _config, _line
+
+    suite = load_suite(str(suite_path))
+    store = ResultStore(out)
+    meta = {"suite": suite.name, "suite_version": suite.version, "seed": 0, **provenance()}
+    with store.writer() as w:
+        for j in make_jobs(suite.name, suite.version, load_episodes(suite), [ORACLE], 0):
+            w.append(_line(j, result(j, record(j.episode.id, [True]), privileged=True), meta))
+        store.write_config(_config(store, suite, [ORACLE], 0, "local", 1, None))
+    return out
+
+
+def _edit_config(out: Path, change) -> None:
+    config = json.loads((out / "config.json").read_text())
+    change(config)
+    (out / "config.json").write_text(json.dumps(config))
+
+
+def test_a_run_dir_of_other_episodes_is_refused_and_fresh_sets_it_aside(tmp_path, tiny_suite):
+    out = finished_tiny_run(tmp_path / "run", tiny_suite)
+    assert json.loads((out / "config.json").read_text())["episodes"] == fingerprint(load_suite(str(tiny_suite)))
+    _edit_config(out, lambda c: c["episodes"]["scenes"].update(scene_1="0" * 16))
+    before = snapshot(out)
+    command = ["run", "suite", str(tiny_suite), "--agents", "oracle", "--out", str(out)]
+    res = CliRunner().invoke(app, command)
+    assert res.exit_code == 2, res.output
+    assert res.output.strip().splitlines() == [
+        f"error: {out}: holds results on episodes made from another scene_1.json than {tiny_suite}'s; "
+        "use another --out, or --fresh to set this one aside"
+    ]
+    assert snapshot(out) == before
+    res = CliRunner().invoke(app, [*command, "--fresh", "--pictures", "0"])
+    assert res.exit_code == 0, res.output
+    aside = tmp_path / "run.old-1"
+    assert f"{out}: the earlier run set aside as {aside}" in res.output
+    assert f"{TINY_JOBS} jobs, 0 already finished, {TINY_JOBS} ran, 0 failed" in res.output
+    assert snapshot(aside) == before  # set aside untouched, not deleted
+    assert len(ResultStore(out).finished()) == TINY_JOBS
+
+
+def test_resuming_a_run_of_other_code_names_both_commits_and_fresh(tmp_path, tiny_suite):
+    """Job ids hash the suite, agent config, episode and seed, not the code: the finished jobs are kept."""
+    from openin_bench.runner.provenance import git_sha
+
+    out = finished_tiny_run(tmp_path / "run", tiny_suite)
+    _edit_config(out, lambda c: c.update(git_sha="f" * 40))
+    lines = (out / "episodes.jsonl").read_bytes()
+    res = CliRunner().invoke(app, ["run", "suite", str(tiny_suite), "--agents", "oracle", "--out", str(out)])
+    assert res.exit_code == 0, res.output
+    assert f"{TINY_JOBS} jobs, {TINY_JOBS} already finished, 0 ran, 0 failed" in res.output
+    (warning,) = [x for x in res.output.splitlines() if x.startswith("warning:")]
+    assert warning == (
+        f"warning: {out} holds {TINY_JOBS} finished jobs of git ffffffffffff, this is git {git_sha()[:12]}: they "
+        "are kept, not rerun (a job id hashes the suite, agent config, episode and seed, not the code); --fresh "
+        f"sets {out} aside as {out}.old-N and reruns everything"
+    )
+    assert (out / "episodes.jsonl").read_bytes() == lines

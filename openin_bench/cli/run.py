@@ -71,6 +71,7 @@ def run_suite_cmd(
     pictures: int = typer.Option(
         1, min=0, help="episodes per scene whose agents' state pictures are saved (one PNG per goal)"
     ),
+    fresh: bool = typer.Option(False, help="set a non-empty --out aside as <out>.old-<n> and start afresh"),
 ):
     """Run every agent on every episode of a suite; a rerun into the same --out resumes."""
     from ..agents.registry import resolve_agents
@@ -89,6 +90,7 @@ def run_suite_cmd(
         address=address,
         sealed=sealed,
         pictures=pictures,
+        fresh=fresh,
     )
     typer.echo(f"{out}: {s.total} jobs, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
     if s.sealed_ms_per_step is not None:

@@ -53,10 +53,12 @@ def run_suite(
     console: Console | None = None,
     sealed: bool = False,
     pictures: int = DEFAULT_PER_SCENE,
+    fresh: bool = False,
 ) -> RunSummary:
     """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
     each unprivileged agent in a process of its own (``runner.sealed``); the first ``pictures``
-    episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``)."""
+    episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``);
+    ``fresh`` first sets a non-empty ``out`` aside as ``<out>.old-<n>`` (nothing is deleted)."""
     from ..env.episodes import load_episodes
     from ..env.suite import load_suite
 
@@ -68,11 +70,14 @@ def run_suite(
         raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
     preflight(agents)
-    out_dir(out)
     agents = list({a.hash: a for a in agents}.values())
     jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
     store = ResultStore(out)
     console = console or Console(stderr=True)
+    aside = store.set_aside() if fresh else None
+    if aside is not None:
+        console.print(f"{out}: the earlier run set aside as {aside}", markup=False, highlight=False, soft_wrap=True)
+    out_dir(out)
     with store.writer() as writer:
         previous = store.read_config()
         config = _config(store, suite, agents, seed, executor, workers, address)
@@ -81,8 +86,13 @@ def run_suite(
         finished = store.finished()
         if finished and previous and previous.get("git_sha") != config["git_sha"]:
             console.print(
-                f"warning: {out} holds results of git {str(previous.get('git_sha'))[:12]}, this is "
-                f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)"
+                f"warning: {out} holds {len(finished)} finished jobs of git {str(previous.get('git_sha'))[:12]}, "
+                f"this is git {config['git_sha'][:12]}: they are kept, not rerun (a job id hashes the suite, "
+                f"agent config, episode and seed, not the code); --fresh sets {out} aside as {out}.old-N and "
+                "reruns everything",
+                markup=False,
+                highlight=False,
+                soft_wrap=True,
             )
         todo = [j for j in jobs if j.id not in finished]
         done = len(jobs) - len(todo)
@@ -176,8 +186,12 @@ def _config(
     workers: int | None,
     address: str | None,
 ) -> dict:
-    """The resolved config; a directory holds one suite version and one seed, agents accumulate."""
+    """The resolved config; a directory holds one suite version, one seed and the episodes of one
+    ``fingerprint`` (``env.episodes``), agents accumulate."""
+    from ..env.episodes import fingerprint
+
     old = store.read_config()
+    episodes = fingerprint(suite)
     if old is not None:
         mine = (suite.name, suite.version, seed)
         theirs = (old["suite"]["name"], old["suite"]["version"], old["seed"])
@@ -185,6 +199,12 @@ def _config(
             raise ResultsError(
                 f"{store.dir}: holds suite {theirs[0]} v{theirs[1]} seed {theirs[2]}, not "
                 f"{mine[0]} v{mine[1]} seed {mine[2]}; use another --out"
+            )
+        differs = _fingerprint_difference(old.get("episodes", episodes), episodes)
+        if differs:
+            raise ResultsError(
+                f"{store.dir}: holds results on episodes made from another {differs} than {suite.ref}'s; "
+                "use another --out, or --fresh to set this one aside"
             )
     known = {a["hash"]: a for a in (old or {}).get("agents", [])}
     for a in agents:
@@ -201,6 +221,21 @@ def _config(
         "executor": executor,
         "workers": workers,
         "address": address,
+        "episodes": episodes,
         "updated": time.time(),
         **provenance(),
     }
+
+
+def _fingerprint_difference(old, new: dict) -> str | None:
+    """What the episodes of fingerprint ``old`` were made from that ``new``'s were not: the suite
+    file (its generation fields) or the first scene file that differs; None when they agree."""
+    if old == new:
+        return None
+    if not isinstance(old, dict) or old.get("suite") != new["suite"]:
+        return "suite file (generation fields)"
+    scenes = old.get("scenes") if isinstance(old.get("scenes"), dict) else {}
+    return next(
+        (f"{s}.json" for s in sorted(set(scenes) | set(new["scenes"])) if scenes.get(s) != new["scenes"].get(s)),
+        "scene list",
+    )

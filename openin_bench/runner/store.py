@@ -126,14 +126,35 @@ class ResultStore:
         self.dir.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
         try:
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                raise ResultsError(f"{self.dir}: another run is writing here") from None
+            self._lock(fd)
             _cut_torn_tail(fd)
             yield Writer(fd)
         finally:
             os.close(fd)
+
+    def set_aside(self) -> Path | None:
+        """Rename the directory, untouched, to ``<dir>.old-<n>`` (the first free n) and return that;
+        None when there is no directory with files. Refused while a run writes there."""
+        if not self.dir.is_dir() or not any(self.dir.iterdir()):
+            return None
+        fd = os.open(self.path, os.O_RDONLY) if self.path.exists() else None
+        try:
+            if fd is not None:
+                self._lock(fd)
+            n = 1
+            while (aside := self.dir.with_name(f"{self.dir.name}.old-{n}")).exists():
+                n += 1
+            os.replace(self.dir, aside)
+        finally:
+            if fd is not None:
+                os.close(fd)
+        return aside
+
+    def _lock(self, fd: int) -> None:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise ResultsError(f"{self.dir}: another run is writing here") from None
 
 
 def _warn(message: str) -> None:

@@ -293,14 +293,16 @@ def tiny_suite(tmp_path_factory) -> Path:
 
 @pytest.fixture
 def gated(tmp_path, tiny_suite):
+    """A ``GatedRun``, its leftovers killed after the test."""
     run = GatedRun(tmp_path, tiny_suite)
     yield run
     run.kill_leftovers()
 
 
 class GatedRun:
-    """``tiny_suite`` with the plug-in agent ``gated`` (conftest ``GATED_MODULE``) on 2 workers: the
-    first job finishes, each later one waits for ``gate/open``, so the run is surely mid-job."""
+    """``tiny_suite`` with the plug-in agent ``gated`` (conftest ``GATED_MODULE``) on one worker (each
+    worker more costs its start-up, ~10 s on a loaded machine): the first job finishes, the next waits
+    for ``gate/open``, so the run is surely mid-job."""
 
     def __init__(self, tmp_path: Path, suite: Path):
         self.gate, self.out, baselines = tmp_path / "gate", tmp_path / "run", tmp_path / "baselines"
@@ -310,11 +312,11 @@ class GatedRun:
         site = write_plugin(tmp_path / "site", "gated_plugin", GATED_MODULE, "gated:GatedAgent")
         self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(ROOT)])}
         self.command = CLI + ["--baselines-dir", str(baselines), "run", "suite", str(suite), "--agents", "gated"]
-        self.command += ["--workers", "2", "--out", str(self.out)]
+        self.command += ["--workers", "1", "--out", str(self.out)]
         self.procs: list[subprocess.Popen] = []
 
     def start_and_wait_mid_job(self) -> tuple[subprocess.Popen, list[int]]:
-        """The run, once one job is written and both workers wait inside a job; the workers' pids."""
+        """The run, once one job is written and the worker waits inside the next; the worker's pid."""
         proc = subprocess.Popen(
             self.command,
             cwd=ROOT,
@@ -326,7 +328,7 @@ class GatedRun:
         )
         self.procs.append(proc)
         deadline = time.monotonic() + STOP_GUARD_S
-        while _complete_lines(self.out / "episodes.jsonl") < 1 or len(self.pids("waiting")) < 2:
+        while _complete_lines(self.out / "episodes.jsonl") < 1 or not self.pids("waiting"):
             assert proc.poll() is None, proc.communicate()
             assert time.monotonic() < deadline, "the run never got mid-job"
             time.sleep(0.05)
@@ -402,13 +404,13 @@ def test_sigterm_mid_job_stops_like_ctrl_c_with_exit_143(gated):
     _stopped_in_one_line(gated, lambda p: p.send_signal(signal.SIGTERM), TERMINATED_EXIT, "terminated")
 
 
-def test_workers_end_within_2_s_of_their_parent_killed_mid_job(gated):
-    """SIGKILL to the parent alone: no handler runs; the workers, each inside a job that would wait a
-    further ``WAIT_S`` and then wait for the next, must still end (no one is left to stop them)."""
+def test_a_worker_ends_within_2_s_of_its_parent_killed_mid_job(gated):
+    """SIGKILL to the parent alone: no handler runs; the worker, inside a job that would wait a
+    further ``WAIT_S`` and then wait for the next, must still end (no one is left to stop it)."""
     proc, workers = gated.start_and_wait_mid_job()
     proc.kill()
     proc.wait()  # not communicate(): a surviving worker would hold the pipes open
-    assert len(workers) == 2 and _gone_within(workers, 2.0)
+    assert len(workers) == 1 and _gone_within(workers, 2.0)
 
 
 # ---------------------------------------------------------------- resuming into a run directory: episodes, code

@@ -20,6 +20,7 @@ from .provenance import provenance
 from .schedule import execute
 from .stop import Stoppable, Terminated
 from .store import ResultsError, ResultStore
+from .subset import Subset
 
 EXECUTORS = ("local", "ray")
 
@@ -40,6 +41,8 @@ class RunSummary:
     ran: int
     failed: int
     sealed_ms_per_step: float | None = None  # pipe and pickling cost per step of sealed agents
+    homes_skipped: int = 0  # generated homes the suite skipped (``env.episodes``)
+    subset: str = ""  # ``Subset.label``: "" for the whole suite
 
 
 def run_suite(
@@ -53,13 +56,15 @@ def run_suite(
     console: Console | None = None,
     sealed: bool = False,
     pictures: int = DEFAULT_PER_SCENE,
+    subset: Subset = Subset(),
     fresh: bool = False,
 ) -> RunSummary:
     """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
     each unprivileged agent in a process of its own (``runner.sealed``); the first ``pictures``
     episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``);
-    ``fresh`` first sets a non-empty ``out`` aside as ``<out>.old-<n>`` (nothing is deleted)."""
-    from ..env.episodes import load_episodes
+    ``subset`` runs a deterministic part of the suite's episodes (``runner.subset``); ``fresh`` first
+    sets a non-empty ``out`` aside as ``<out>.old-<n>`` (nothing is deleted)."""
+    from ..env.episodes import load_suite_episodes
     from ..env.suite import load_suite
 
     if not agents:
@@ -70,8 +75,12 @@ def run_suite(
         raise ResultsError("--address joins a Ray cluster: use it with --executor ray")
     suite = load_suite(suite_ref)
     preflight(agents)
+    made = load_suite_episodes(suite)
+    episodes = subset.select(made.episodes)
+    if not episodes:
+        raise ResultsError(f"{subset.label} of suite {suite.name} ({len(made.episodes)} episodes) holds no episode")
     agents = list({a.hash: a for a in agents}.values())
-    jobs = make_jobs(suite.name, suite.version, load_episodes(suite), agents, seed, sealed, pictures)
+    jobs = make_jobs(suite.name, suite.version, episodes, agents, seed, sealed, pictures)
     store = ResultStore(out)
     console = console or Console(stderr=True)
     aside = store.set_aside() if fresh else None
@@ -80,7 +89,7 @@ def run_suite(
     out_dir(out)
     with store.writer() as writer:
         previous = store.read_config()
-        config = _config(store, suite, agents, seed, executor, workers, address)
+        config = _config(store, suite, agents, seed, executor, workers, address, subset)
         config["pictures_per_scene"] = pictures
         store.write_config(config)
         finished = store.finished()
@@ -134,7 +143,13 @@ def run_suite(
                 if pool is not None:
                     pool.close()
     return RunSummary(
-        len(jobs), len(jobs) - len(todo), len(todo), failed, 1000 * sealed_s / sealed_steps if sealed_steps else None
+        len(jobs),
+        len(jobs) - len(todo),
+        len(todo),
+        failed,
+        1000 * sealed_s / sealed_steps if sealed_steps else None,
+        len(made.skipped),
+        subset.label,
     )
 
 
@@ -185,9 +200,10 @@ def _config(
     executor: str,
     workers: int | None,
     address: str | None,
+    subset: Subset,
 ) -> dict:
-    """The resolved config; a directory holds one suite version, one seed and the episodes of one
-    ``fingerprint`` (``env.episodes``), agents accumulate."""
+    """The resolved config; a directory holds one suite version, one seed, one subset and the episodes
+    of one ``fingerprint`` (``env.episodes``), agents accumulate."""
     from ..env.episodes import fingerprint
 
     old = store.read_config()
@@ -199,6 +215,12 @@ def _config(
             raise ResultsError(
                 f"{store.dir}: holds suite {theirs[0]} v{theirs[1]} seed {theirs[2]}, not "
                 f"{mine[0]} v{mine[1]} seed {mine[2]}; use another --out"
+            )
+        theirs = Subset.from_config(old.get("subset"))
+        if theirs != subset:
+            raise ResultsError(
+                f"{store.dir}: holds {theirs.label or 'the whole suite'} of {suite.name}, not "
+                f"{subset.label or 'the whole suite'}; use another --out"
             )
         differs = _fingerprint_difference(old.get("episodes", episodes), episodes)
         if differs:
@@ -217,6 +239,7 @@ def _config(
     return {
         "suite": suite.model_dump(mode="json"),
         "seed": seed,
+        "subset": subset.to_config(),
         "agents": list(known.values()),
         "executor": executor,
         "workers": workers,
@@ -229,13 +252,13 @@ def _config(
 
 def _fingerprint_difference(old, new: dict) -> str | None:
     """What the episodes of fingerprint ``old`` were made from that ``new``'s were not: the suite
-    file (its generation fields) or the first scene file that differs; None when they agree."""
+    file (its generation fields), the home generator, or the first scene file that differs; None
+    when they agree."""
     if old == new:
         return None
-    if not isinstance(old, dict) or old.get("suite") != new["suite"]:
+    if not isinstance(old, dict) or old.get("suite") != new.get("suite"):
         return "suite file (generation fields)"
-    scenes = old.get("scenes") if isinstance(old.get("scenes"), dict) else {}
-    return next(
-        (f"{s}.json" for s in sorted(set(scenes) | set(new["scenes"])) if scenes.get(s) != new["scenes"].get(s)),
-        "scene list",
-    )
+    if old.get("generator") != new.get("generator"):
+        return "home generator (version or params)"
+    mine, theirs = new.get("scenes") or {}, old.get("scenes") if isinstance(old.get("scenes"), dict) else {}
+    return next((f"{s}.json" for s in sorted({*mine, *theirs}) if mine.get(s) != theirs.get(s)), "scene list")

@@ -26,11 +26,13 @@ def run_episode_cmd(
     from ..env.rollout import make_env, run_episode
     from ..env.suite import load_suite
     from ..metrics import spl
+    from ..runner.preflight import preflight
 
     config = load_suite(suite)
     configs = resolve_agents(agent)
     if len(configs) != 1:
         raise AgentError(f"--agent {agent!r}: takes one agent, got {len(configs)} (`run suite --agents` runs several)")
+    preflight(configs)
     (agent_config,) = configs
     env = make_env(config)
     episode = env.unwrapped.episode_by(episode_id)
@@ -71,6 +73,7 @@ def run_suite_cmd(
     ),
     shard: str = typer.Option(None, help="i/n: the i-th of n disjoint parts of the episodes (sorted by id)"),
     limit: str = typer.Option(None, help="N: only the first N episodes (sorted by id; after --shard), every agent"),
+    fresh: bool = typer.Option(False, help="set a non-empty --out aside as <out>.old-<n> and start afresh"),
 ):
     """Run every agent on every episode of a suite; a rerun into the same --out resumes."""
     from ..agents.registry import resolve_agents
@@ -92,6 +95,7 @@ def run_suite_cmd(
         sealed=sealed,
         pictures=pictures,
         subset=subset,
+        fresh=fresh,
     )
     part = f" ({s.subset} of the suite's episodes)" if s.subset else ""
     typer.echo(f"{out}: {s.total} jobs{part}, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")

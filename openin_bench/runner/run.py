@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import time
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
@@ -17,6 +18,7 @@ from .preflight import preflight
 from .progress import RunProgress
 from .provenance import provenance
 from .schedule import execute
+from .stop import Stoppable, Terminated
 from .store import ResultsError, ResultStore
 from .subset import Subset
 
@@ -24,7 +26,12 @@ EXECUTORS = ("local", "ray")
 
 
 class RunInterrupted(Exception):
-    """Ctrl-C during a run: the workers are stopped; the message says what is kept and how to resume."""
+    """Ctrl-C (SIGINT) or SIGTERM during a run: the workers are stopped; the message says what is kept
+    and how to resume; ``signum`` is the signal (the CLI exits 128 + signum: 130 or 143)."""
+
+    def __init__(self, message: str, signum: int = signal.SIGINT):
+        super().__init__(message)
+        self.signum = signum
 
 
 @dataclass(frozen=True)
@@ -50,11 +57,13 @@ def run_suite(
     sealed: bool = False,
     pictures: int = DEFAULT_PER_SCENE,
     subset: Subset = Subset(),
+    fresh: bool = False,
 ) -> RunSummary:
     """Run every (agent, episode) job of a suite not already finished in ``out``; ``sealed`` runs
     each unprivileged agent in a process of its own (``runner.sealed``); the first ``pictures``
     episodes of each scene save the agents' state pictures under ``out/pictures`` (``runner.pictures``);
-    ``subset`` runs a deterministic part of the suite's episodes (``runner.subset``)."""
+    ``subset`` runs a deterministic part of the suite's episodes (``runner.subset``); ``fresh`` first
+    sets a non-empty ``out`` aside as ``<out>.old-<n>`` (nothing is deleted)."""
     from ..env.episodes import load_suite_episodes
     from ..env.suite import load_suite
 
@@ -70,11 +79,14 @@ def run_suite(
     episodes = subset.select(made.episodes)
     if not episodes:
         raise ResultsError(f"{subset.label} of suite {suite.name} ({len(made.episodes)} episodes) holds no episode")
-    out_dir(out)
     agents = list({a.hash: a for a in agents}.values())
     jobs = make_jobs(suite.name, suite.version, episodes, agents, seed, sealed, pictures)
     store = ResultStore(out)
     console = console or Console(stderr=True)
+    aside = store.set_aside() if fresh else None
+    if aside is not None:
+        console.print(f"{out}: the earlier run set aside as {aside}", markup=False, highlight=False, soft_wrap=True)
+    out_dir(out)
     with store.writer() as writer:
         previous = store.read_config()
         config = _config(store, suite, agents, seed, executor, workers, address, subset)
@@ -83,18 +95,27 @@ def run_suite(
         finished = store.finished()
         if finished and previous and previous.get("git_sha") != config["git_sha"]:
             console.print(
-                f"warning: {out} holds results of git {str(previous.get('git_sha'))[:12]}, this is "
-                f"{config['git_sha'][:12]}: finished jobs are kept, not rerun (use another --out to rerun)"
+                f"warning: {out} holds {len(finished)} finished jobs of git {str(previous.get('git_sha'))[:12]}, "
+                f"this is git {config['git_sha'][:12]}: they are kept, not rerun (a job id hashes the suite, "
+                f"agent config, episode and seed, not the code); --fresh sets {out} aside as {out}.old-N and "
+                "reruns everything",
+                markup=False,
+                highlight=False,
+                soft_wrap=True,
             )
         todo = [j for j in jobs if j.id not in finished]
         done = len(jobs) - len(todo)
         failed = 0
         sealed_steps, sealed_s = 0, 0.0
         if todo:
-            pool = _pool(executor, workers, suite_ref, address, len(todo))
             meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
+            pool = None
             try:
-                with RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar:
+                with (
+                    Stoppable() as stop,
+                    RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar,
+                ):
+                    pool = _pool(executor, workers, suite_ref, address, len(todo))
                     for job, result in execute(todo, pool):
                         pngs, picture_error = result.pop("pictures", None), result.pop("picture_error", None)
                         if pngs:  # before the line: a job whose line is written has its pictures
@@ -103,20 +124,24 @@ def run_suite(
                             console.print(
                                 f"warning: no state picture from {job.agent.label} on {job.episode.id}: {picture_error}"
                             )
-                        writer.append(_line(job, result, meta))
                         bad = result["status"] != "ok"
+                        with stop.held():  # the line and its count, or neither
+                            writer.append(_line(job, result, meta))
+                            failed += bad
+                            done += not bad
                         sealed_steps += result.get("sealed", {}).get("steps", 0)
                         sealed_s += result.get("sealed", {}).get("ipc_s", 0.0)
-                        failed += bad
-                        done += not bad
                         bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
-            except KeyboardInterrupt:
-                pool.abort()
+            except KeyboardInterrupt as e:
+                if pool is not None:
+                    pool.abort()
                 raise RunInterrupted(
-                    f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume"
+                    f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume",
+                    signal.SIGTERM if isinstance(e, Terminated) else signal.SIGINT,
                 ) from None
             finally:
-                pool.close()
+                if pool is not None:
+                    pool.close()
     return RunSummary(
         len(jobs),
         len(jobs) - len(todo),
@@ -177,8 +202,12 @@ def _config(
     address: str | None,
     subset: Subset,
 ) -> dict:
-    """The resolved config; a directory holds one suite version, one seed and one subset, agents accumulate."""
+    """The resolved config; a directory holds one suite version, one seed, one subset and the episodes
+    of one ``fingerprint`` (``env.episodes``), agents accumulate."""
+    from ..env.episodes import fingerprint
+
     old = store.read_config()
+    episodes = fingerprint(suite)
     if old is not None:
         mine = (suite.name, suite.version, seed)
         theirs = (old["suite"]["name"], old["suite"]["version"], old["seed"])
@@ -192,6 +221,12 @@ def _config(
             raise ResultsError(
                 f"{store.dir}: holds {theirs.label or 'the whole suite'} of {suite.name}, not "
                 f"{subset.label or 'the whole suite'}; use another --out"
+            )
+        differs = _fingerprint_difference(old.get("episodes", episodes), episodes)
+        if differs:
+            raise ResultsError(
+                f"{store.dir}: holds results on episodes made from another {differs} than {suite.ref}'s; "
+                "use another --out, or --fresh to set this one aside"
             )
     known = {a["hash"]: a for a in (old or {}).get("agents", [])}
     for a in agents:
@@ -209,6 +244,21 @@ def _config(
         "executor": executor,
         "workers": workers,
         "address": address,
+        "episodes": episodes,
         "updated": time.time(),
         **provenance(),
     }
+
+
+def _fingerprint_difference(old, new: dict) -> str | None:
+    """What the episodes of fingerprint ``old`` were made from that ``new``'s were not: the suite
+    file (its generation fields), the home generator, or the first scene file that differs; None
+    when they agree."""
+    if old == new:
+        return None
+    if not isinstance(old, dict) or old.get("suite") != new.get("suite"):
+        return "suite file (generation fields)"
+    if old.get("generator") != new.get("generator"):
+        return "home generator (version or params)"
+    mine, theirs = new.get("scenes") or {}, old.get("scenes") if isinstance(old.get("scenes"), dict) else {}
+    return next((f"{s}.json" for s in sorted({*mine, *theirs}) if mine.get(s) != theirs.get(s)), "scene list")

@@ -183,3 +183,17 @@ def test_survey_visits_every_room_and_is_cached(env, tmp_path, monkeypatch):
     mtime = cached.stat().st_mtime_ns
     survey_for(env.unwrapped)
     assert cached.stat().st_mtime_ns == mtime  # second request loads, does not re-collect
+
+
+def test_step_timers_count_every_step_and_split_it(short_env):
+    """``env.times`` (read by ``bench agent``) counts each step once; render and detection are parts of it."""
+    base = short_env.unwrapped
+    short_env.reset(seed=0)
+    before = replace(base.times)
+    for _ in range(3):  # the short env's whole first goal
+        short_env.step(TURN_LEFT)
+    times = base.times
+    assert times.steps - before.steps == 3
+    render, detect, total = (getattr(times, k) - getattr(before, k) for k in ("render_s", "detect_s", "total_s"))
+    assert render > 0 and detect > 0
+    assert render + detect < total

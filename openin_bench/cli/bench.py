@@ -39,11 +39,13 @@ def bench_agent_cmd(
     agent: str = typer.Argument(..., help="baseline label or registered agent name"),
     suite: str = "smoke-v0",
     episodes: int = typer.Option(1, min=1),
+    width: int = typer.Option(320, min=0, help="camera width (0: the suite's)"),
+    height: int = typer.Option(240, min=0, help="camera height (0: the suite's)"),
 ):
-    """An agent's act() cost per step beside the env step (render included) on a suite's first episodes."""
+    """Per step: rendering, simulated detection, the env's bookkeeping and act(), on a suite's first episodes."""
     from ..runner.bench_agent import bench_agent
 
-    print_measures(bench_agent(agent, suite, episodes))
+    print_measures(bench_agent(agent, suite, episodes, width or None, height or None))
 
 
 @app.command("leaks")

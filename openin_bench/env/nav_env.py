@@ -16,8 +16,9 @@ from __future__ import annotations
 
 import math
 import string
+import time
 import zlib
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import gymnasium as gym
 import numpy as np
@@ -39,6 +40,17 @@ from .world import World
 RESET_OPTIONS = ("episode",)
 MAX_DETECTIONS = 256
 CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
+
+
+@dataclass
+class StepTimes:
+    """Seconds spent inside ``step`` since the env was made: in total, rendering and simulated
+    detection (the rest is the env's bookkeeping). ``perf_counter`` accumulators, read by ``bench agent``."""
+
+    steps: int = 0
+    total_s: float = 0.0
+    render_s: float = 0.0
+    detect_s: float = 0.0
 
 
 class OpenINNavEnv(gym.Env):
@@ -69,6 +81,8 @@ class OpenINNavEnv(gym.Env):
         self.goal: GoalState | None = None
         self._front = self._noise_rng = self._frame = self._goal_image = None
         self._distance = math.inf  # distance_to_goal after the last step (the reward's "before")
+        self.times = StepTimes()
+        self._detect_s = 0.0  # the last _observe's detection time
         h, w = self.camera.height, self.camera.width
         self.action_space = spaces.Discrete(len(ACTIONS))
         self.observation_space = spaces.Dict(
@@ -142,6 +156,7 @@ class OpenINNavEnv(gym.Env):
                 f"action {action!r} is not in {self.action_space}: "
                 f"{', '.join(f'{i} {name}' for i, name in enumerate(ACTIONS))}"
             )
+        t_start = time.perf_counter()
         action = int(action)
         goal = self.goal
         collided = False
@@ -155,7 +170,9 @@ class OpenINNavEnv(gym.Env):
             self.pose = Pose2D(self.pose.x, self.pose.y, (self.pose.yaw + turn) % (2 * math.pi))
         goal.steps += 1
         stop = action == STOP
+        t_render = time.perf_counter()
         self._frame = self.w.renderer.render(self.pose)
+        render_s = time.perf_counter() - t_render
         ended = stop or goal.steps >= self.suite.max_steps_per_goal
         info = self._info(collided=collided, ended=ended, success=False, stop=stop)
         success = False
@@ -169,7 +186,13 @@ class OpenINNavEnv(gym.Env):
         elif len(self.records) < len(self.episode.goals):
             self._begin_goal(len(self.records))
         terminated = len(self.records) == len(self.episode.goals)
-        return self._observe(), reward, terminated, False, info
+        observation = self._observe()
+        times = self.times
+        times.steps += 1
+        times.total_s += time.perf_counter() - t_start
+        times.render_s += render_s
+        times.detect_s += self._detect_s
+        return observation, reward, terminated, False, info
 
     def render(self):
         return self._frame.rgb if self.render_mode == "rgb_array" else None
@@ -221,7 +244,9 @@ class OpenINNavEnv(gym.Env):
 
     def _observe(self) -> dict:
         frame: Frame = self._frame
+        t_detect = time.perf_counter()
         detections = detect(frame, self._front, self._noise_rng, self.noise)
+        self._detect_s = time.perf_counter() - t_detect
         spec = self.goal.spec
         goal_frame, goal_dets = self._goal_image or (None, self._no_goal_detections)
         return {

@@ -1,9 +1,9 @@
-"""``bench agent``: what an agent's ``act`` costs per step beside the env's step, on real episodes.
+"""``bench agent``: per step, rendering, simulated detection, the env's bookkeeping and ``act``, on real episodes.
 
-The agent is wrapped so that ``act`` and ``prepare`` are timed apart from the env; the rest of
-the episode loop is ``env.rollout.run_episode`` unchanged. Means are over every step of the
-episodes run (the first episode pays the per-process model loading in ``reset`` / ``prepare``,
-reported apart).
+The agent is wrapped so that ``act``, ``reset`` and ``prepare`` are timed apart from the env; the
+env's parts come from its own timers inside ``step``; the rest of the episode loop is
+``env.rollout.run_episode`` unchanged. Means are over every step of the episodes run (the first
+episode pays the per-process model loading in ``reset`` / ``prepare``, reported apart).
 """
 
 from __future__ import annotations
@@ -43,9 +43,18 @@ class _Timed:
         return action
 
 
-def bench_agent(agent: str, suite: str, episodes: int) -> dict:
-    """Mean ms per step of ``act`` and of the rest (env step and rendering) over ``episodes`` episodes."""
+def bench_agent(agent: str, suite: str, episodes: int, width: int | None = None, height: int | None = None) -> dict:
+    """Mean ms per step in rendering, simulated detection, the env's bookkeeping and ``act`` over the
+    suite's first ``episodes`` episodes, at the suite's camera or ``width`` x ``height``.
+
+    The env parts come from the env's own ``step`` timers (``OpenINNavEnv.times``); what lies
+    outside steps and ``act`` (env resets, goal images, the survey, the gym wrappers, the agent's
+    ``reset`` / ``prepare``) is reported in seconds, not per step.
+    """
     config = load_suite(suite)
+    if width or height:
+        size = {"width": width or config.camera.width, "height": height or config.camera.height}
+        config = config.model_copy(update={"camera": config.camera.model_copy(update=size)})
     env = make_env(config)
     timed = _Timed(resolve_agents(agent)[0].build())
     chosen = sorted(load_episodes(config), key=lambda e: e.id)[:episodes]
@@ -53,18 +62,26 @@ def bench_agent(agent: str, suite: str, episodes: int) -> dict:
     for episode in chosen:
         run_episode(env, timed, episode, seed=0)
     total = time.perf_counter() - t0
+    times = env.unwrapped.times
     env.close()
     steps = max(timed.steps, 1)
-    env_ms = 1000 * (total - timed.act_s - timed.setup_s) / steps
-    act_ms = 1000 * timed.act_s / steps
+    per_step = lambda seconds: 1000 * seconds / steps  # noqa: E731
+    render_ms, detect_ms = per_step(times.render_s), per_step(times.detect_s)
+    env_ms = per_step(times.total_s)
+    act_ms = per_step(timed.act_s)
     return {
         "agent": agent,
         "suite": suite,
         "resolution": f"{config.camera.width}x{config.camera.height}",
         "episodes": len(chosen),
         "steps": timed.steps,
+        "render_ms": render_ms,
+        "detect_ms": detect_ms,
+        "bookkeeping_ms": env_ms - render_ms - detect_ms,
         "act_ms": act_ms,
         "env_step_ms": env_ms,
         "act_over_env": act_ms / env_ms if env_ms > 0 else float("nan"),
+        "act_over_render": act_ms / render_ms if render_ms > 0 else float("nan"),
         "setup_s": timed.setup_s,
+        "outside_steps_s": total - times.total_s - timed.act_s - timed.setup_s,
     }

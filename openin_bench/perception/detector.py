@@ -216,8 +216,9 @@ def detect_with_sources(
 ) -> tuple[Detections, tuple[str | None, ...]]:
     """``detect`` plus, per item, the scene id it shows (None for a phantom): for evaluation only."""
     camera_xy = (frame.pose.x, frame.pose.y)
-    instance, phantom_of = _with_phantoms(frame, front, noise, camera_xy)
-    stats = _instance_stats(instance, frame.depth, noise.min_area_px)
+    counts = np.bincount(frame.instance.ravel() + 1, minlength=len(frame.ids) + 1)  # [0]: background; a fresh array
+    instance, counts, phantom_of = _with_phantoms(frame, front, noise, camera_xy, counts)
+    stats = _instance_stats(instance, frame.depth, noise.min_area_px, counts)
     jitter = rng.normal(0.0, noise.frame_sigma, len(stats["index"]))
 
     found: list[tuple[Detection, int, str | None]] = []  # (detection, index in the map, scene id)
@@ -239,11 +240,11 @@ def detect_with_sources(
         found.append((Detection(caption(label, color, material), label, conf, box, area), int(index), sid))
 
     order = rng.permutation(len(found))
-    lut = np.full(instance.max(initial=-1) + 2, -1, np.int16)  # map index + 1 -> item index
+    lut = np.full(len(counts), -1, np.int16)  # map index -> item index; the last entry (-1) for background
     for k, j in enumerate(order):
-        lut[found[j][1] + 1] = k
+        lut[found[j][1]] = k
     items = tuple(found[j][0] for j in order)
-    return Detections(lut[instance + 1], items), tuple(found[j][2] for j in order)
+    return Detections(np.take(lut, instance), items), tuple(found[j][2] for j in order)
 
 
 # ---------------------------------------------------------------- the noise model
@@ -271,16 +272,17 @@ def _describe(facts: ObjectFacts, sid: str, dist: float, camera_xy, noise: Detec
     return label, color, facts.material, bias
 
 
-def _with_phantoms(frame: Frame, front: FrontEnd, noise: DetectorNoise, camera_xy):
-    """The instance map with phantoms drawn on carrier tops (indices from len(ids) on), and
-    per phantom index its (label, colour, material, logit bias)."""
+def _with_phantoms(frame: Frame, front: FrontEnd, noise: DetectorNoise, camera_xy, counts: np.ndarray):
+    """The instance map with phantoms drawn on carrier tops (indices from len(ids) on), its pixel
+    counts per index + 1 (``counts``: the frame's, [0] the background), and per phantom index its
+    (label, colour, material, logit bias)."""
     instance = frame.instance
     described: dict[int, tuple] = {}
     if not front.phantoms or noise.phantom_prob <= 0:
-        return instance, described
-    counts = np.bincount(instance.ravel() + 1, minlength=len(frame.ids) + 1)[1:]
+        return instance, counts, described
     focal = front.camera.focal_px
-    for index in np.flatnonzero(counts >= noise.min_area_px):
+    new_counts = []
+    for index in np.flatnonzero(counts[1:] >= noise.min_area_px):
         sid = frame.ids[index]
         facts = front.facts[sid]
         if not facts.is_carrier:
@@ -296,11 +298,16 @@ def _with_phantoms(frame: Frame, front: FrontEnd, noise: DetectorNoise, camera_x
             instance = instance.copy()
         new = len(frame.ids) + len(described)
         instance[mask] = new
+        covered = int(np.count_nonzero(mask))
+        counts[index + 1] -= covered  # the phantom's pixels were the carrier's
+        new_counts.append(covered)
         color = phantom.colors[int(draw[7] * len(phantom.colors))] if phantom.colors else None
         spread = math.hypot(noise.object_bias_sigma, noise.view_bias_sigma)  # as a real object's two biases
         bias = spread * NormalDist().inv_cdf(min(max(draw[5], 1e-9), 1 - 1e-9)) + noise.phantom_bias
         described[new] = (phantom.label, color, phantom.material, bias)
-    return instance, described
+    if new_counts:
+        counts = np.concatenate([counts, np.array(new_counts, counts.dtype)])
+    return instance, counts, described
 
 
 def _phantom_mask(
@@ -385,24 +392,20 @@ def _ramp(dist: float, near: float, far: float, noise: DetectorNoise) -> float:
     return near + (far - near) * float(t)
 
 
-def _instance_stats(instance: np.ndarray, depth: np.ndarray, min_area: int) -> dict[str, np.ndarray]:
-    """Per visible instance (>= min_area pixels): index, pixel count, median depth, box; one sort."""
-    flat = instance.ravel()
-    pixels = np.flatnonzero(flat >= 0)
-    inst, d = flat[pixels], depth.ravel()[pixels]
-    order = np.lexsort((d, inst))  # by instance, then by depth within it
-    inst, d, pixels = inst[order], d[order], pixels[order]
-    index, starts, counts = np.unique(inst, return_index=True, return_counts=True)
-    ys, xs = np.divmod(pixels, instance.shape[1])
-    median = 0.5 * (d[starts + (counts - 1) // 2] + d[starts + counts // 2])
-    box = np.stack(
-        [
-            np.minimum.reduceat(xs, starts),
-            np.minimum.reduceat(ys, starts),
-            np.maximum.reduceat(xs, starts) + 1,
-            np.maximum.reduceat(ys, starts) + 1,
-        ],
-        axis=1,
-    )
-    keep = counts >= min_area
-    return {"index": index[keep], "area": counts[keep], "depth": median[keep], "box": box[keep]}
+def _instance_stats(
+    instance: np.ndarray, depth: np.ndarray, min_area: int, counts: np.ndarray
+) -> dict[str, np.ndarray]:
+    """Per visible instance (>= min_area pixels; ``counts`` per index + 1): index, pixel count,
+    median depth, box. One mask per instance, its depths read inside its box (a frame shows a few)."""
+    index = np.flatnonzero(counts[1:] >= min_area)
+    low, high = np.empty(len(index), depth.dtype), np.empty(len(index), depth.dtype)
+    box = np.empty((len(index), 4), np.int64)
+    for j, k in enumerate(index):
+        mask = instance == k
+        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
+        y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+        d = depth[y0:y1, x0:x1][mask[y0:y1, x0:x1]]
+        middle = ((d.size - 1) // 2, d.size // 2)
+        low[j], high[j] = np.partition(d, middle)[list(middle)]
+        box[j] = (x0, y0, x1, y1)
+    return {"index": index.astype(instance.dtype), "area": counts[1:][index], "depth": 0.5 * (low + high), "box": box}

@@ -49,9 +49,10 @@ def frontier_mask(
     occupancy: OccupancyMap, *, min_unknown_area: float = 0.0, explored_dilation_m: float = 0.0
 ) -> np.ndarray:
     """Explored free cells with a 4-neighbour that is unknown (options as in ``find_frontiers``)."""
-    explored = filtered_explored(occupancy, min_unknown_area=min_unknown_area, explored_dilation_m=explored_dilation_m)
-    unknown = ~explored & ~occupancy.obstacle
-    return explored & ~occupancy.obstacle & ndimage.binary_dilation(unknown, structure=_FOUR)
+    (rows, cols), mask = _frontier_crop(occupancy, min_unknown_area, explored_dilation_m)
+    full = np.zeros(occupancy.shape, dtype=bool)
+    full[rows, cols] = mask
+    return full
 
 
 def filtered_explored(
@@ -60,19 +61,67 @@ def filtered_explored(
     """The explored mask frontiers are extracted from: dilated by ``explored_dilation_m`` (4-connected
     steps of one cell that never enter, or cross, an obstacle cell), then with every 4-connected unknown region (neither explored nor
     obstacle) of less than ``min_unknown_area`` m^2 filled in."""
-    explored = occupancy.explored
+    box = _seen_box(occupancy, min_unknown_area, explored_dilation_m)
+    full = occupancy.explored.copy()
+    full[box] = _filtered_explored(occupancy, box, min_unknown_area, explored_dilation_m)
+    return full
+
+
+def _seen_box(occupancy: OccupancyMap, min_unknown_area: float, explored_dilation_m: float) -> tuple[slice, slice]:
+    """Where frontiers can be: the box around the explored and obstacle cells, grown by the
+    dilation and two cells, so its rim is unknown and outside it nothing changes; the whole map
+    when that box reaches the map's edge or leaves too little unknown outside it to be a large
+    region (then the rim's region is not known to be large)."""
+    whole = (slice(0, occupancy.shape[0]), slice(0, occupancy.shape[1]))
+    seen = occupancy.explored | occupancy.obstacle
+    rows, cols = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
+    if rows.size == 0:
+        return whole
+    pad = int(round(explored_dilation_m / occupancy.resolution)) + 2
+    (h, w), (y0, y1), (x0, x1) = (
+        occupancy.shape,
+        (rows[0] - pad, rows[-1] + pad + 1),
+        (cols[0] - pad, cols[-1] + pad + 1),
+    )
+    outside = h * w - (y1 - y0) * (x1 - x0)
+    if y0 < 1 or x0 < 1 or y1 > h - 1 or x1 > w - 1 or outside * occupancy.resolution**2 < min_unknown_area:
+        return whole
+    return slice(y0, y1), slice(x0, x1)
+
+
+def _filtered_explored(
+    occupancy: OccupancyMap, box: tuple[slice, slice], min_unknown_area: float, explored_dilation_m: float
+) -> np.ndarray:
+    """``filtered_explored`` inside ``box`` (from ``_seen_box``). Outside a box smaller than the map
+    lies one unknown ring region, larger than ``min_unknown_area``: the box's unknown rim is part of it."""
+    explored, obstacle = occupancy.explored[box], occupancy.obstacle[box]
     r = int(round(explored_dilation_m / occupancy.resolution))
     if r > 0:  # grown cell by cell around obstacles, so it never jumps a thin wall
-        explored = ndimage.binary_dilation(explored, structure=_FOUR, iterations=r, mask=~occupancy.obstacle)
+        explored = ndimage.binary_dilation(explored, structure=_FOUR, iterations=r, mask=~obstacle)
     if min_unknown_area > 0:
-        unknown = ~explored & ~occupancy.obstacle
+        unknown = ~explored & ~obstacle
         labels, n = ndimage.label(unknown, structure=_FOUR)
         if n:
             area = np.bincount(labels.ravel(), minlength=n + 1) * occupancy.resolution**2
             small = area < min_unknown_area
             small[0] = False  # label 0: explored or obstacle
+            if explored.shape != occupancy.shape:  # the rim's region continues outside the box
+                small[labels[0]] = small[labels[-1]] = small[labels[:, 0]] = small[labels[:, -1]] = False
             explored = explored | small[labels]
     return explored
+
+
+def _frontier_crop(
+    occupancy: OccupancyMap, min_unknown_area: float, explored_dilation_m: float
+) -> tuple[tuple[slice, slice], np.ndarray]:
+    """The box holding every frontier cell and the frontier mask inside it."""
+    box = _seen_box(occupancy, min_unknown_area, explored_dilation_m)
+    explored, obstacle = (
+        _filtered_explored(occupancy, box, min_unknown_area, explored_dilation_m),
+        occupancy.obstacle[box],
+    )
+    unknown = ~explored & ~obstacle
+    return box, explored & ~obstacle & ndimage.binary_dilation(unknown, structure=_FOUR)
 
 
 def find_frontiers(
@@ -83,15 +132,17 @@ def find_frontiers(
     ``explored_dilation_m`` dilates the explored area first; ``min_unknown_area`` (m^2) drops
     frontiers unless the unknown region behind them is at least that large (see the module
     docstring: VLFM's ``ObstacleMap._get_frontiers``). Both 0: the plain frontier mask.
+    Worked out in the box around what has been seen (``_seen_box``): the same clusters, in the
+    same order, as on the whole map.
     """
-    mask = frontier_mask(occupancy, min_unknown_area=min_unknown_area, explored_dilation_m=explored_dilation_m)
+    (rows, cols), mask = _frontier_crop(occupancy, min_unknown_area, explored_dilation_m)
     labels, n = ndimage.label(mask, structure=_EIGHT)
     if n == 0:
         return []
     iy, ix = np.nonzero(labels)
     order = np.argsort(labels[iy, ix], kind="stable")
-    iy, ix = iy[order], ix[order]
-    splits = np.cumsum(np.bincount(labels[iy, ix], minlength=n + 1)[1:])[:-1]
+    iy, ix = iy[order] + rows.start, ix[order] + cols.start
+    splits = np.cumsum(np.bincount(labels[iy - rows.start, ix - cols.start], minlength=n + 1)[1:])[:-1]
     frontiers = []
     for cy, cx in zip(np.split(iy, splits), np.split(ix, splits)):
         if cy.size >= min_size:

@@ -54,19 +54,20 @@ def plan_moves(
             return _backtrack(layers, int(reached[0]))
         if frontier.size == 0:
             return None
-        path_pts = frontier[:, None, None, :] + moves[None, :, None, :] * t[None, None, :, None]
+        # moves into cells not yet visited, then of those the collision-free ones: the same
+        # (parent, heading) pairs, in the same order, as checking every move first
+        ey, ex, _ = cells(frontier[:, None, :] + moves[None, :, :])
+        parent, heading = np.nonzero(~visited[ey, ex])
+        path_pts = frontier[parent][:, None, :] + moves[heading][:, None, :] * t[None, :, None]
         py, px, inside = cells(path_pts)
-        free = (inside & navigable[py, px]).all(axis=2)  # (N, 12)
-        parent, heading = np.nonzero(free)
+        free = (inside & navigable[py, px]).all(axis=1)
+        parent, heading = parent[free], heading[free]
         ends = frontier[parent] + moves[heading]
         ey, ex, _ = cells(ends)
-        flat = ey * w + ex
-        fresh = ~visited[ey, ex]
-        parent, heading, ends, flat = parent[fresh], heading[fresh], ends[fresh], flat[fresh]
-        _, first = np.unique(flat, return_index=True)
+        _, first = np.unique(ey * w + ex, return_index=True)
         first.sort()  # keep the first arrival in (parent, heading) order: deterministic
         parent, heading, ends = parent[first], heading[first], ends[first]
-        visited[ey[fresh][first], ex[fresh][first]] = True
+        visited[ey[first], ex[first]] = True
         layers.append((parent, heading))
         frontier = ends
     return None

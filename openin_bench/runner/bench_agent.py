@@ -15,6 +15,8 @@ from ..env.episodes import load_episodes
 from ..env.rollout import make_env, run_episode
 from ..env.suite import load_suite
 
+WARMUP_STEPS = 3  # steps per goal of the untimed warm-up episode: each goal's first act() runs
+
 
 class _Timed:
     """The agent with timers around ``act``, ``reset`` and ``prepare``."""
@@ -49,7 +51,9 @@ def bench_agent(agent: str, suite: str, episodes: int, width: int | None = None,
 
     The env parts come from the env's own ``step`` timers (``OpenINNavEnv.times``); what lies
     outside steps and ``act`` (env resets, goal images, the survey, the gym wrappers, the agent's
-    ``reset`` / ``prepare``) is reported in seconds, not per step.
+    ``reset`` / ``prepare``) is reported in seconds, not per step. An untimed warm-up first plays
+    the first episode with ``WARMUP_STEPS`` steps per goal, so the models an agent loads on its
+    first ``act`` (once per process in a suite run) are not charged to the steps.
     """
     config = load_suite(suite)
     if width or height:
@@ -58,6 +62,11 @@ def bench_agent(agent: str, suite: str, episodes: int, width: int | None = None,
     env = make_env(config)
     timed = _Timed(resolve_agents(agent)[0].build())
     chosen = sorted(load_episodes(config), key=lambda e: e.id)[:episodes]
+    t0 = time.perf_counter()
+    warm_env = make_env(config.model_copy(update={"max_steps_per_goal": WARMUP_STEPS}))
+    run_episode(warm_env, timed.agent, chosen[0], seed=0)
+    warm_env.close()
+    warmup_s = time.perf_counter() - t0
     t0 = time.perf_counter()
     for episode in chosen:
         run_episode(env, timed, episode, seed=0)
@@ -82,6 +91,7 @@ def bench_agent(agent: str, suite: str, episodes: int, width: int | None = None,
         "env_step_ms": env_ms,
         "act_over_env": act_ms / env_ms if env_ms > 0 else float("nan"),
         "act_over_render": act_ms / render_ms if render_ms > 0 else float("nan"),
+        "warmup_s": warmup_s,
         "setup_s": timed.setup_s,
         "outside_steps_s": total - times.total_s - timed.act_s - timed.setup_s,
     }

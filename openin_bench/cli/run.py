@@ -91,5 +91,11 @@ def run_suite_cmd(
     typer.echo(f"{out}: {s.total} jobs, {s.skipped} already finished, {s.ran} ran, {s.failed} failed")
     if s.sealed_ms_per_step is not None:
         typer.echo(f"sealed: {s.sealed_ms_per_step:.2f} ms per step for the pipe and pickling")
+    if s.floor is not None:
+        f = s.floor
+        typer.echo(
+            f"render floor: {f.frames} frames x {1000 * f.bare_frame_s:.1f} ms / {f.workers} workers = {f.floor_s:.1f} s;"
+            f" wall {f.wall_s:.1f} s = {f.ratio:.2f}x the floor"
+        )
     if s.failed:
         raise typer.Exit(1)

@@ -6,12 +6,28 @@ noise hits both alike. The ratio (env / bare) says how much the env adds to rend
 
 from __future__ import annotations
 
+import math
 import time
-from ..vocab import MOVE_FORWARD, TURN_LEFT
+from dataclasses import replace
+
+from ..vocab import MOVE_FORWARD, TURN_LEFT, TURN_STEP_RAD
 from .nav_env import OpenINNavEnv
 from .suite import load_suite
 
 BLOCK = 20
+FLOOR_FRAMES = 10  # frames of ``bare_frame_s``: under 1 s per worker process at 320x240 here
+
+
+def bare_frame_s(env: OpenINNavEnv, frames: int = FLOOR_FRAMES) -> float:
+    """Mean seconds of one bare frame (``renderer.render``, as ``bench_env``'s bare loop) of the env's
+    current world, at the start and end poses of its last episode's goals turned 30 degrees each frame."""
+    poses = [p for r in env.records for p in (r.start, r.end)] or [env.pose]
+    renderer = env.w.renderer
+    t0 = time.perf_counter()
+    for i in range(frames):
+        p = poses[i % len(poses)]
+        renderer.render(replace(p, yaw=(p.yaw + i * TURN_STEP_RAD) % (2 * math.pi)))
+    return (time.perf_counter() - t0) / frames
 
 
 def bench_env(suite: str, width: int, height: int, steps: int) -> dict:

@@ -33,6 +33,27 @@ class RunSummary:
     ran: int
     failed: int
     sealed_ms_per_step: float | None = None  # pipe and pickling cost per step of sealed agents
+    floor: RenderFloor | None = None  # what rendering alone would have cost (None: nothing ran)
+
+
+@dataclass(frozen=True)
+class RenderFloor:
+    """The run's render floor: ``frames`` (one per reset and per step of the episodes run) x the
+    bare frame time (``env.bench.bare_frame_s``, measured in each worker process after its first
+    episode, while the others work) / the number of worker processes; ``ratio`` = wall / floor."""
+
+    frames: int
+    bare_frame_s: float
+    workers: int
+    wall_s: float
+
+    @property
+    def floor_s(self) -> float:
+        return self.frames * self.bare_frame_s / self.workers
+
+    @property
+    def ratio(self) -> float:
+        return self.wall_s / self.floor_s
 
 
 def run_suite(
@@ -81,6 +102,8 @@ def run_suite(
         done = len(jobs) - len(todo)
         failed = 0
         sealed_steps, sealed_s = 0, 0.0
+        frames, bare = 0, []  # the render floor's frames and per-process frame times
+        t_start = time.perf_counter()
         if todo:
             pool = _pool(executor, workers, suite_ref, address, len(todo))
             meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
@@ -88,6 +111,10 @@ def run_suite(
                 with RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar:
                     for job, result in execute(todo, pool):
                         pngs, picture_error = result.pop("pictures", None), result.pop("picture_error", None)
+                        if "bare_frame_s" in result:
+                            bare.append(result.pop("bare_frame_s"))
+                        if result["status"] == "ok":
+                            frames += 1 + sum(g["steps"] for g in result["record"]["goals"])
                         if pngs:  # before the line: a job whose line is written has its pictures
                             save_pictures(out, job.agent.label, job.episode.id, pngs)
                         if picture_error:
@@ -108,8 +135,14 @@ def run_suite(
                 ) from None
             finally:
                 pool.close()
+    floor = RenderFloor(frames, sum(bare) / len(bare), len(bare), time.perf_counter() - t_start) if bare else None
     return RunSummary(
-        len(jobs), len(jobs) - len(todo), len(todo), failed, 1000 * sealed_s / sealed_steps if sealed_steps else None
+        len(jobs),
+        len(jobs) - len(todo),
+        len(todo),
+        failed,
+        1000 * sealed_s / sealed_steps if sealed_steps else None,
+        floor,
     )
 
 

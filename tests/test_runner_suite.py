@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -38,6 +39,21 @@ def test_a_job_that_raises_is_recorded_and_the_others_go_on():
         "random",
         "broken",
     }
+
+
+def test_the_run_prints_its_ratio_to_the_render_floor_over_every_frame_it_rendered():
+    out, _, output = reference_run()
+    records = finished_records(out).values()
+    frames = sum(1 + sum(g.steps for g in r.goals) for r in records)  # a reset and every step
+    line = next(x for x in output.splitlines() if x.startswith("render floor:"))
+    floor = re.match(
+        r"render floor: (\d+) frames x ([\d.]+) ms / (\d+) workers = ([\d.]+) s; wall ([\d.]+) s = ([\d.]+)x", line
+    )
+    assert floor and int(floor[1]) == frames and int(floor[3]) == 1, line
+    bare_ms, floor_s, wall_s, ratio = (float(floor[i]) for i in (2, 4, 5, 6))
+    assert 0 < bare_ms < 1000 and abs(floor_s - frames * bare_ms / 1000) <= 0.05 + 0.01 * floor_s
+    assert abs(ratio - wall_s / floor_s) < 0.02 * ratio
+    assert not any("bare_frame_s" in x for x in ResultStore(out).lines())  # measured, never written
 
 
 def test_a_rerun_retries_failed_jobs_only(tmp_path):

@@ -15,7 +15,14 @@ from scipy import ndimage
 from openin_bench.vocab import TURN_LEFT, TURN_RIGHT
 from openin_bench.env.rollout import make_env
 from openin_bench.nav.follower import REACHED, UNREACHABLE, PathFollower
-from openin_bench.nav.frontiers import approach_point, filtered_explored, find_frontiers, frontier_mask, reachable_area
+from openin_bench.nav.frontiers import (
+    _seen_box,
+    approach_point,
+    filtered_explored,
+    find_frontiers,
+    frontier_mask,
+    reachable_area,
+)
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -250,6 +257,27 @@ def test_small_unknown_pockets_are_no_frontier_with_the_area_option():
     occ.obstacle[94:110, 71] = False
     assert len(find_frontiers(occ, min_unknown_area=1.5)) == 2
     assert len(find_frontiers(occ, min_unknown_area=1.6)) == 1
+
+
+@pytest.mark.parametrize(
+    "options", [{}, {"min_unknown_area": 1.5}, {"explored_dilation_m": 0.1, "min_unknown_area": 1.5}]
+)
+def test_frontiers_in_the_seen_box_are_those_of_the_whole_map(options):
+    """The box around the seen cells gives the clusters the whole map gives: the same room on a
+    map whose edge the box reaches (so the whole map is used) has the same frontiers, cell for cell."""
+    big = room_with_a_pocket()
+    y0, x0 = 29, 29
+    tight = big.copy()  # the room's box touches this map's west, south and north edges
+    tight.explored, tight.obstacle = big.explored[y0:112, x0:160].copy(), big.obstacle[y0:112, x0:160].copy()
+    tight.origin = (big.origin[0] + x0 * big.resolution, big.origin[1] + y0 * big.resolution)
+    whole = (slice(0, tight.shape[0]), slice(0, tight.shape[1]))
+    assert _seen_box(tight, 1.5, 0.1) == whole and _seen_box(big, 1.5, 0.1) != (slice(0, 200), slice(0, 200))
+    expected, got = find_frontiers(tight, **options), find_frontiers(big, **options)
+    assert len(got) == len(expected) >= 1
+    for g, e in zip(got, expected):
+        assert np.array_equal(g.cells, e.cells + (y0, x0))
+        assert g.centroid == pytest.approx(e.centroid, abs=1e-9)
+    assert np.array_equal(frontier_mask(big, **options)[y0:112, x0:160], frontier_mask(tight, **options))
 
 
 def test_explored_dilation_closes_one_cell_gaps_along_walls():

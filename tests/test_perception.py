@@ -301,3 +301,26 @@ def test_detector_is_fast():
     for _ in range(20):
         detect(frame, front, rng)
     assert (time.perf_counter() - t) / 20 < 0.05
+
+
+def test_instance_stats_match_a_per_instance_reference():
+    """Index, area, median depth (mean of the two middle values) and box of every instance with
+    enough pixels, against plain per-instance numpy; the counts as ``detect`` passes them."""
+    from openin_bench.perception.detector import _instance_stats
+
+    rng = np.random.default_rng(3)
+    instance = rng.integers(-1, 6, (30, 40)).astype(np.int32)
+    instance[5:9, 10:30] = 6  # one large instance, one with too few pixels
+    instance[instance == 2] = -1
+    instance[0, 0] = 2
+    depth = rng.uniform(0.5, 6.0, instance.shape).astype(np.float32)
+    counts = np.bincount(instance.ravel() + 1, minlength=8)
+    stats = _instance_stats(instance, depth, 20, counts)
+    expected = [k for k in range(7) if (instance == k).sum() >= 20]
+    assert stats["index"].tolist() == expected and 2 not in expected
+    for j, k in enumerate(expected):
+        ys, xs = np.nonzero(instance == k)
+        d = np.sort(depth[instance == k])
+        assert stats["area"][j] == len(d)
+        assert stats["depth"][j] == np.float32(0.5) * (d[(len(d) - 1) // 2] + d[len(d) // 2])
+        assert stats["box"][j].tolist() == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]

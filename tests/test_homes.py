@@ -284,9 +284,11 @@ def test_scenes_show_takes_a_generated_home_id(cache, tmp_path):
 
 
 def test_a_cache_that_cannot_be_written_is_one_line(tmp_path, monkeypatch):
-    (tmp_path / "file").write_text("not a directory")
-    monkeypatch.setenv("OPENIN_CACHE", str(tmp_path / "file"))
+    """The cache root passes the preflight (a directory); its episodes entry is a file."""
+    (tmp_path / "cache").mkdir()
+    (tmp_path / "cache" / "episodes").write_text("not a directory")
+    monkeypatch.setenv("OPENIN_CACHE", str(tmp_path / "cache"))
     res = CliRunner().invoke(app, ["run", "episode", str(tiny_suite(tmp_path)), "gen-default-9001/00"])
     lines = res.output.strip().splitlines()
     assert res.exit_code == USER_ERROR_EXIT and len(lines) == 1, res.output
-    assert lines[0].startswith(f"error: {tmp_path / 'file' / 'episodes'}: cannot hold the episode cache")
+    assert lines[0].startswith(f"error: {tmp_path / 'cache' / 'episodes'}: cannot hold the episode cache")

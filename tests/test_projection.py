@@ -56,3 +56,15 @@ def test_half_the_episodes_project_twice_the_job_time_and_narrower_intervals(tmp
 def test_bad_worker_counts_are_one_line():
     res = CliRunner().invoke(app, ["project", str(reference_run()[0]), "--workers", "8,x"])
     assert res.exit_code == 2 and "--workers 8,x" in res.output and len(res.output.strip().splitlines()) == 1
+
+
+def test_the_figure_draws_the_part_against_a_leaderboard(tmp_path):
+    run_dir = str(reference_run()[0])
+    csv, png = tmp_path / "lb.csv", tmp_path / "widths.png"
+    assert CliRunner().invoke(app, ["leaderboard", run_dir, "--out", str(csv)]).exit_code == 0
+    res = CliRunner().invoke(app, ["project", run_dir, "--against", str(csv), "--figure", str(png)])
+    assert res.exit_code == 0, res.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
+    alone = CliRunner().invoke(app, ["project", run_dir, "--figure", str(tmp_path / "x.png")])
+    assert alone.exit_code == 2 and "--against and --figure go together" in alone.output
+    assert not (tmp_path / "x.png").exists()

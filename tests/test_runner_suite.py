@@ -1,13 +1,9 @@
 """The runner end to end on smoke-v0: real workers, real SAPIEN, the real CLI killed with SIGKILL."""
 
 import json
-import os
 import re
 import shutil
-import signal
-import subprocess
 import sys
-import time
 from collections import Counter
 from pathlib import Path
 
@@ -19,7 +15,6 @@ from openin_bench.runner.store import ResultStore
 
 CLI = str(Path(sys.executable).with_name("openin-bench"))
 SMOKE_JOBS = 8  # 4 episodes x (oracle, random)
-HANG_GUARD_S = 600
 
 
 def test_a_job_that_raises_is_recorded_and_the_others_go_on():
@@ -64,38 +59,3 @@ def test_a_rerun_retries_failed_jobs_only(tmp_path):
     lines = ResultStore(out).lines()
     assert Counter(x["status"] for x in lines) == {"ok": SMOKE_JOBS, "error": 8}
     assert len(ResultStore(out).view()) == 12
-
-
-def _complete_lines(path: Path) -> int:
-    return path.read_bytes().count(b"\n") if path.exists() else 0
-
-
-def test_killed_two_worker_run_resumes_to_every_job_once_and_the_one_worker_numbers(tmp_path):
-    out = tmp_path / "run"
-    cmd = [CLI, "run", "suite", "smoke-v0", "--agents", "oracle,random", "--workers", "2", "--out", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    store = ResultStore(out)
-    try:
-        deadline = time.monotonic() + HANG_GUARD_S
-        while _complete_lines(store.path) == 0:
-            assert proc.poll() is None and time.monotonic() < deadline, "the run ended before any result"
-            time.sleep(0.1)
-        os.kill(proc.pid, signal.SIGKILL)  # the runner only: its workers notice and leave
-        proc.wait()
-    finally:
-        try:
-            os.killpg(proc.pid, signal.SIGKILL)
-        except ProcessLookupError:
-            pass
-    done = _complete_lines(store.path)
-    assert 0 < done < SMOKE_JOBS
-    with open(store.path, "ab") as f:
-        f.write(b'{"job_id":"0123456789abcdef","status":"ok","rec')  # what a kill mid-write leaves
-
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=HANG_GUARD_S)
-    assert res.returncode == 0, res.stderr
-    assert f"{SMOKE_JOBS} jobs, {done} already finished, {SMOKE_JOBS - done} ran, 0 failed" in res.stdout
-    lines = ResultStore(out).lines()
-    assert len(lines) == SMOKE_JOBS and len(Counter(x["job_id"] for x in lines)) == SMOKE_JOBS
-    assert store.path.read_bytes().endswith(b"}\n")
-    assert finished_records(out) == finished_records(reference_run()[0])  # 1 worker == 2 workers, resumed

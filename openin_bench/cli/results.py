@@ -151,10 +151,13 @@ def paired_cmd(
 def project_cmd(
     run_dir: Path = typer.Argument(..., help="run directory (a part of a suite: --shard / --limit)"),
     workers: str = typer.Option("1,8,64", help="comma list of worker counts"),
+    against: Path = typer.Option(None, help="a leaderboard CSV (e.g. paper-v0's) to draw the intervals against"),
+    figure: Path = typer.Option(None, help="PNG of the intervals: --against's, the part's, the projected ones"),
 ):
     """The whole suite's wall time on each worker count and its interval widths, from a part's measured jobs."""
+    from ..fsutil import out_file
     from ..results import load
-    from ..runner.leaderboard import leaderboard_rows
+    from ..runner.leaderboard import leaderboard_rows, read_csv
     from ..runner.projection import project
     from ..runner.store import ResultsError
 
@@ -164,7 +167,13 @@ def project_cmd(
         counts = ()
     if not counts or min(counts) < 1:
         raise ResultsError(f"--workers {workers}: need a comma list of positive whole numbers")
-    p = project(run_dir, leaderboard_rows(load(run_dir)), counts)
+    if (against is None) != (figure is None):
+        raise ResultsError("--against and --figure go together: the figure draws the run against the CSV")
+    reference = read_csv(against) if against is not None else []
+    if figure is not None:
+        out_file(figure)
+    rows = leaderboard_rows(load(run_dir))
+    p = project(run_dir, rows, counts)
     typer.echo(f"suite {p['suite']}: {p['episodes']} episodes per agent")
     for a in p["agents"]:
         typer.echo(
@@ -173,6 +182,10 @@ def project_cmd(
             f"SR {a['SR_width']:.3f} -> {a['SR_width_whole']:.3f}, SPL {a['SPL_width']:.3f} -> {a['SPL_width_whole']:.3f}"
         )
     typer.echo("  wall time: " + ", ".join(f"{w} workers {h:.2f} h" for w, h in p["wall_h"].items()))
+    if figure is not None:
+        from ..viz.widths import plot_intervals
+
+        typer.echo(str(plot_intervals(p, rows, reference, figure)))
 
 
 @app.command("plot")

@@ -3,7 +3,10 @@
 from __future__ import annotations
 
 import atexit
+import fcntl
 import functools
+import json
+import os
 import shutil
 import tempfile
 from pathlib import Path
@@ -88,13 +91,27 @@ BROKEN = AgentConfig("broken", "random", {"stop_prob": "often"})  # builds, then
 @functools.cache
 def reference_run() -> tuple[Path, int, str]:
     """smoke-v0 with oracle, random and broken on one local worker through the CLI, once per session:
-    (run directory, exit code, output). Every other end-to-end test compares against it."""
-    root = Path(tempfile.mkdtemp(prefix="openin-reference-"))
-    atexit.register(shutil.rmtree, root, True)
-    agents = resolve_agents("oracle,random") + [BROKEN]
-    with mock.patch("openin_bench.agents.registry.resolve_agents", lambda spec: agents):
-        res = CliRunner().invoke(app, ["run", "suite", "smoke-v0", "--workers", "1", "--out", str(root / "run")])
-    return root / "run", res.exit_code, res.output
+    (run directory, exit code, output). Every other end-to-end test compares against it (and copies it
+    before changing anything). Under pytest-xdist the workers share one, made by the first under a lock."""
+    run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID")
+    if run_id is None:
+        root = Path(tempfile.mkdtemp(prefix="openin-reference-"))
+        atexit.register(shutil.rmtree, root, True)
+    else:  # left in the temp dir: a worker that exits first cannot know the others are done with it
+        root = Path(tempfile.gettempdir()) / f"openin-reference-{run_id}"
+        root.mkdir(exist_ok=True)
+    with open(root / ".lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        made = root / "result.json"
+        if not made.exists():
+            agents = resolve_agents("oracle,random") + [BROKEN]
+            with mock.patch("openin_bench.agents.registry.resolve_agents", lambda spec: agents):
+                res = CliRunner().invoke(
+                    app, ["run", "suite", "smoke-v0", "--workers", "1", "--out", str(root / "run")]
+                )
+            made.write_text(json.dumps([res.exit_code, res.output]))
+        exit_code, output = json.loads(made.read_text())
+    return root / "run", exit_code, output
 
 
 def finished_records(directory: Path) -> dict[str, EpisodeRecord]:

@@ -435,7 +435,7 @@ def finished_tiny_run(out: Path, suite_path: Path) -> Path:
     with store.writer() as w:
         for j in make_jobs(suite.name, suite.version, load_episodes(suite), [ORACLE], 0):
             w.append(_line(j, result(j, record(j.episode.id, [True]), privileged=True), meta))
-        store.write_config(_config(store, suite, [ORACLE], 0, "local", 1, None, Subset()))
+        store.write_config(_config(store, store.read_config(), suite, [ORACLE], 0, "local", 1, None, Subset()))
     return out
 
 

@@ -44,6 +44,7 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
     for agent, seconds in sorted(timings.items()):
         shrink = math.sqrt(len(seconds) / whole)  # jobs are sequences: one per episode and agent
         row = rows.get(agent, {})
+        widths = {m: row.get(f"{m}_hi", math.nan) - row.get(f"{m}_lo", math.nan) for m in ("SR", "SPL")}
         agents.append(
             {
                 "agent": agent,
@@ -51,11 +52,8 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
                 "mean_job_s": sum(seconds) / len(seconds),
                 "longest_job_s": max(seconds),
                 "suite_job_h": sum(seconds) / len(seconds) * whole / 3600,
-                **{f"{m}_width": row.get(f"{m}_hi", math.nan) - row.get(f"{m}_lo", math.nan) for m in ("SR", "SPL")},
-                **{
-                    f"{m}_width_whole": (row.get(f"{m}_hi", math.nan) - row.get(f"{m}_lo", math.nan)) * shrink
-                    for m in ("SR", "SPL")
-                },
+                **{f"{m}_width": w for m, w in widths.items()},
+                **{f"{m}_width_whole": w * shrink for m, w in widths.items()},
             }
         )
     total_h = sum(a["suite_job_h"] for a in agents)

@@ -110,7 +110,7 @@ def run_suite(
     out_dir(out)
     with store.writer() as writer:
         previous = store.read_config()
-        config = _config(store, suite, agents, seed, executor, workers, address, subset)
+        config = _config(store, previous, suite, agents, seed, executor, workers, address, subset)
         config["pictures_per_scene"] = pictures
         store.write_config(config)
         finished = store.finished()
@@ -223,6 +223,7 @@ def _line(job: Job, result: dict, meta: dict) -> dict:
 
 def _config(
     store: ResultStore,
+    old: dict | None,
     suite,
     agents: list[AgentConfig],
     seed: int,
@@ -232,10 +233,9 @@ def _config(
     subset: Subset,
 ) -> dict:
     """The resolved config; a directory holds one suite version, one seed, one subset and the episodes
-    of one ``fingerprint`` (``env.episodes``), agents accumulate."""
+    of one ``fingerprint`` (``env.episodes``), agents accumulate; ``old`` is the directory's config (or None)."""
     from ..env.episodes import fingerprint
 
-    old = store.read_config()
     episodes = fingerprint(suite)
     if old is not None:
         mine = (suite.name, suite.version, seed)

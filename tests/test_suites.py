@@ -101,7 +101,7 @@ def test_unknown_suite_suggests_close_names():
 def test_cli_run_episode_prints_goals_and_writes_a_video(tmp_path):
     video = tmp_path / "ep.mp4"
     out = subprocess.run(
-        CLI + ["run", "episode", "smoke-v0", "scene_2/01", "--agent", "oracle", "--video", str(video)],
+        CLI + ["run", "episode", "smoke-v0", "scene_2/00", "--agent", "oracle", "--video", str(video)],
         capture_output=True,
         text=True,
         timeout=600,

@@ -63,20 +63,22 @@ def draw_scene(
     ax.set_yticks([])
 
 
-def draw_path(ax, points: Sequence[Vec2], color: str = "#d62728", label: str | None = None) -> None:
-    """A trajectory with its start (circle) and end (cross)."""
+def draw_path(ax, points: Sequence[Vec2], color: str = "#d62728", label: str | None = None) -> list:
+    """A trajectory with its start (circle) and end (cross); returns the artists added."""
     if not points:
-        return
+        return []
     xs, ys = zip(*points)
-    ax.plot(xs, ys, color=color, lw=1.4, label=label, zorder=7)
-    ax.plot(xs[0], ys[0], "o", color=color, ms=4, zorder=8)
-    ax.plot(xs[-1], ys[-1], "x", color=color, ms=6, mew=2, zorder=8)
+    return [
+        *ax.plot(xs, ys, color=color, lw=1.4, label=label, zorder=7),
+        *ax.plot(xs[0], ys[0], "o", color=color, ms=4, zorder=8),
+        *ax.plot(xs[-1], ys[-1], "x", color=color, ms=6, mew=2, zorder=8),
+    ]
 
 
-def draw_robot(ax, x: float, y: float, yaw: float) -> None:
-    """The robot as a disc with a heading arrow."""
-    ax.add_patch(Circle((x, y), 0.18, facecolor="#1f77b4", edgecolor="white", lw=1, zorder=9))
-    ax.arrow(x, y, 0.35 * math.cos(yaw), 0.35 * math.sin(yaw), width=0.04, color="white", zorder=10)
+def draw_robot(ax, x: float, y: float, yaw: float) -> list:
+    """The robot as a disc with a heading arrow; returns the artists added."""
+    disc = ax.add_patch(Circle((x, y), 0.18, facecolor="#1f77b4", edgecolor="white", lw=1, zorder=9))
+    return [disc, ax.arrow(x, y, 0.35 * math.cos(yaw), 0.35 * math.sin(yaw), width=0.04, color="white", zorder=10)]
 
 
 def scene_figure(scene: Scene, width_in: float = 10.0):

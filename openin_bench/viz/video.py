@@ -18,7 +18,6 @@ import matplotlib.pyplot as plt
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from ..agents.pictures import figure_rgb
 from .topdown import draw_path, draw_robot, draw_scene
 
 MAP_HEIGHT_PX = 480
@@ -38,6 +37,7 @@ class EpisodeVideo:
         path.parent.mkdir(parents=True, exist_ok=True)
         self.writer = imageio.get_writer(path, fps=fps, macro_block_size=16)
         self.fig = self.ax = None
+        self._background = self._background_goal = None  # the static layer of the goal drawn last
         self.picture = getattr(agent, "state_picture", None)
         self._acted_on: dict | None = None  # the observation the agent's last action answered
 
@@ -53,32 +53,42 @@ class EpisodeVideo:
         self.writer.append_data(frame)
 
     def _truth_map(self, env, info: dict) -> np.ndarray:
-        """The top-down truth: scene, the goal's success region, trajectory and robot."""
+        """The top-down truth: scene, the goal's success region, trajectory and robot.
+
+        The scene and the region are drawn once per goal and kept as a background; each frame
+        restores it and draws only the trajectory, the robot and the title on it (blitting).
+        """
+        goal = env.goal
         if self.fig is None:
             w, h = env.w.scene.extent
             self.fig, self.ax = plt.subplots(figsize=(6 * w / h, 6), dpi=MAP_HEIGHT_PX / 6)
             self.fig.subplots_adjust(0, 0, 1, 0.93)
-        ax = self.ax
+        if self._background_goal != goal.spec.index:
+            self._draw_background(env)
+        fig, ax = self.fig, self.ax
+        fig.canvas.restore_region(self._background)
+        text = goal.spec.instruction or "<image goal>"
+        title = f"goal {goal.spec.index + 1}/{len(env.episode.goals)}: {text}  (d={info['distance_to_goal']:.2f} m)"
+        title_artist = fig.text(0.5, 0.965, title, ha="center", va="center", fontsize=9)
+        moving = draw_path(ax, goal.trajectory) + draw_robot(ax, env.pose.x, env.pose.y, env.pose.yaw)
+        for artist in moving:
+            ax.draw_artist(artist)
+        fig.draw_artist(title_artist)
+        for artist in [*moving, title_artist]:
+            artist.remove()
+        return np.array(fig.canvas.buffer_rgba())[..., :3]
+
+    def _draw_background(self, env) -> None:
+        """Draw the goal's static layer (scene, target highlights, success region) and keep its pixels."""
+        ax, goal = self.ax, env.goal
         ax.clear()
-        goal = env.goal
         draw_scene(ax, env.w.scene, env.episode.objects, labels=False, highlight=goal.spec.target_ids)
         region = np.ma.masked_where(~goal.region, goal.region.astype(float))
-        ax.imshow(
-            region,
-            origin="lower",
-            extent=(0, goal.region.shape[1] * env.w.grid.resolution, 0, goal.region.shape[0] * env.w.grid.resolution),
-            cmap="spring",
-            alpha=0.35,
-            zorder=3,
-        )
-        draw_path(ax, goal.trajectory)
-        draw_robot(ax, env.pose.x, env.pose.y, env.pose.yaw)
-        text = goal.spec.instruction or "<image goal>"
-        ax.set_title(
-            f"goal {goal.spec.index + 1}/{len(env.episode.goals)}: {text}  (d={info['distance_to_goal']:.2f} m)",
-            fontsize=9,
-        )
-        return figure_rgb(self.fig)
+        extent = (0, goal.region.shape[1] * env.w.grid.resolution, 0, goal.region.shape[0] * env.w.grid.resolution)
+        ax.imshow(region, origin="lower", extent=extent, cmap="spring", alpha=0.35, zorder=3)
+        self.fig.canvas.draw()
+        self._background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+        self._background_goal = goal.spec.index
 
     def close(self) -> None:
         self.writer.close()

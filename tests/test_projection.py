@@ -68,3 +68,24 @@ def test_the_figure_draws_the_part_against_a_leaderboard(tmp_path):
     alone = CliRunner().invoke(app, ["project", run_dir, "--figure", str(tmp_path / "x.png")])
     assert alone.exit_code == 2 and "--against and --figure go together" in alone.output
     assert not (tmp_path / "x.png").exists()
+
+
+def test_the_report_of_a_part_shows_the_projection_and_a_whole_run_does_not(tmp_path):
+    from openin_bench.runner.subset import Subset
+    from openin_bench.viz.report import write_report
+
+    part = tmp_path / "part"
+    shutil.copytree(reference_run()[0], part)
+    keep = {"scene_1/00", "scene_1/01"}
+    lines = [line for line in ResultStore(part).lines() if line["episode_id"] in keep]
+    (part / "episodes.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    config = json.loads((part / "config.json").read_text())
+    config["subset"] = Subset(shard=(1, 2)).to_config()
+    (part / "config.json").write_text(json.dumps(config))
+    page = write_report(part, tmp_path / "part.html", max_episodes=0).read_text()
+    assert "The whole suite, projected from this part" in page and "<table id=projection>" in page
+    rows = page.split("<table id=projection>")[1].split("</table>")[0]
+    assert rows.count("<tr>") == 1 + len(_ok_seconds(part))  # the head and one row per agent
+    assert (tmp_path / "part_files" / "projected_intervals.png").read_bytes()[:4] == b"\x89PNG"
+    whole = write_report(reference_run()[0], tmp_path / "whole.html", max_episodes=0).read_text()
+    assert "projected from this part" not in whole

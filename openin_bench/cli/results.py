@@ -241,9 +241,15 @@ def report_cmd(
     run_dir: Path = typer.Argument(..., help="run directory"),
     out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
     max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)"),
+    against: Path = typer.Option(
+        None, help="a leaderboard CSV the projected intervals of a part run are drawn against"
+    ),
 ):
-    """One static HTML page: leaderboard, plots, per-episode maps with trajectories."""
+    """One static HTML page: leaderboard, plots, per-episode maps with trajectories (and, for a part of a
+    suite, the whole suite's projection)."""
     from ..fsutil import out_file
+    from ..runner.leaderboard import read_csv
     from ..viz.report import write_report
 
-    typer.echo(str(write_report(run_dir, out_file(out), max_episodes)))
+    reference = read_csv(against) if against is not None else []
+    typer.echo(str(write_report(run_dir, out_file(out), max_episodes, reference)))

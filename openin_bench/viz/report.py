@@ -16,11 +16,13 @@ from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
 from ..runner.paired import METRICS as PAIRED
 from ..runner.paired import paired_rows
 from ..runner.pictures import PICTURES, saved_pictures
+from ..runner.projection import project
 from ..runner.results import AgentRun, goal_frame, load_run
 from .paper import CSS as PAPER_CSS
 from .paper import section_html, write_paper_outputs
 from .plots import save_plots
 from .topdown import draw_path, draw_robot, draw_scene, scene_figure
+from .widths import plot_intervals
 
 GOAL_COLORS = ("#e6194b", "#3cb44b", "#4363d8", "#f58231", "#911eb4")
 MAIN = ("SR", "SPL") + tuple(f"Tasks_SR({i})" for i in INDICES) + ("mean_steps",)
@@ -47,8 +49,10 @@ document.body.dataset.images=imgs.length;
 document.body.dataset.brokenImages=imgs.filter(function(i){return !i.complete||i.naturalWidth===0}).length;});"""
 
 
-def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Path:
-    """Write ``out`` (HTML) and its ``<stem>_files/`` images; returns ``out``."""
+def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50, against: list[dict] = ()) -> Path:
+    """Write ``out`` (HTML) and its ``<stem>_files/`` images; returns ``out``. A run over a part of its
+    suite also gets the whole suite's projection, its intervals drawn against the leaderboard rows
+    ``against`` (another suite's, e.g. paper-v0's) when given."""
     runs = load_run(run_dir)
     assets = out.parent / f"{out.stem}_files"
     (assets / "maps").mkdir(parents=True, exist_ok=True)
@@ -67,6 +71,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50) -> Pat
         "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
         "sequence all succeeded.</p>",
         _paired(runs),
+        _projection(run_dir, rows, list(against), assets, out) if runs and runs[0].subset else "",
         "<h2>By instruction type, modality and goal index</h2>",
         _table("breakdown", rows, BREAKDOWN),
         "<h2>Plots</h2><div class=plots>",
@@ -106,6 +111,27 @@ def _paired(runs: list[AgentRun]) -> str:
         f"<table id=paired><thead><tr><th>agent</th><th>sequences</th>{head}</tr></thead><tbody>{body}"
         f"</tbody></table></div><p class=meta>Agent minus reference over the sequences both ran, with a 95 % "
         f"paired bootstrap interval (the same resampled sequences for both); bold where it excludes 0.</p>"
+    )
+
+
+def _projection(run_dir: Path, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
+    """The whole suite projected from this part (``runner.projection``): wall hours, widths, their figure."""
+    p = project(run_dir, rows)
+    figure = plot_intervals(p, rows, against, assets / "projected_intervals.png")
+    wall = ", ".join(f"{w} workers: {h:.2f} h" for w, h in p["wall_h"].items())
+    body = "".join(
+        f"<tr><td>{html.escape(a['agent'])}</td><td>{a['jobs']}</td><td>{a['mean_job_s']:.1f}</td>"
+        f"<td>{a['suite_job_h']:.2f}</td><td>{a['SR_width']:.3f} → {a['SR_width_whole']:.3f}</td>"
+        f"<td>{a['SPL_width']:.3f} → {a['SPL_width_whole']:.3f}</td></tr>"
+        for a in p["agents"]
+    )
+    head = "".join(f"<th>{h}</th>" for h in ("agent", "jobs", "s per job", "suite job-hours", "SR width", "SPL width"))
+    return (
+        f"<h2>The whole suite, projected from this part</h2><p class=meta>{p['episodes']} episodes per agent; "
+        f"wall time {html.escape(wall)} (the list-scheduling bound on the measured job times). Interval widths: "
+        f"this part's, then the whole suite's (times sqrt(part / whole)).</p><div class=wide><table id=projection>"
+        f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
+        f"<div class=plots><img alt='projected intervals' src='{_rel(figure, out)}'></div>"
     )
 
 

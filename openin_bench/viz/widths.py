@@ -22,12 +22,15 @@ def _interval(row: dict, metric: str) -> tuple[float, float, float]:
 
 
 def plot_intervals(projection: dict, part_rows: list[dict], reference_rows: list[dict], path: Path) -> Path:
-    """Agents in the part (with a finished job) and the reference, privileged ones left out; one panel per metric."""
+    """Agents in the part (with a finished job) and in the reference when one is given, privileged ones left out;
+    one panel per metric. Without ``reference_rows`` the figure shows the part and the projection only."""
     part = {r["agent"]: r for r in part_rows if not r["privileged"]}
     reference = {r["agent"]: r for r in reference_rows if not r["privileged"]}
     projected = {a["agent"]: a for a in projection["agents"]}
-    agents = sorted(set(part) & set(reference) & set(projected), key=lambda a: -part[a]["SPL"])
-    suite_ref = reference_rows[0]["suite"] if reference_rows else "reference"
+    agents = sorted(
+        set(part) & set(projected) & (set(reference) if reference else set(part)), key=lambda a: -part[a]["SPL"]
+    )
+    suite_ref = reference_rows[0]["suite"] if reference_rows else ""
     measured = max(a["jobs"] for a in projection["agents"])
     labels = {
         "reference": suite_ref,
@@ -41,7 +44,7 @@ def plot_intervals(projection: dict, part_rows: list[dict], reference_rows: list
                 mean, _, _ = _interval(part[agent], metric)
                 half = projected[agent][f"{metric}_width_whole"] / 2
                 rows = {
-                    "reference": _interval(reference[agent], metric),
+                    "reference": _interval(reference[agent], metric) if reference else (math.nan,) * 3,
                     "part": _interval(part[agent], metric),
                     "projected": (mean, mean - half, mean + half),
                 }
@@ -57,7 +60,8 @@ def plot_intervals(projection: dict, part_rows: list[dict], reference_rows: list
             ax.set_yticks(range(len(agents)), agents)
         axes[0].invert_yaxis()
         axes[1].legend(loc="lower right", fontsize=8)
-        fig.suptitle(f"{projection['suite']}: {projection['episodes']} sequences per agent against {suite_ref}")
+        against = f" against {suite_ref}" if suite_ref else ""
+        fig.suptitle(f"{projection['suite']}: {projection['episodes']} sequences per agent{against}")
         fig.tight_layout()
         fig.savefig(path, dpi=160)
         plt.close(fig)

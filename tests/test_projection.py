@@ -25,6 +25,16 @@ def _ok_seconds(run_dir) -> dict[str, list[float]]:
     return out
 
 
+def _half_run(tmp_path):
+    """A copy of the reference run keeping the jobs of two of its four episodes."""
+    part = tmp_path / "part"
+    shutil.copytree(reference_run()[0], part)
+    keep = {"scene_1/00", "scene_1/01"}
+    lines = [line for line in ResultStore(part).lines() if line["episode_id"] in keep]
+    (part / "episodes.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    return part
+
+
 def test_a_whole_run_projects_its_own_job_time_and_widths():
     run_dir = reference_run()[0]
     p = project(run_dir, leaderboard_rows(load(run_dir)), (1, 2, 1000))
@@ -39,11 +49,7 @@ def test_a_whole_run_projects_its_own_job_time_and_widths():
 
 
 def test_half_the_episodes_project_twice_the_job_time_and_narrower_intervals(tmp_path):
-    part = tmp_path / "part"
-    shutil.copytree(reference_run()[0], part)
-    keep = {"scene_1/00", "scene_1/01"}
-    lines = [line for line in ResultStore(part).lines() if line["episode_id"] in keep]
-    (part / "episodes.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    part = _half_run(tmp_path)
     p = project(part, leaderboard_rows(load(part)))
     for a in p["agents"]:
         measured = _ok_seconds(part)[a["agent"]]
@@ -74,11 +80,7 @@ def test_the_report_of_a_part_shows_the_projection_and_a_whole_run_does_not(tmp_
     from openin_bench.runner.subset import Subset
     from openin_bench.viz.report import write_report
 
-    part = tmp_path / "part"
-    shutil.copytree(reference_run()[0], part)
-    keep = {"scene_1/00", "scene_1/01"}
-    lines = [line for line in ResultStore(part).lines() if line["episode_id"] in keep]
-    (part / "episodes.jsonl").write_text("".join(json.dumps(line) + "\n" for line in lines))
+    part = _half_run(tmp_path)
     config = json.loads((part / "config.json").read_text())
     config["subset"] = Subset(shard=(1, 2)).to_config()
     (part / "config.json").write_text(json.dumps(config))

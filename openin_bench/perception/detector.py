@@ -62,6 +62,8 @@ import numpy as np
 
 from openin_bench.types import CameraConfig, Frame, Vec3
 
+from openin_bench.perception.pixel_stats import boxes_and_middle_depths, pixel_counts, relabel
+
 # Hues an observer confuses at range (the colour noise below).
 NEIGHBOUR_COLORS: dict[str, tuple[str, ...]] = {
     "red": ("orange", "pink", "brown"),
@@ -216,15 +218,15 @@ def detect_with_sources(
 ) -> tuple[Detections, tuple[str | None, ...]]:
     """``detect`` plus, per item, the scene id it shows (None for a phantom): for evaluation only."""
     camera_xy = (frame.pose.x, frame.pose.y)
-    counts = np.bincount(frame.instance.ravel() + 1, minlength=len(frame.ids) + 1)  # [0]: background; a fresh array
+    counts = pixel_counts(frame.instance, len(frame.ids))  # [0]: background; a fresh array
     instance, counts, phantom_of = _with_phantoms(frame, front, noise, camera_xy, counts)
     stats = _instance_stats(instance, frame.depth, noise.min_area_px, counts)
     jitter = rng.normal(0.0, noise.frame_sigma, len(stats["index"]))
 
     found: list[tuple[Detection, int, str | None]] = []  # (detection, index in the map, scene id)
-    for j, index in enumerate(stats["index"]):
-        dist, area = float(stats["depth"][j]), int(stats["area"][j])
-        box = tuple(int(v) for v in stats["box"][j])
+    columns = zip(stats["index"].tolist(), stats["depth"].tolist(), stats["area"].tolist(), stats["box"].tolist())
+    for j, (index, dist, area, box) in enumerate(columns):
+        box = tuple(box)
         if index < len(frame.ids):
             sid = frame.ids[index]
             described = _describe(front.facts[sid], sid, dist, camera_xy, noise)
@@ -244,7 +246,7 @@ def detect_with_sources(
     for k, j in enumerate(order):
         lut[found[j][1]] = k
     items = tuple(found[j][0] for j in order)
-    return Detections(np.take(lut, instance), items), tuple(found[j][2] for j in order)
+    return Detections(relabel(instance, lut), items), tuple(found[j][2] for j in order)
 
 
 # ---------------------------------------------------------------- the noise model
@@ -388,24 +390,15 @@ def _confidence(logit: float) -> float:
 
 
 def _ramp(dist: float, near: float, far: float, noise: DetectorNoise) -> float:
-    t = np.clip((dist - noise.ramp_near_m) / (noise.ramp_far_m - noise.ramp_near_m), 0.0, 1.0)
-    return near + (far - near) * float(t)
+    t = min(max((dist - noise.ramp_near_m) / (noise.ramp_far_m - noise.ramp_near_m), 0.0), 1.0)
+    return near + (far - near) * t
 
 
 def _instance_stats(
     instance: np.ndarray, depth: np.ndarray, min_area: int, counts: np.ndarray
 ) -> dict[str, np.ndarray]:
     """Per visible instance (>= min_area pixels; ``counts`` per index + 1): index, pixel count,
-    median depth, box. One mask per instance, its depths read inside its box (a frame shows a few)."""
+    median depth, box; one compiled pass over the map (``pixel_stats``)."""
     index = np.flatnonzero(counts[1:] >= min_area)
-    low, high = np.empty(len(index), depth.dtype), np.empty(len(index), depth.dtype)
-    box = np.empty((len(index), 4), np.int64)
-    for j, k in enumerate(index):
-        mask = instance == k
-        rows, cols = np.flatnonzero(mask.any(axis=1)), np.flatnonzero(mask.any(axis=0))
-        y0, y1, x0, x1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
-        d = depth[y0:y1, x0:x1][mask[y0:y1, x0:x1]]
-        middle = ((d.size - 1) // 2, d.size // 2)
-        low[j], high[j] = np.partition(d, middle)[list(middle)]
-        box[j] = (x0, y0, x1, y1)
+    box, low, high = boxes_and_middle_depths(instance, depth, counts, index)
     return {"index": index.astype(instance.dtype), "area": counts[1:][index], "depth": 0.5 * (low + high), "box": box}

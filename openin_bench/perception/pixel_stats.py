@@ -1,0 +1,83 @@
+"""Per-instance pixel statistics of an instance map, compiled (numba): the simulated detector's hot loops.
+
+An instance map holds per pixel an index (0 .. n-1) or -1 for background. Each function reads
+the map once or twice, where the numpy forms they replace (``np.bincount``, one boolean mask
+per instance, ``np.take``) read it once per instance or make temporary copies. Results are
+exact: counts and boxes are integers, and a median depth is two order statistics of the
+instance's float32 depths, the same values ``np.partition`` picks.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
+    """Pixels per index + 1 (int64, length n + 1; [0] the background), as
+    ``np.bincount(instance.ravel() + 1, minlength=n + 1)``; a value outside -1 .. n-1 raises."""
+    counts = np.zeros(n + 1, np.int64)
+    height, width = instance.shape
+    for y in range(height):
+        for x in range(width):
+            k = instance[y, x]
+            if k < -1 or k >= n:
+                raise ValueError("instance value outside -1 .. n-1")
+            counts[k + 1] += 1
+    return counts
+
+
+@numba.njit(cache=True)
+def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.ndarray, index: np.ndarray):
+    """Per index in ``index`` (each with ``counts[k + 1]`` > 0 pixels): its box (x0, y0, x1, y1),
+    x1 / y1 exclusive, and the two middle order statistics of its pixels' depths (low, high:
+    positions (c - 1) // 2 and c // 2 of c sorted depths). ``counts`` must be the map's pixel
+    counts per index + 1 (``pixel_counts``); a mismatch raises."""
+    n = len(counts) - 1
+    height, width = instance.shape
+    slot = np.full(n, -1, np.int64)
+    start = np.zeros(len(index) + 1, np.int64)
+    for s in range(len(index)):
+        slot[index[s]] = s
+        start[s + 1] = start[s] + counts[index[s] + 1]
+    values = np.empty(start[-1], depth.dtype)  # each chosen instance's depths, grouped by slot
+    fill = start[:-1].copy()
+    box = np.empty((len(index), 4), np.int64)
+    box[:, 0], box[:, 1], box[:, 2], box[:, 3] = width, height, 0, 0
+    for y in range(height):
+        for x in range(width):
+            k = instance[y, x]
+            if k < 0 or k >= n or slot[k] < 0:
+                continue
+            s = slot[k]
+            if fill[s] == start[s + 1]:
+                raise ValueError("counts do not match the instance map")
+            values[fill[s]] = depth[y, x]
+            fill[s] += 1
+            box[s, 0], box[s, 1] = min(box[s, 0], x), min(box[s, 1], y)
+            box[s, 2], box[s, 3] = max(box[s, 2], x + 1), max(box[s, 3], y + 1)
+    low, high = np.empty(len(index), depth.dtype), np.empty(len(index), depth.dtype)
+    for s in range(len(index)):
+        if fill[s] != start[s + 1] or fill[s] == start[s]:
+            raise ValueError("counts do not match the instance map")
+        upper = (start[s + 1] - start[s]) // 2
+        part = np.partition(values[start[s] : start[s + 1]], upper)
+        high[s] = part[upper]
+        low[s] = part[upper] if (start[s + 1] - start[s]) % 2 else part[:upper].max()
+    return box, low, high
+
+
+@numba.njit(cache=True)
+def relabel(instance: np.ndarray, lut: np.ndarray) -> np.ndarray:
+    """``np.take(lut, instance)``: -1 reads the last entry; a value outside -1 .. len(lut) - 2 raises."""
+    height, width = instance.shape
+    out = np.empty((height, width), lut.dtype)
+    top = len(lut) - 1
+    for y in range(height):
+        for x in range(width):
+            k = instance[y, x]
+            if k < -1 or k >= top:
+                raise ValueError("instance value outside the lookup")
+            out[y, x] = lut[k]
+    return out

@@ -1,0 +1,82 @@
+"""The compiled per-instance pixel statistics against the numpy forms they replace, on random and
+rendered instance maps (exact equality), and their checks of bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from openin_bench.perception.pixel_stats import boxes_and_middle_depths, pixel_counts, relabel
+from openin_bench.vocab import TURN_LEFT
+
+
+def _reference(instance: np.ndarray, depth: np.ndarray, index: np.ndarray):
+    """Per-instance boolean masks: boxes and the two middle sorted depths."""
+    box, low, high = [], [], []
+    for k in index:
+        ys, xs = np.nonzero(instance == k)
+        d = np.sort(depth[instance == k])
+        box.append([xs.min(), ys.min(), xs.max() + 1, ys.max() + 1])
+        low.append(d[(len(d) - 1) // 2])
+        high.append(d[len(d) // 2])
+    return np.array(box, np.int64).reshape(-1, 4), np.array(low, depth.dtype), np.array(high, depth.dtype)
+
+
+def _check(instance: np.ndarray, depth: np.ndarray, n: int, min_area: int) -> None:
+    counts = pixel_counts(instance, n)
+    assert counts.dtype == np.int64
+    assert np.array_equal(counts, np.bincount(instance.ravel() + 1, minlength=n + 1))
+    index = np.flatnonzero(counts[1:] >= max(min_area, 1))
+    box, low, high = boxes_and_middle_depths(instance, depth, counts, index)
+    ref_box, ref_low, ref_high = _reference(instance, depth, index)
+    assert np.array_equal(box, ref_box)
+    assert low.dtype == high.dtype == depth.dtype
+    assert np.array_equal(low, ref_low) and np.array_equal(high, ref_high)
+    lut = np.random.default_rng(n).integers(-1, 50, n + 1).astype(np.int16)
+    labels = relabel(instance, lut)
+    assert labels.dtype == np.int16 and np.array_equal(labels, np.take(lut, instance))
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_kernels_equal_numpy_on_random_maps(seed):
+    """Maps of blobs and speckle, with ties in depth, one-pixel instances, even and odd counts."""
+    rng = np.random.default_rng(seed)
+    h, w = rng.integers(1, 60, 2)
+    n = int(rng.integers(1, 12))
+    instance = rng.integers(-1, n, (h, w)).astype(np.int32)
+    for _ in range(3):
+        y, x = rng.integers(0, h), rng.integers(0, w)
+        instance[y : y + rng.integers(1, 20), x : x + rng.integers(1, 20)] = rng.integers(-1, n)
+    depth = rng.uniform(0.2, 8.0, (h, w)).astype(np.float32)
+    if seed % 2:
+        depth = np.round(depth, 1)  # many equal depths
+    _check(instance, depth, n, int(rng.integers(0, 6)))
+
+
+def test_kernels_on_an_empty_and_a_single_instance_map():
+    _check(np.full((5, 7), -1, np.int32), np.zeros((5, 7), np.float32), 3, 1)
+    _check(np.zeros((4, 4), np.int32), np.arange(16, dtype=np.float32).reshape(4, 4), 1, 1)
+
+
+def test_kernels_equal_numpy_on_rendered_frames(env):
+    """Real instance maps and depths of smoke-v0 views."""
+    env.reset(seed=0)
+    base = env.unwrapped
+    for _ in range(4):
+        frame = base._frame
+        _check(frame.instance, frame.depth, len(frame.ids), 20)
+        env.step(TURN_LEFT)
+
+
+def test_bad_input_raises():
+    instance = np.array([[0, 1], [2, -1]], np.int32)
+    depth = np.ones((2, 2), np.float32)
+    with pytest.raises(ValueError):
+        pixel_counts(instance, 2)  # value 2 outside 0 .. n-1
+    with pytest.raises(ValueError):
+        relabel(instance, np.zeros(3, np.int16))  # value 2 has no entry before the background's
+    counts = pixel_counts(instance, 3)
+    with pytest.raises(ValueError):  # one pixel too few counted
+        boxes_and_middle_depths(instance, depth, counts - np.array([0, 1, 0, 0]), np.array([0]))
+    with pytest.raises(ValueError):  # one pixel too many counted
+        boxes_and_middle_depths(instance, depth, counts + np.array([0, 1, 0, 0]), np.array([0]))

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..nav.navgrid import NavGrid
+from ..perception.pixel_stats import pixel_counts
 from ..types import Goal, GoalRecord, Pose2D, Rect, SmallObject, Vec2
 
 MIN_SEEN_PIXELS = 20  # a target counts as seen once this many of its pixels were in view
@@ -33,6 +34,8 @@ class GoalState:
     path_length: float = 0.0
     seen: bool = False
     trajectory: list[Vec2] = field(default_factory=list)
+    # (a frame's ids, the targets' indices in them): recomputed only when a frame brings other ids
+    _targets_in: tuple = field(default=(None, ()), repr=False, compare=False)
 
     def _cell(self, pose: Pose2D) -> tuple[int, int]:
         return self.grid.world_to_cell(pose.x, pose.y)
@@ -49,9 +52,11 @@ class GoalState:
         """Note whether a target is in view (for the never-seen failure cause)."""
         if self.seen:
             return
-        indices = [i for i, sid in enumerate(frame.ids) if sid in self.spec.target_ids]
+        if self._targets_in[0] is not frame.ids:
+            self._targets_in = (frame.ids, [i for i, sid in enumerate(frame.ids) if sid in self.spec.target_ids])
+        indices = self._targets_in[1]
         if indices:
-            counts = np.bincount(frame.instance.ravel() + 1, minlength=len(frame.ids) + 1)
+            counts = pixel_counts(frame.instance, len(frame.ids))
             self.seen = bool(counts[np.array(indices) + 1].max() >= MIN_SEEN_PIXELS)
 
     def finish(self, pose: Pose2D, stop_called: bool) -> GoalRecord:

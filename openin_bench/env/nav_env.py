@@ -151,7 +151,7 @@ class OpenINNavEnv(gym.Env):
     def step(self, action):
         if self.episode is None or len(self.records) == len(self.episode.goals):
             raise ResetNeeded("step after the episode's last goal (or before reset): call reset")
-        if not self.action_space.contains(action):
+        if not (type(action) is int and 0 <= action < self.action_space.n or self.action_space.contains(action)):
             raise InvalidAction(
                 f"action {action!r} is not in {self.action_space}: "
                 f"{', '.join(f'{i} {name}' for i, name in enumerate(ACTIONS))}"

@@ -325,11 +325,11 @@ def _phantom_mask(
     """The phantom's pixels: a silhouette at its metric size for the depth where it appears,
     seen from that ray's elevation, on the carrier's surface (a pattern a detector mistakes
     for an object: every pixel lies on the carrier, at the carrier's depth)."""
-    ys, xs = np.nonzero(instance == index)
-    columns = np.unique(xs)
+    carrier = instance == index
+    columns = np.flatnonzero(carrier.any(axis=0))
     col = int(columns[min(int(column_u * len(columns)), len(columns) - 1)])
-    rows = ys[xs == col]
-    row = int(rows.min() + row_u * 0.5 * (rows.max() - rows.min()))  # the upper half: the top and its front
+    column = np.flatnonzero(carrier[:, col])  # the carrier's rows in that column, top first
+    row = int(column[0] + row_u * 0.5 * (column[-1] - column[0]))  # the upper half: the top and its front
     d = float(depth[row, col])
     if d <= 0:
         return None
@@ -347,8 +347,9 @@ def _phantom_mask(
     y0, x0 = max(top, 0), max(left, 0)
     y1, x1 = min(top + h_px, instance.shape[0]), min(left + w_px, instance.shape[1])
     mask = np.zeros(instance.shape, bool)
-    mask[y0:y1, x0:x1] = shape[y0 - top : y1 - top, x0 - left : x1 - left]
-    mask &= (instance == index) & (np.abs(depth - d) < PHANTOM_DEPTH_BAND_M)
+    window = (slice(y0, y1), slice(x0, x1))  # outside it the mask stays empty
+    mask[window] = shape[y0 - top : y1 - top, x0 - left : x1 - left] & carrier[window]
+    mask[window] &= np.abs(depth[window] - d) < PHANTOM_DEPTH_BAND_M
     return mask
 
 

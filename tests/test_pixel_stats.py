@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from openin_bench.perception.pixel_stats import boxes_and_middle_depths, pixel_counts, relabel
+from openin_bench.perception.pixel_stats import _select, boxes_and_middle_depths, pixel_counts, relabel
 from openin_bench.vocab import TURN_LEFT
 
 
@@ -51,6 +51,27 @@ def test_kernels_equal_numpy_on_random_maps(seed):
     if seed % 2:
         depth = np.round(depth, 1)  # many equal depths
     _check(instance, depth, n, int(rng.integers(0, 6)))
+
+
+@pytest.mark.parametrize("pattern", ["random", "ties", "sorted", "reversed", "equal", "organ"])
+def test_select_is_the_sorted_value_and_splits_around_it(pattern):
+    """Quickselect on the value patterns that break naive pivots; every k of several sizes."""
+    rng = np.random.default_rng(len(pattern))
+    for size in (1, 2, 3, 8, 31, 200):
+        base = {
+            "random": rng.uniform(0, 5, size),
+            "ties": rng.integers(0, 3, size).astype(float),
+            "sorted": np.arange(size, dtype=float),
+            "reversed": np.arange(size, dtype=float)[::-1].copy(),
+            "equal": np.full(size, 2.5),
+            "organ": np.concatenate([np.arange(size // 2), np.arange(size - size // 2)[::-1]]).astype(float),
+        }[pattern].astype(np.float32)
+        expected = np.sort(base)
+        for k in range(size):
+            values = base.copy()
+            assert _select(values, k) == expected[k]
+            assert np.array_equal(np.sort(values), expected)  # a permutation
+            assert (values[:k] <= expected[k]).all() and (values[k:] >= expected[k]).all()
 
 
 def test_kernels_on_an_empty_and_a_single_instance_map():

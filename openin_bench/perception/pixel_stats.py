@@ -4,7 +4,7 @@ An instance map holds per pixel an index (0 .. n-1) or -1 for background. Each f
 the map once or twice, where the numpy forms they replace (``np.bincount``, one boolean mask
 per instance, ``np.take``) read it once per instance or make temporary copies. Results are
 exact: counts and boxes are integers, and a median depth is two order statistics of the
-instance's float32 depths, the same values ``np.partition`` picks.
+instance's float32 depths, the same values ``np.partition`` picks (selected here by quickselect).
 """
 
 from __future__ import annotations
@@ -36,15 +36,16 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
     counts per index + 1 (``pixel_counts``); a mismatch raises."""
     n = len(counts) - 1
     height, width = instance.shape
-    slot = np.full(n, -1, np.int64)
+    slot = np.empty(n, np.int64)
+    slot[:] = -1
     start = np.zeros(len(index) + 1, np.int64)
+    box = np.empty((len(index), 4), np.int64)
     for s in range(len(index)):
         slot[index[s]] = s
         start[s + 1] = start[s] + counts[index[s] + 1]
+        box[s, 0], box[s, 1], box[s, 2], box[s, 3] = width, height, 0, 0
     values = np.empty(start[-1], depth.dtype)  # each chosen instance's depths, grouped by slot
     fill = start[:-1].copy()
-    box = np.empty((len(index), 4), np.int64)
-    box[:, 0], box[:, 1], box[:, 2], box[:, 3] = width, height, 0, 0
     for y in range(height):
         for x in range(width):
             k = instance[y, x]
@@ -59,13 +60,44 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
             box[s, 2], box[s, 3] = max(box[s, 2], x + 1), max(box[s, 3], y + 1)
     low, high = np.empty(len(index), depth.dtype), np.empty(len(index), depth.dtype)
     for s in range(len(index)):
-        if fill[s] != start[s + 1] or fill[s] == start[s]:
+        size = start[s + 1] - start[s]
+        if fill[s] != start[s + 1] or size == 0:
             raise ValueError("counts do not match the instance map")
-        upper = (start[s + 1] - start[s]) // 2
-        part = np.partition(values[start[s] : start[s + 1]], upper)
-        high[s] = part[upper]
-        low[s] = part[upper] if (start[s + 1] - start[s]) % 2 else part[:upper].max()
+        group = values[start[s] : start[s + 1]]
+        upper = size // 2
+        high[s] = _select(group, upper)
+        low[s] = high[s]
+        if size % 2 == 0:  # after _select every value left of ``upper`` is <= it: the largest is the lower middle
+            low[s] = group[0]
+            for i in range(1, upper):
+                low[s] = max(low[s], group[i])
     return box, low, high
+
+
+@numba.njit(cache=True)
+def _select(values: np.ndarray, k: int):
+    """The k-th smallest of ``values`` (Hoare's quickselect, in place): afterwards no value left
+    of position k is larger than it. Comparisons only, so the value is exact."""
+    lo, hi = 0, len(values) - 1
+    while lo < hi:
+        pivot = values[(lo + hi) // 2]
+        i, j = lo, hi
+        while i <= j:
+            while values[i] < pivot:
+                i += 1
+            while values[j] > pivot:
+                j -= 1
+            if i <= j:
+                values[i], values[j] = values[j], values[i]
+                i += 1
+                j -= 1
+        if k <= j:
+            hi = j
+        elif k >= i:
+            lo = i
+        else:  # between j and i every value equals the pivot
+            break
+    return values[k]
 
 
 @numba.njit(cache=True)

@@ -18,7 +18,7 @@ PACKAGE = Path(openin_bench.__file__).parent
 # the maniskill extra on top.
 LAYERS = (
     {"openin_bench", "types", "vocab"},
-    {"codec", "datadirs", "fsutil", "validation", "metrics"},
+    {"codec", "datadirs", "fsutil", "jit", "validation", "metrics"},
     {"scenes", "perception", "nav", "llm"},
     {"maps", "sim"},
     {"agents"},

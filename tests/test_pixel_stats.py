@@ -101,3 +101,25 @@ def test_bad_input_raises():
         boxes_and_middle_depths(instance, depth, counts - np.array([0, 1, 0, 0]), np.array([0]))
     with pytest.raises(ValueError):  # one pixel too many counted
         boxes_and_middle_depths(instance, depth, counts + np.array([0, 1, 0, 0]), np.array([0]))
+
+
+NO_WRITABLE_CACHE = """
+import tempfile, warnings
+def refuse(*args, **kwargs):
+    raise PermissionError("read-only")
+tempfile.TemporaryFile = refuse  # numba's write probe of every cache directory fails
+import numpy as np
+with warnings.catch_warnings(record=True) as caught:
+    warnings.simplefilter("always")
+    from openin_bench.perception.pixel_stats import pixel_counts
+print(pixel_counts(np.array([[0, -1], [1, 1]], np.int32), 2).tolist(), sum("NUMBA_CACHE_DIR" in str(w.message) for w in caught))
+"""
+
+
+def test_kernels_compile_uncached_where_no_cache_directory_is_writable():
+    """A read-only checkout and home: the import works (one warning per kernel), the kernels run."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", NO_WRITABLE_CACHE], capture_output=True, text=True, check=True)
+    assert out.stdout.split("\n")[0] == "[1, 1, 2] 4"  # 4 kernels: pixel_counts, boxes, _select, relabel

@@ -1,4 +1,4 @@
-"""Per-instance pixel statistics of an instance map, compiled (numba): the simulated detector's hot loops.
+"""Per-instance pixel statistics of an instance map, compiled (``openin_bench.jit``): the detector's hot loops.
 
 An instance map holds per pixel an index (0 .. n-1) or -1 for background. Each function reads
 the map once or twice, where the numpy forms they replace (``np.bincount``, one boolean mask
@@ -9,11 +9,12 @@ instance's float32 depths, the same values ``np.partition`` picks (selected here
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from openin_bench.jit import njit_cached
 
-@numba.njit(cache=True)
+
+@njit_cached
 def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
     """Pixels per index + 1 (int64, length n + 1; [0] the background), as
     ``np.bincount(instance.ravel() + 1, minlength=n + 1)``; a value outside -1 .. n-1 raises."""
@@ -28,7 +29,7 @@ def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
     return counts
 
 
-@numba.njit(cache=True)
+@njit_cached
 def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.ndarray, index: np.ndarray):
     """Per index in ``index`` (each with ``counts[k + 1]`` > 0 pixels): its box (x0, y0, x1, y1),
     x1 / y1 exclusive, and the two middle order statistics of its pixels' depths (low, high:
@@ -74,7 +75,7 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
     return box, low, high
 
 
-@numba.njit(cache=True)
+@njit_cached
 def _select(values: np.ndarray, k: int):
     """The k-th smallest of ``values`` (Hoare's quickselect, in place): afterwards no value left
     of position k is larger than it. Comparisons only, so the value is exact."""
@@ -100,7 +101,7 @@ def _select(values: np.ndarray, k: int):
     return values[k]
 
 
-@numba.njit(cache=True)
+@njit_cached
 def relabel(instance: np.ndarray, lut: np.ndarray) -> np.ndarray:
     """``np.take(lut, instance)``: -1 reads the last entry; a value outside -1 .. len(lut) - 2 raises."""
     height, width = instance.shape

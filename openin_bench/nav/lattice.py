@@ -1,9 +1,9 @@
 """Shortest paths in the robot's own action lattice: 0.25 m moves along 12 headings.
 
 Turning costs no path length, so the path-length-optimal plan is the one with the fewest
-forward moves. A breadth-first search over positions reachable by such moves (vectorised
-per layer, one position kept per 5 cm cell) finds it. Each move is collision-checked the way
-``NavGrid.move`` checks it (samples every half cell), so following the plan never collides.
+forward moves. A breadth-first search over positions reachable by such moves (one position
+kept per 5 cm cell; compiled, in ``lattice_kernel``) finds it. Each move is collision-checked the
+way ``NavGrid.move`` checks it (samples every half cell), so following the plan never collides.
 Works on any navigable mask: the oracle uses the ground truth, an agent could use its map.
 """
 
@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .lattice_kernel import fewest_moves
 
 HEADINGS = 12
 EDGE_EPS = 1e-6  # a position this close to a cell edge must be in the goal on both sides
@@ -26,56 +28,19 @@ def plan_moves(
     max_moves: int = 400,
 ) -> list[int] | None:
     """Heading indices (k * 30 deg) of the fewest-move path from ``start`` into ``goal``, or None."""
-    h, w = navigable.shape
     angles = np.arange(HEADINGS) * (2 * math.pi / HEADINGS)
     moves = step * np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (12, 2)
     samples = max(1, math.ceil(step / (resolution / 2)))
     t = np.arange(1, samples + 1) / samples
-
-    def cells(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        ix = np.floor(xy[..., 0] / resolution).astype(np.int64)
-        iy = np.floor(xy[..., 1] / resolution).astype(np.int64)
-        inside = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
-        return np.clip(iy, 0, h - 1), np.clip(ix, 0, w - 1), inside
-
-    visited = np.zeros((h, w), dtype=bool)
-    frontier = np.array([start], dtype=np.float64)
-    iy, ix, _ = cells(frontier)
-    visited[iy, ix] = True
-    layers: list[tuple[np.ndarray, np.ndarray]] = []  # per layer: parent index, heading
-    for _ in range(max_moves + 1):
-        # robust to float rounding: the executed pose may land a hair across a cell edge
-        inside = np.ones(len(frontier), dtype=bool)
-        for offset in ((EDGE_EPS, EDGE_EPS), (EDGE_EPS, -EDGE_EPS), (-EDGE_EPS, EDGE_EPS), (-EDGE_EPS, -EDGE_EPS)):
-            iy, ix, _ = cells(frontier + np.array(offset))
-            inside &= goal[iy, ix]
-        reached = np.flatnonzero(inside)
-        if reached.size:
-            return _backtrack(layers, int(reached[0]))
-        if frontier.size == 0:
-            return None
-        # moves into cells not yet visited, then of those the collision-free ones: the same
-        # (parent, heading) pairs, in the same order, as checking every move first
-        ey, ex, _ = cells(frontier[:, None, :] + moves[None, :, :])
-        parent, heading = np.nonzero(~visited[ey, ex])
-        path_pts = frontier[parent][:, None, :] + moves[heading][:, None, :] * t[None, :, None]
-        py, px, inside = cells(path_pts)
-        free = (inside & navigable[py, px]).all(axis=1)
-        parent, heading = parent[free], heading[free]
-        ends = frontier[parent] + moves[heading]
-        ey, ex, _ = cells(ends)
-        _, first = np.unique(ey * w + ex, return_index=True)
-        first.sort()  # keep the first arrival in (parent, heading) order: deterministic
-        parent, heading, ends = parent[first], heading[first], ends[first]
-        visited[ey[first], ex[first]] = True
-        layers.append((parent, heading))
-        frontier = ends
-    return None
-
-
-def _backtrack(layers: list[tuple[np.ndarray, np.ndarray]], index: int) -> list[int]:
-    plan = []
-    for parent, heading in reversed(layers):
-        plan.append(int(heading[index]))
-        index = int(parent[index])
-    return plan[::-1]
+    found, plan = fewest_moves(
+        np.ascontiguousarray(navigable, dtype=bool),
+        np.ascontiguousarray(goal, dtype=bool),
+        float(resolution),
+        float(start[0]),
+        float(start[1]),
+        moves,
+        t,
+        EDGE_EPS,
+        int(max_moves),
+    )
+    return plan.tolist() if found else None

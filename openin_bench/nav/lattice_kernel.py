@@ -1,0 +1,105 @@
+"""The compiled breadth-first search behind ``lattice.plan_moves``.
+
+One loop over positions in BFS order, parents before children and headings 0..11 within a
+parent, each position's cell marked visited the moment a move first reaches it: the same
+positions, in the same order, as expanding a whole layer at once and keeping the first arrival
+per cell. Only +, -, *, / and floor run here (the move vectors and sample fractions come in
+from numpy), so every coordinate and cell is the one the vectorised search computed.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def _cell(x: float, y: float, resolution: float, h: int, w: int) -> tuple[int, int, bool]:
+    """(iy, ix) of the cell holding (x, y), clipped into the grid, and whether it was inside."""
+    ix = math.floor(x / resolution)
+    iy = math.floor(y / resolution)
+    inside = 0 <= ix < w and 0 <= iy < h
+    return min(max(iy, 0), h - 1), min(max(ix, 0), w - 1), inside
+
+
+@numba.njit(cache=True)
+def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float) -> bool:
+    """Whether (x, y) nudged by ``eps`` towards each of the four corners lies in the goal each time."""
+    h, w = goal.shape
+    for ox, oy in ((eps, eps), (eps, -eps), (-eps, eps), (-eps, -eps)):
+        iy, ix, _ = _cell(x + ox, y + oy, resolution, h, w)
+        if not goal[iy, ix]:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _move_is_free(
+    x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float
+) -> bool:
+    """Whether every sample (x, y) + (mx, my) * t lies inside the grid on a navigable cell."""
+    h, w = navigable.shape
+    for j in range(t.shape[0]):
+        iy, ix, inside = _cell(x + mx * t[j], y + my * t[j], resolution, h, w)
+        if not (inside and navigable[iy, ix]):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def fewest_moves(
+    navigable: np.ndarray,
+    goal: np.ndarray,
+    resolution: float,
+    start_x: float,
+    start_y: float,
+    moves: np.ndarray,
+    t: np.ndarray,
+    eps: float,
+    max_moves: int,
+) -> tuple[bool, np.ndarray]:
+    """(found, heading indices) of the fewest-move path from the start into ``goal``.
+
+    ``moves`` (k, 2) are the move vectors, ``t`` the fractions of a move at which it is
+    collision-checked, ``eps`` the nudge of the goal test (see ``_in_goal``).
+    """
+    h, w = navigable.shape
+    size = h * w + 1  # one position per cell at most, and the start
+    xs, ys = np.empty(size), np.empty(size)
+    parent, heading = np.empty(size, np.int64), np.empty(size, np.int64)
+    visited = np.zeros((h, w), np.bool_)
+    xs[0], ys[0], parent[0], heading[0] = start_x, start_y, -1, -1
+    iy, ix, _ = _cell(start_x, start_y, resolution, h, w)
+    visited[iy, ix] = True
+    lo, hi = 0, 1  # the current layer: positions lo..hi-1
+    for layer in range(max_moves + 1):
+        for i in range(lo, hi):
+            if _in_goal(xs[i], ys[i], goal, resolution, eps):
+                return True, _backtrack(parent, heading, i, layer)
+        if lo == hi or layer == max_moves:
+            break
+        end = hi
+        for i in range(lo, hi):
+            for k in range(moves.shape[0]):
+                ex, ey = xs[i] + moves[k, 0], ys[i] + moves[k, 1]
+                cy, cx, _ = _cell(ex, ey, resolution, h, w)
+                if visited[cy, cx] or not _move_is_free(
+                    xs[i], ys[i], moves[k, 0], moves[k, 1], t, navigable, resolution
+                ):
+                    continue
+                visited[cy, cx] = True
+                xs[end], ys[end], parent[end], heading[end] = ex, ey, i, k
+                end += 1
+        lo, hi = hi, end
+    return False, np.empty(0, np.int64)
+
+
+@numba.njit(cache=True)
+def _backtrack(parent: np.ndarray, heading: np.ndarray, index: int, length: int) -> np.ndarray:
+    plan = np.empty(length, np.int64)
+    for n in range(length - 1, -1, -1):
+        plan[n] = heading[index]
+        index = parent[index]
+    return plan

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from .jit import compiled
 
-@numba.njit(cache=True)
+
+@compiled
 def _cell(x: float, y: float, resolution: float, h: int, w: int) -> tuple[int, int, bool]:
     """(iy, ix) of the cell holding (x, y), clipped into the grid, and whether it was inside."""
     ix = math.floor(x / resolution)
@@ -24,7 +25,7 @@ def _cell(x: float, y: float, resolution: float, h: int, w: int) -> tuple[int, i
     return min(max(iy, 0), h - 1), min(max(ix, 0), w - 1), inside
 
 
-@numba.njit(cache=True)
+@compiled
 def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float) -> bool:
     """Whether (x, y) nudged by ``eps`` towards each of the four corners lies in the goal each time."""
     h, w = goal.shape
@@ -35,7 +36,7 @@ def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float
     return True
 
 
-@numba.njit(cache=True)
+@compiled
 def _move_is_free(
     x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float
 ) -> bool:
@@ -48,7 +49,7 @@ def _move_is_free(
     return True
 
 
-@numba.njit(cache=True)
+@compiled
 def fewest_moves(
     navigable: np.ndarray,
     goal: np.ndarray,
@@ -96,7 +97,7 @@ def fewest_moves(
     return False, np.empty(0, np.int64)
 
 
-@numba.njit(cache=True)
+@compiled
 def _backtrack(parent: np.ndarray, heading: np.ndarray, index: int, length: int) -> np.ndarray:
     plan = np.empty(length, np.int64)
     for n in range(length - 1, -1, -1):

@@ -376,3 +376,49 @@ def test_incremental_clearance_equals_a_fresh_distance_transform():
         occ._cache.clear()
         assert np.array_equal(incremental, occ.navigable(optimistic=True))
     assert not incremental.all() and incremental.any()
+
+
+def _full_mask_before(follower: PathFollower, robot: tuple[float, float]) -> np.ndarray:
+    """The follower's mask as it was computed over the whole map (main at 0ec14b3)."""
+    occ = follower.map
+    mask = occ.navigable(follower.optimistic).copy()
+    iy, ix = occ.world_to_cell(*robot)
+    y0, y1, x0, x1 = max(iy - 2, 0), iy + 3, max(ix - 2, 0), ix + 3
+    near = np.hypot(*np.mgrid[y0 - iy : y1 - iy, x0 - ix : x1 - ix]) <= 2
+    block = mask[y0:y1, x0:x1]
+    block |= near[: block.shape[0], : block.shape[1]] & ~occ.obstacle[y0:y1, x0:x1]
+    return mask
+
+
+def test_follower_window_mask_and_plan_check_agree_with_the_whole_map_mask():
+    rng = np.random.default_rng(5)
+    occ = OccupancyMap(CAM, Pose2D(2.0, 2.0, 0.0), size=4.0)
+    h, w = occ.shape
+    agreed_clear = agreed_blocked = 0
+    for trial in range(60):
+        occ.obstacle[:] = ndimage.binary_dilation(rng.random(occ.shape) < 0.0005, iterations=int(rng.integers(0, 3)))
+        occ.explored[:] = rng.random(occ.shape) < 0.995
+        occ._cache.clear()
+        follower = PathFollower(occ, optimistic=bool(trial % 2))
+        ry, rx = int(rng.integers(0, h)), int(rng.integers(0, w))
+        if trial % 3 == 0:  # the robot on the map's rim, or just beyond it
+            ry, rx = int(rng.choice([-2, -1, 0, 1, h - 2, h - 1, h, h + 1])), int(rng.choice([0, 1, w - 1, w]))
+        robot = tuple(float(v) for v in occ.cell_to_world(ry + rng.random() - 0.5, rx + rng.random() - 0.5))
+        full = _full_mask_before(follower, robot)
+        y0, x0 = int(rng.integers(0, h)), int(rng.integers(0, w))
+        rows, cols = slice(y0, int(rng.integers(y0 + 1, h + 1))), slice(x0, int(rng.integers(x0 + 1, w + 1)))
+        assert np.array_equal(follower._mask(robot, rows, cols), full[rows, cols])
+        follower._at, follower.plan = robot, [int(k) for k in rng.integers(0, 12, int(rng.integers(1, 6)))]
+        cy, cx = occ.world_to_cell(*robot)
+        if 0 <= cy < h and 0 <= cx < w:  # the old check: every sample inside the map and on ``full``
+            n = math.ceil(0.25 / (occ.resolution / 2))
+            at, ok = np.array(robot), True
+            for k in follower.plan:
+                move = 0.25 * np.array([math.cos(k * math.pi / 6), math.sin(k * math.pi / 6)])
+                for j in range(1, n + 1):
+                    iy, ix = occ.world_to_cell(*(at + move * j / n))
+                    ok &= bool(occ.inside(iy, ix)) and bool(full[iy, ix])
+                at = at + move
+            assert follower._still_clear() == ok
+            agreed_clear, agreed_blocked = agreed_clear + ok, agreed_blocked + (not ok)
+    assert agreed_clear and agreed_blocked

@@ -17,8 +17,8 @@ def test_a_function_numba_cannot_cache_still_compiles(monkeypatch):
         numba.njit(cache=True)(namespace["twice"])
     monkeypatch.setattr(jit, "_warned", False)
     with pytest.warns(RuntimeWarning, match="compile in every process"):
-        kernel = jit.compiled(namespace["twice"])
+        kernel = jit.compiled()(namespace["twice"])
     assert kernel(1.5) == 3.0 and kernel.signatures  # it ran compiled
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        jit.compiled(namespace["twice"])  # one warning per process
+        jit.compiled("float64(float64)")(namespace["twice"])  # one warning per process

@@ -82,17 +82,23 @@ class PathFollower:
             ahead = self.map.robot_radius + self.map.resolution
             self.map.mark_obstacle(pose.x + ahead * math.cos(yaw), pose.y + ahead * math.sin(yaw))
 
-    def _mask(self, robot: tuple[float, float]) -> np.ndarray:
-        """Where plans may go: navigable cells, plus a 2-cell disk of non-obstacle cells around the
-        robot (it stands there, so it may leave a spot the inflated map calls too close)."""
+    def _mask(self, robot: tuple[float, float], rows: slice, cols: slice) -> np.ndarray:
+        """Where plans may go, in the window ``rows`` x ``cols``: navigable cells, plus a 2-cell disk of
+        non-obstacle cells around the robot (it stands there, so it may leave a spot the inflated map
+        calls too close)."""
         occ = self.map
-        mask = occ.navigable(self.optimistic).copy()
-        iy, ix = occ.world_to_cell(*robot)
-        y0, y1, x0, x1 = max(iy - 2, 0), iy + 3, max(ix - 2, 0), ix + 3
-        near = np.hypot(*np.mgrid[y0 - iy : y1 - iy, x0 - ix : x1 - ix]) <= 2
-        block = mask[y0:y1, x0:x1]
-        block |= near[: block.shape[0], : block.shape[1]] & ~occ.obstacle[y0:y1, x0:x1]
+        mask = occ.navigable(self.optimistic)[rows, cols].copy()
+        ry, rx = occ.world_to_cell(*robot)
+        y0, y1 = max(ry - 2, rows.start), min(ry + 3, rows.stop)
+        x0, x1 = max(rx - 2, cols.start), min(rx + 3, cols.stop)
+        if y0 < y1 and x0 < x1:
+            iy, ix = np.mgrid[y0:y1, x0:x1]
+            mask[y0 - rows.start : y1 - rows.start, x0 - cols.start : x1 - cols.start] |= self._near(ry, rx, iy, ix)
         return mask
+
+    def _near(self, ry: int, rx: int, iy: np.ndarray, ix: np.ndarray) -> np.ndarray:
+        """Whether cells (iy, ix) of the map lie in the robot's 2-cell disk and are no obstacle."""
+        return ((iy - ry) ** 2 + (ix - rx) ** 2 <= 4) & ~self.map.obstacle[iy, ix]
 
     def _window(self, robot: tuple[float, float], target: tuple[float, float]) -> tuple[slice, slice]:
         """The box around seen cells, robot and target, grown by ``margin``."""
@@ -116,7 +122,7 @@ class PathFollower:
         inside = np.hypot(gx - tx, gy - ty) <= radius - occ.resolution / math.sqrt(2)
         lx, ly = occ.to_local(pose.x, pose.y)
         start = (lx - cols.start * occ.resolution, ly - rows.start * occ.resolution)
-        mask = self._mask((pose.x, pose.y))[rows, cols]
+        mask = self._mask((pose.x, pose.y), rows, cols)
         self.plan = plan_moves(mask, occ.resolution, start, inside, FORWARD_STEP_M, self.max_moves)
         self._at = (pose.x, pose.y)
         self._goal = goal
@@ -133,6 +139,7 @@ class PathFollower:
         t = np.arange(1, n + 1)[None, :, None] / n
         pts = starts[:, None, :] + (ends - starts)[:, None, :] * t
         iy, ix = occ.world_to_cell(pts[..., 0], pts[..., 1])
-        ok = occ.inside(iy, ix)
-        nav = self._mask(self._at)
-        return bool(ok.all() and nav[iy, ix].all())
+        if not occ.inside(iy, ix).all():
+            return False
+        ry, rx = occ.world_to_cell(*self._at)  # the plan's mask at just these cells
+        return bool((occ.navigable(self.optimistic)[iy, ix] | self._near(ry, rx, iy, ix)).all())

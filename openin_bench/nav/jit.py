@@ -15,13 +15,21 @@ import numba
 _warned = False
 
 
-def compiled(function):
-    """``numba.njit(cache=True)(function)``, or uncached ``numba.njit`` with one warning per process."""
-    global _warned
-    try:
-        return numba.njit(cache=True)(function)
-    except RuntimeError as error:  # "cannot cache function ...: no locator available"
-        if not _warned:
-            warnings.warn(f"numba kernels compile in every process: {error}", RuntimeWarning, stacklevel=2)
-            _warned = True
-        return numba.njit(function)
+def compiled(signature: str | None = None):
+    """Decorator: ``numba.njit(signature, cache=True)``, or uncached with one warning per process.
+
+    With a ``signature`` the kernel is compiled (or loaded from the cache) at import, so that no
+    ``act()`` pays for it; without one at its first call (helpers that only kernels call)."""
+
+    def decorate(function):
+        global _warned
+        args = () if signature is None else (signature,)
+        try:
+            return numba.njit(*args, cache=True)(function)
+        except RuntimeError as error:  # "cannot cache function ...: no locator available"
+            if not _warned:
+                warnings.warn(f"numba kernels compile in every process: {error}", RuntimeWarning, stacklevel=2)
+                _warned = True
+            return numba.njit(*args)(function)
+
+    return decorate

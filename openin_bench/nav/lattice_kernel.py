@@ -16,7 +16,7 @@ import numpy as np
 from .jit import compiled
 
 
-@compiled
+@compiled()
 def _cell(x: float, y: float, resolution: float, h: int, w: int) -> tuple[int, int, bool]:
     """(iy, ix) of the cell holding (x, y), clipped into the grid, and whether it was inside."""
     ix = math.floor(x / resolution)
@@ -25,7 +25,7 @@ def _cell(x: float, y: float, resolution: float, h: int, w: int) -> tuple[int, i
     return min(max(iy, 0), h - 1), min(max(ix, 0), w - 1), inside
 
 
-@compiled
+@compiled()
 def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float) -> bool:
     """Whether (x, y) nudged by ``eps`` towards each of the four corners lies in the goal each time."""
     h, w = goal.shape
@@ -36,7 +36,7 @@ def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float
     return True
 
 
-@compiled
+@compiled()
 def _move_is_free(
     x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float
 ) -> bool:
@@ -49,7 +49,19 @@ def _move_is_free(
     return True
 
 
-@compiled
+@compiled()
+def _backtrack(parent: np.ndarray, heading: np.ndarray, index: int, length: int) -> np.ndarray:
+    plan = np.empty(length, np.int64)
+    for n in range(length - 1, -1, -1):
+        plan[n] = heading[index]
+        index = parent[index]
+    return plan
+
+
+@compiled(
+    "Tuple((boolean, int64[::1]))(boolean[:, ::1], boolean[:, ::1], float64, float64, float64,"
+    " float64[:, ::1], float64[::1], float64, int64)"
+)
 def fewest_moves(
     navigable: np.ndarray,
     goal: np.ndarray,
@@ -95,12 +107,3 @@ def fewest_moves(
                 end += 1
         lo, hi = hi, end
     return False, np.empty(0, np.int64)
-
-
-@compiled
-def _backtrack(parent: np.ndarray, heading: np.ndarray, index: int, length: int) -> np.ndarray:
-    plan = np.empty(length, np.int64)
-    for n in range(length - 1, -1, -1):
-        plan[n] = heading[index]
-        index = parent[index]
-    return plan

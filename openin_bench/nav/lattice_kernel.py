@@ -3,8 +3,10 @@
 One loop over positions in BFS order, parents before children and headings 0..11 within a
 parent, each position's cell marked visited the moment a move first reaches it: the same
 positions, in the same order, as expanding a whole layer at once and keeping the first arrival
-per cell. Only +, -, *, / and floor run here (the move vectors and sample fractions come in
-from numpy), so every coordinate and cell is the one the vectorised search computed.
+per cell. The search ends at the first position found in the goal (no earlier layer had one,
+and its layer's order puts it first). Only +, -, *, / and floor run here (the move vectors and
+sample fractions come in from numpy), so every coordinate and cell is the one the vectorised
+search computed.
 """
 
 from __future__ import annotations
@@ -86,13 +88,10 @@ def fewest_moves(
     xs[0], ys[0], parent[0], heading[0] = start_x, start_y, -1, -1
     iy, ix, _ = _cell(start_x, start_y, resolution, h, w)
     visited[iy, ix] = True
+    if _in_goal(start_x, start_y, goal, resolution, eps):
+        return True, np.empty(0, np.int64)
     lo, hi = 0, 1  # the current layer: positions lo..hi-1
-    for layer in range(max_moves + 1):
-        for i in range(lo, hi):
-            if _in_goal(xs[i], ys[i], goal, resolution, eps):
-                return True, _backtrack(parent, heading, i, layer)
-        if lo == hi or layer == max_moves:
-            break
+    for layer in range(max_moves):
         end = hi
         for i in range(lo, hi):
             for k in range(moves.shape[0]):
@@ -104,6 +103,10 @@ def fewest_moves(
                     continue
                 visited[cy, cx] = True
                 xs[end], ys[end], parent[end], heading[end] = ex, ey, i, k
+                if _in_goal(ex, ey, goal, resolution, eps):  # the first of its layer in the goal: done
+                    return True, _backtrack(parent, heading, end, layer + 1)
                 end += 1
+        if end == hi:
+            break
         lo, hi = hi, end
     return False, np.empty(0, np.int64)

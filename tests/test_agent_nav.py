@@ -390,12 +390,25 @@ def _full_mask_before(follower: PathFollower, robot: tuple[float, float]) -> np.
     return mask
 
 
+def _still_clear_before(follower: PathFollower, full: np.ndarray) -> bool:
+    """The follower's check of its remaining plan as it was, vectorised over ``full`` (main at 0ec14b3)."""
+    occ = follower.map
+    angles = np.array(follower.plan) * (2 * math.pi / 12)
+    ends = np.array(follower._at) + np.cumsum(0.25 * np.stack([np.cos(angles), np.sin(angles)], 1), axis=0)
+    starts = np.vstack([follower._at, ends[:-1]])
+    n = math.ceil(0.25 / (occ.resolution / 2))
+    t = np.arange(1, n + 1)[None, :, None] / n
+    pts = starts[:, None, :] + (ends - starts)[:, None, :] * t
+    iy, ix = occ.world_to_cell(pts[..., 0], pts[..., 1])
+    return bool(occ.inside(iy, ix).all() and full[iy, ix].all())
+
+
 def test_follower_window_mask_and_plan_check_agree_with_the_whole_map_mask():
     rng = np.random.default_rng(5)
     occ = OccupancyMap(CAM, Pose2D(2.0, 2.0, 0.0), size=4.0)
     h, w = occ.shape
     agreed_clear = agreed_blocked = 0
-    for trial in range(60):
+    for trial in range(300):
         occ.obstacle[:] = ndimage.binary_dilation(rng.random(occ.shape) < 0.0005, iterations=int(rng.integers(0, 3)))
         occ.explored[:] = rng.random(occ.shape) < 0.995
         occ._cache.clear()
@@ -404,21 +417,20 @@ def test_follower_window_mask_and_plan_check_agree_with_the_whole_map_mask():
         if trial % 3 == 0:  # the robot on the map's rim, or just beyond it
             ry, rx = int(rng.choice([-2, -1, 0, 1, h - 2, h - 1, h, h + 1])), int(rng.choice([0, 1, w - 1, w]))
         robot = tuple(float(v) for v in occ.cell_to_world(ry + rng.random() - 0.5, rx + rng.random() - 0.5))
+        if trial % 4 == 1:  # on a cell corner: samples along the axes run on cell edges
+            robot = tuple(float(v) for v in occ.cell_to_world(ry - 0.5, rx - 0.5))
+        if trial % 3 == 2:  # obstacles 3-5 cells away: the robot stands where only its 2-cell disk lets it go
+            cy, cx = occ.world_to_cell(*robot)
+            for dy, dx in rng.integers(-5, 6, (3, 2)):
+                if 9 <= dy * dy + dx * dx <= 25 and occ.inside(cy + dy, cx + dx):
+                    occ.obstacle[cy + dy, cx + dx] = True
+            occ._cache.clear()
         full = _full_mask_before(follower, robot)
         y0, x0 = int(rng.integers(0, h)), int(rng.integers(0, w))
         rows, cols = slice(y0, int(rng.integers(y0 + 1, h + 1))), slice(x0, int(rng.integers(x0 + 1, w + 1)))
         assert np.array_equal(follower._mask(robot, rows, cols), full[rows, cols])
-        follower._at, follower.plan = robot, [int(k) for k in rng.integers(0, 12, int(rng.integers(1, 6)))]
-        cy, cx = occ.world_to_cell(*robot)
-        if 0 <= cy < h and 0 <= cx < w:  # the old check: every sample inside the map and on ``full``
-            n = math.ceil(0.25 / (occ.resolution / 2))
-            at, ok = np.array(robot), True
-            for k in follower.plan:
-                move = 0.25 * np.array([math.cos(k * math.pi / 6), math.sin(k * math.pi / 6)])
-                for j in range(1, n + 1):
-                    iy, ix = occ.world_to_cell(*(at + move * j / n))
-                    ok &= bool(occ.inside(iy, ix)) and bool(full[iy, ix])
-                at = at + move
-            assert follower._still_clear() == ok
-            agreed_clear, agreed_blocked = agreed_clear + ok, agreed_blocked + (not ok)
+        follower._at, follower.plan = robot, [int(k) for k in rng.integers(0, 12, int(rng.integers(1, 4)))]
+        ok = _still_clear_before(follower, full)
+        assert follower._still_clear() == ok
+        agreed_clear, agreed_blocked = agreed_clear + ok, agreed_blocked + (not ok)
     assert agreed_clear and agreed_blocked

@@ -19,11 +19,14 @@ import numpy as np
 from ..vocab import FORWARD_STEP_M, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..types import Pose2D
 from .lattice import HEADINGS, plan_moves
+from .lattice_kernel import plan_is_clear
 from .mapping import OccupancyMap
 from .pointcloud import as_pose
 
 MOVING, REACHED, UNREACHABLE = "moving", "reached", "unreachable"
 DEVIATION_M = 0.02  # farther than this from where the plan put the robot: replan
+_ANGLES = np.arange(HEADINGS) * (2 * math.pi / HEADINGS)
+_MOVES = FORWARD_STEP_M * np.stack([np.cos(_ANGLES), np.sin(_ANGLES)], 1)  # one forward move per heading
 
 
 @dataclass(frozen=True)
@@ -132,14 +135,19 @@ class PathFollower:
         occ = self.map
         if not self.plan:
             return False
-        angles = np.array(self.plan) * (2 * math.pi / HEADINGS)
-        ends = np.array(self._at) + np.cumsum(FORWARD_STEP_M * np.stack([np.cos(angles), np.sin(angles)], 1), axis=0)
-        starts = np.vstack([self._at, ends[:-1]])
         n = math.ceil(FORWARD_STEP_M / (occ.resolution / 2))
-        t = np.arange(1, n + 1)[None, :, None] / n
-        pts = starts[:, None, :] + (ends - starts)[:, None, :] * t
-        iy, ix = occ.world_to_cell(pts[..., 0], pts[..., 1])
-        if not occ.inside(iy, ix).all():
-            return False
-        ry, rx = occ.world_to_cell(*self._at)  # the plan's mask at just these cells
-        return bool((occ.navigable(self.optimistic)[iy, ix] | self._near(ry, rx, iy, ix)).all())
+        ry, rx = occ.world_to_cell(*self._at)
+        return plan_is_clear(
+            float(self._at[0]),
+            float(self._at[1]),
+            np.array(self.plan, dtype=np.int64),
+            _MOVES,
+            np.arange(1, n + 1) / n,
+            float(occ.origin[0]),
+            float(occ.origin[1]),
+            float(occ.resolution),
+            occ.navigable(self.optimistic),
+            occ.obstacle,
+            int(ry),
+            int(rx),
+        )

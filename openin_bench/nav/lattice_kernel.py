@@ -110,3 +110,45 @@ def fewest_moves(
             break
         lo, hi = hi, end
     return False, np.empty(0, np.int64)
+
+
+@compiled(
+    "boolean(float64, float64, int64[::1], float64[:, ::1], float64[::1], float64, float64, float64,"
+    " boolean[:, ::1], boolean[:, ::1], int64, int64)"
+)
+def plan_is_clear(
+    at_x: float,
+    at_y: float,
+    plan: np.ndarray,
+    moves: np.ndarray,
+    t: np.ndarray,
+    origin_x: float,
+    origin_y: float,
+    resolution: float,
+    navigable: np.ndarray,
+    obstacle: np.ndarray,
+    robot_iy: int,
+    robot_ix: int,
+) -> bool:
+    """Whether every sample of the moves ``plan`` (heading indices into ``moves``) from (at_x, at_y)
+    lies in the map on a navigable cell or a non-obstacle cell within 2 cells of the robot's.
+
+    The arithmetic of the vectorised check: move ends are ``at`` plus the running sum of the
+    moves, samples ``start + (end - start) * t``, cells ``floor((x - origin) / resolution)``.
+    """
+    h, w = navigable.shape
+    sum_x, sum_y = 0.0, 0.0
+    start_x, start_y = at_x, at_y
+    for k in plan:
+        sum_x, sum_y = sum_x + moves[k, 0], sum_y + moves[k, 1]
+        end_x, end_y = at_x + sum_x, at_y + sum_y
+        for j in range(t.shape[0]):
+            ix = math.floor((start_x + (end_x - start_x) * t[j] - origin_x) / resolution)
+            iy = math.floor((start_y + (end_y - start_y) * t[j] - origin_y) / resolution)
+            if not (0 <= iy < h and 0 <= ix < w):
+                return False
+            near = (iy - robot_iy) ** 2 + (ix - robot_ix) ** 2 <= 4 and not obstacle[iy, ix]
+            if not (navigable[iy, ix] or near):
+                return False
+        start_x, start_y = end_x, end_y
+    return True

@@ -1,5 +1,5 @@
 """The vectorised numpy planner ``lattice.plan_moves`` ran before its compiled kernel (main at
-0ec14b3, verbatim but for its name): the reference the kernel must match plan for plan."""
+0ec14b3, verbatim but for its name and signature): the reference the kernel must match plan for plan."""
 
 from __future__ import annotations
 
@@ -7,18 +7,10 @@ import math
 
 import numpy as np
 
-HEADINGS = 12
-EDGE_EPS = 1e-6  # a position this close to a cell edge must be in the goal on both sides
+from openin_bench.nav.lattice import EDGE_EPS, HEADINGS
 
 
-def plan_moves_reference(
-    navigable: np.ndarray,
-    resolution: float,
-    start: tuple[float, float],
-    goal: np.ndarray,
-    step: float = 0.25,
-    max_moves: int = 400,
-) -> list[int] | None:
+def plan_moves_reference(navigable, resolution, start, goal, step=0.25, max_moves=400) -> list[int] | None:
     """Heading indices (k * 30 deg) of the fewest-move path from ``start`` into ``goal``, or None."""
     h, w = navigable.shape
     angles = np.arange(HEADINGS) * (2 * math.pi / HEADINGS)

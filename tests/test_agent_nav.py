@@ -434,3 +434,25 @@ def test_follower_window_mask_and_plan_check_agree_with_the_whole_map_mask():
         assert follower._still_clear() == ok
         agreed_clear, agreed_blocked = agreed_clear + ok, agreed_blocked + (not ok)
     assert agreed_clear and agreed_blocked
+
+
+def test_follower_goal_cells_are_those_of_the_whole_window():
+    rng = np.random.default_rng(11)
+    occ = OccupancyMap(CAM, Pose2D(2.0, 2.0, 0.0), size=4.0)
+    follower, (h, w), found = PathFollower(occ), occ.shape, 0
+    for _ in range(200):
+        y0, x0 = int(rng.integers(0, h)), int(rng.integers(0, w))
+        rows, cols = slice(y0, int(rng.integers(y0 + 1, h + 1))), slice(x0, int(rng.integers(x0 + 1, w + 1)))
+        target = tuple(
+            float(v) for v in occ.cell_to_world(rng.uniform(y0 - 8, rows.stop + 8), rng.uniform(x0 - 8, cols.stop + 8))
+        )
+        if rng.random() < 0.3:  # on a cell corner
+            target = tuple(
+                float(v) for v in occ.cell_to_world(int(rng.integers(0, h)) - 0.5, int(rng.integers(0, w)) - 0.5)
+            )
+        radius = float(rng.choice([0.0, 0.03, 0.2, 0.25, rng.uniform(0, 1.5)]))
+        gx, gy = occ.cell_to_world(np.arange(rows.start, rows.stop)[:, None], np.arange(cols.start, cols.stop)[None, :])
+        whole = np.hypot(gx - target[0], gy - target[1]) <= radius - occ.resolution / math.sqrt(2)  # main's test
+        assert np.array_equal(follower._goal_cells(rows, cols, target, radius), whole)
+        found += bool(whole.any())
+    assert found > 40  # windows that hold goal cells were compared, not only empty ones

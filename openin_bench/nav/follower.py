@@ -120,15 +120,30 @@ class PathFollower:
         occ = self.map
         tx, ty, radius = goal
         rows, cols = self._window((pose.x, pose.y), (tx, ty))
-        # goal cells lie wholly within the radius, so ending anywhere in one is "reached"
-        gx, gy = occ.cell_to_world(np.arange(rows.start, rows.stop)[:, None], np.arange(cols.start, cols.stop)[None, :])
-        inside = np.hypot(gx - tx, gy - ty) <= radius - occ.resolution / math.sqrt(2)
+        inside = self._goal_cells(rows, cols, (tx, ty), radius)
         lx, ly = occ.to_local(pose.x, pose.y)
         start = (lx - cols.start * occ.resolution, ly - rows.start * occ.resolution)
         mask = self._mask((pose.x, pose.y), rows, cols)
         self.plan = plan_moves(mask, occ.resolution, start, inside, FORWARD_STEP_M, self.max_moves)
         self._at = (pose.x, pose.y)
         self._goal = goal
+
+    def _goal_cells(self, rows: slice, cols: slice, target: tuple[float, float], radius: float) -> np.ndarray:
+        """The window's cells wholly within ``radius`` of ``target`` (ending anywhere in one is
+        "reached"): centres within radius less half a cell diagonal, tested in the box around the
+        target grown by 2 cells (every cell beyond it is farther by a whole cell)."""
+        occ = self.map
+        reach = radius - occ.resolution / math.sqrt(2)
+        inside = np.zeros((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+        lo_y, lo_x = occ.world_to_cell(target[0] - reach, target[1] - reach)
+        hi_y, hi_x = occ.world_to_cell(target[0] + reach, target[1] + reach)
+        y0, y1 = max(int(lo_y) - 2, rows.start), min(int(hi_y) + 3, rows.stop)
+        x0, x1 = max(int(lo_x) - 2, cols.start), min(int(hi_x) + 3, cols.stop)
+        if y0 < y1 and x0 < x1:
+            gx, gy = occ.cell_to_world(np.arange(y0, y1)[:, None], np.arange(x0, x1)[None, :])
+            box = np.hypot(gx - target[0], gy - target[1]) <= reach
+            inside[y0 - rows.start : y1 - rows.start, x0 - cols.start : x1 - cols.start] = box
+        return inside
 
     def _still_clear(self) -> bool:
         """Whether every remaining move still avoids non-navigable cells of the current map."""

@@ -19,11 +19,14 @@ import numpy as np
 from ..vocab import FORWARD_STEP_M, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..types import Pose2D
 from .lattice import HEADINGS, plan_moves
+from .lattice_kernel import plan_is_clear
 from .mapping import OccupancyMap
 from .pointcloud import as_pose
 
 MOVING, REACHED, UNREACHABLE = "moving", "reached", "unreachable"
 DEVIATION_M = 0.02  # farther than this from where the plan put the robot: replan
+_ANGLES = np.arange(HEADINGS) * (2 * math.pi / HEADINGS)
+_MOVES = FORWARD_STEP_M * np.stack([np.cos(_ANGLES), np.sin(_ANGLES)], 1)  # one forward move per heading
 
 
 @dataclass(frozen=True)
@@ -82,17 +85,23 @@ class PathFollower:
             ahead = self.map.robot_radius + self.map.resolution
             self.map.mark_obstacle(pose.x + ahead * math.cos(yaw), pose.y + ahead * math.sin(yaw))
 
-    def _mask(self, robot: tuple[float, float]) -> np.ndarray:
-        """Where plans may go: navigable cells, plus a 2-cell disk of non-obstacle cells around the
-        robot (it stands there, so it may leave a spot the inflated map calls too close)."""
+    def _mask(self, robot: tuple[float, float], rows: slice, cols: slice) -> np.ndarray:
+        """Where plans may go, in the window ``rows`` x ``cols``: navigable cells, plus a 2-cell disk of
+        non-obstacle cells around the robot (it stands there, so it may leave a spot the inflated map
+        calls too close)."""
         occ = self.map
-        mask = occ.navigable(self.optimistic).copy()
-        iy, ix = occ.world_to_cell(*robot)
-        y0, y1, x0, x1 = max(iy - 2, 0), iy + 3, max(ix - 2, 0), ix + 3
-        near = np.hypot(*np.mgrid[y0 - iy : y1 - iy, x0 - ix : x1 - ix]) <= 2
-        block = mask[y0:y1, x0:x1]
-        block |= near[: block.shape[0], : block.shape[1]] & ~occ.obstacle[y0:y1, x0:x1]
+        mask = occ.navigable(self.optimistic)[rows, cols].copy()
+        ry, rx = occ.world_to_cell(*robot)
+        y0, y1 = max(ry - 2, rows.start), min(ry + 3, rows.stop)
+        x0, x1 = max(rx - 2, cols.start), min(rx + 3, cols.stop)
+        if y0 < y1 and x0 < x1:
+            iy, ix = np.mgrid[y0:y1, x0:x1]
+            mask[y0 - rows.start : y1 - rows.start, x0 - cols.start : x1 - cols.start] |= self._near(ry, rx, iy, ix)
         return mask
+
+    def _near(self, ry: int, rx: int, iy: np.ndarray, ix: np.ndarray) -> np.ndarray:
+        """Whether cells (iy, ix) of the map lie in the robot's 2-cell disk and are no obstacle."""
+        return ((iy - ry) ** 2 + (ix - rx) ** 2 <= 4) & ~self.map.obstacle[iy, ix]
 
     def _window(self, robot: tuple[float, float], target: tuple[float, float]) -> tuple[slice, slice]:
         """The box around seen cells, robot and target, grown by ``margin``."""
@@ -111,28 +120,49 @@ class PathFollower:
         occ = self.map
         tx, ty, radius = goal
         rows, cols = self._window((pose.x, pose.y), (tx, ty))
-        # goal cells lie wholly within the radius, so ending anywhere in one is "reached"
-        gx, gy = occ.cell_to_world(np.arange(rows.start, rows.stop)[:, None], np.arange(cols.start, cols.stop)[None, :])
-        inside = np.hypot(gx - tx, gy - ty) <= radius - occ.resolution / math.sqrt(2)
+        inside = self._goal_cells(rows, cols, (tx, ty), radius)
         lx, ly = occ.to_local(pose.x, pose.y)
         start = (lx - cols.start * occ.resolution, ly - rows.start * occ.resolution)
-        mask = self._mask((pose.x, pose.y))[rows, cols]
+        mask = self._mask((pose.x, pose.y), rows, cols)
         self.plan = plan_moves(mask, occ.resolution, start, inside, FORWARD_STEP_M, self.max_moves)
         self._at = (pose.x, pose.y)
         self._goal = goal
+
+    def _goal_cells(self, rows: slice, cols: slice, target: tuple[float, float], radius: float) -> np.ndarray:
+        """The window's cells wholly within ``radius`` of ``target`` (ending anywhere in one is
+        "reached"): centres within radius less half a cell diagonal, tested in the box around the
+        target grown by 2 cells (every cell beyond it is farther by a whole cell)."""
+        occ = self.map
+        reach = radius - occ.resolution / math.sqrt(2)
+        inside = np.zeros((rows.stop - rows.start, cols.stop - cols.start), dtype=bool)
+        lo_y, lo_x = occ.world_to_cell(target[0] - reach, target[1] - reach)
+        hi_y, hi_x = occ.world_to_cell(target[0] + reach, target[1] + reach)
+        y0, y1 = max(int(lo_y) - 2, rows.start), min(int(hi_y) + 3, rows.stop)
+        x0, x1 = max(int(lo_x) - 2, cols.start), min(int(hi_x) + 3, cols.stop)
+        if y0 < y1 and x0 < x1:
+            gx, gy = occ.cell_to_world(np.arange(y0, y1)[:, None], np.arange(x0, x1)[None, :])
+            box = np.hypot(gx - target[0], gy - target[1]) <= reach
+            inside[y0 - rows.start : y1 - rows.start, x0 - cols.start : x1 - cols.start] = box
+        return inside
 
     def _still_clear(self) -> bool:
         """Whether every remaining move still avoids non-navigable cells of the current map."""
         occ = self.map
         if not self.plan:
             return False
-        angles = np.array(self.plan) * (2 * math.pi / HEADINGS)
-        ends = np.array(self._at) + np.cumsum(FORWARD_STEP_M * np.stack([np.cos(angles), np.sin(angles)], 1), axis=0)
-        starts = np.vstack([self._at, ends[:-1]])
         n = math.ceil(FORWARD_STEP_M / (occ.resolution / 2))
-        t = np.arange(1, n + 1)[None, :, None] / n
-        pts = starts[:, None, :] + (ends - starts)[:, None, :] * t
-        iy, ix = occ.world_to_cell(pts[..., 0], pts[..., 1])
-        ok = occ.inside(iy, ix)
-        nav = self._mask(self._at)
-        return bool(ok.all() and nav[iy, ix].all())
+        ry, rx = occ.world_to_cell(*self._at)
+        return plan_is_clear(
+            float(self._at[0]),
+            float(self._at[1]),
+            np.array(self.plan, dtype=np.int64),
+            _MOVES,
+            np.arange(1, n + 1) / n,
+            float(occ.origin[0]),
+            float(occ.origin[1]),
+            float(occ.resolution),
+            occ.navigable(self.optimistic),
+            occ.obstacle,
+            int(ry),
+            int(rx),
+        )

@@ -1,10 +1,11 @@
-"""Compiled kernels: ``numba.njit(cache=True)``, or uncached where no cache directory is writable.
+"""``compiled``: the one way the harness's hot loops are compiled with numba.
 
-numba keeps compiled code beside the source (``__pycache__``), else in ``$NUMBA_CACHE_DIR`` or
-the user's cache directory; where none of them can be written (a read-only install run by a
-user without a home), ``cache=True`` raises at import. Then the kernel is compiled in every
-process instead (a few seconds), with one warning naming ``NUMBA_CACHE_DIR``. No fastmath and
-no parallel: exact IEEE arithmetic on one thread, for determinism.
+``numba.njit(cache=True)``: one thread, no fastmath (exact IEEE arithmetic, as numpy's), the
+machine code cached on disk beside the source (``__pycache__``), else in ``$NUMBA_CACHE_DIR`` or
+the user's cache directory, so a process loads it instead of compiling. Where none of those can
+be written (a read-only install run by a user without a home) numba refuses ``cache=True`` at
+import; the kernel is then compiled in every process instead (a few seconds), with one warning
+per process naming ``NUMBA_CACHE_DIR``.
 """
 
 from __future__ import annotations
@@ -13,18 +14,32 @@ import warnings
 
 import numba
 
+_warned = False
 
-def njit_cached(function):
-    """``function`` compiled by numba in nopython mode, cached on disk where possible."""
+
+def compiled(function_or_signature=None):
+    """Decorator, bare (``@compiled``: compiled at the first call) or with a numba signature
+    (``@compiled("void(int64[:])")``: compiled, or loaded from the cache, at import, so that no
+    step pays for it)."""
+    if callable(function_or_signature):
+        return _compile(function_or_signature, ())
+    args = () if function_or_signature is None else (function_or_signature,)
+    return lambda function: _compile(function, args)
+
+
+def _compile(function, args: tuple):
+    global _warned
     try:
-        return numba.njit(cache=True)(function)
-    except RuntimeError as error:
+        return numba.njit(*args, cache=True)(function)
+    except RuntimeError as error:  # "cannot cache function ...: no locator available"
         if "no locator available" not in str(error):
             raise
-        warnings.warn(
-            f"numba cannot cache {function.__qualname__} (no writable cache directory): compiled in every "
-            "process; set NUMBA_CACHE_DIR to a writable directory to keep it",
-            RuntimeWarning,
-            stacklevel=2,
-        )
-        return numba.njit(function)
+        if not _warned:
+            warnings.warn(
+                f"numba kernels compile in every process (no writable cache directory: {error}); "
+                "set NUMBA_CACHE_DIR to a writable directory to keep them",
+                RuntimeWarning,
+                stacklevel=3,
+            )
+            _warned = True
+        return numba.njit(*args)(function)

@@ -1,4 +1,4 @@
-"""``nav.jit.compiled``: cached where numba can cache, compiled in memory (with a warning) where not."""
+"""``jit.compiled``: cached where numba can cache, compiled in memory (with a warning) where not."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import warnings
 import numba
 import pytest
 
-from openin_bench.nav import jit
+from openin_bench import jit
 
 
 def test_a_function_numba_cannot_cache_still_compiles(monkeypatch):

@@ -117,9 +117,9 @@ print(pixel_counts(np.array([[0, -1], [1, 1]], np.int32), 2).tolist(), sum("NUMB
 
 
 def test_kernels_compile_uncached_where_no_cache_directory_is_writable():
-    """A read-only checkout and home: the import works (one warning per kernel), the kernels run."""
+    """A read-only checkout and home: the import works (one warning per process), the kernels run."""
     import subprocess
     import sys
 
     out = subprocess.run([sys.executable, "-c", NO_WRITABLE_CACHE], capture_output=True, text=True, check=True)
-    assert out.stdout.split("\n")[0] == "[1, 1, 2] 4"  # 4 kernels: pixel_counts, boxes, _select, relabel
+    assert out.stdout.split("\n")[0] == "[1, 1, 2] 1"  # four kernels, one warning

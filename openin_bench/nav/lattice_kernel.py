@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .jit import compiled
+from ..jit import compiled
 
 
 @compiled()

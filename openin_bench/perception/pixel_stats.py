@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from openin_bench.jit import njit_cached
+from ..jit import compiled
 
 
-@njit_cached
+@compiled
 def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
     """Pixels per index + 1 (int64, length n + 1; [0] the background), as
     ``np.bincount(instance.ravel() + 1, minlength=n + 1)``; a value outside -1 .. n-1 raises."""
@@ -29,7 +29,7 @@ def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
     return counts
 
 
-@njit_cached
+@compiled
 def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.ndarray, index: np.ndarray):
     """Per index in ``index`` (each with ``counts[k + 1]`` > 0 pixels): its box (x0, y0, x1, y1),
     x1 / y1 exclusive, and the two middle order statistics of its pixels' depths (low, high:
@@ -75,7 +75,7 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
     return box, low, high
 
 
-@njit_cached
+@compiled
 def _select(values: np.ndarray, k: int):
     """The k-th smallest of ``values`` (Hoare's quickselect, in place): afterwards no value left
     of position k is larger than it. Comparisons only, so the value is exact."""
@@ -101,7 +101,7 @@ def _select(values: np.ndarray, k: int):
     return values[k]
 
 
-@njit_cached
+@compiled
 def relabel(instance: np.ndarray, lut: np.ndarray) -> np.ndarray:
     """``np.take(lut, instance)``: -1 reads the last entry; a value outside -1 .. len(lut) - 2 raises."""
     height, width = instance.shape

@@ -20,7 +20,8 @@ import numpy as np
 from scipy import ndimage
 
 from ..types import CameraConfig, Pose2D
-from .pointcloud import as_pose, backproject, pixel_offsets
+from .fusion_kernels import cast_rays, column_extremes, obstacle_cells, stamp
+from .pointcloud import as_pose, pixel_offsets
 
 
 class OccupancyMap:
@@ -57,6 +58,12 @@ class OccupancyMap:
         self.explored = np.zeros((n, n), dtype=bool)
         self.obstacle = np.zeros((n, n), dtype=bool)
         self._cache: dict[bool | str, np.ndarray] = {}  # "clear": obstacle clearance; True / False: navigable
+        r = math.ceil(self.robot_radius / self.resolution)
+        dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
+        disk = np.hypot(dy, dx) * self.resolution <= self.robot_radius
+        self._disk_offsets = dy[disk].astype(np.int64), dx[disk].astype(np.int64)  # the footprint's cells
+        self._right, self._up = pixel_offsets(camera)
+        self._ray_scale, self._ray_turn = np.hypot(1.0, self._right), np.arctan(self._right)  # per image column
         self.mark_footprint(start)
 
     @property
@@ -91,52 +98,46 @@ class OccupancyMap:
     def mark_footprint(self, pose: Pose2D | np.ndarray) -> None:
         """The robot stands here: its footprint disk is explored."""
         pose = as_pose(pose)
-        r = math.ceil(self.robot_radius / self.resolution)
         cy, cx = self.world_to_cell(pose.x, pose.y)
-        dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
-        disk = np.hypot(dy, dx) * self.resolution <= self.robot_radius
-        iy, ix = cy + dy[disk], cx + dx[disk]
-        ok = self.inside(iy, ix)
-        self.explored[iy[ok], ix[ok]] = True
+        stamp(self.explored, np.array([cy]), np.array([cx]), *self._disk_offsets, True)
         self._drop_explored_cache()
 
     def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> None:
-        """Fuse one level (pitch 0) depth frame taken at ``pose``."""
+        """Fuse one level (pitch 0) depth frame (float32, the camera's shape) taken at ``pose``: the points
+        of every ``stride``-th pixel in the obstacle band (``pointcloud.backproject``'s arithmetic) mark
+        obstacles, then the columns' rays explore."""
         pose = as_pose(pose)
-        pts = backproject(depth, pose, self.camera, stride=self.stride, max_range=self.max_range)
+        if depth.dtype != np.float32 or depth.shape != (self.camera.height, self.camera.width):
+            raise ValueError(f"depth must be float32 of the camera's shape, got {depth.dtype} {depth.shape}")
+        depth = np.ascontiguousarray(depth)
+        f32 = np.float32
         lo, hi = self.obstacle_band
-        pts = pts[(pts[:, 2] >= lo) & (pts[:, 2] <= hi)]
-        iy, ix = self.world_to_cell(pts[:, 0], pts[:, 1])
-        ok = self.inside(iy, ix)
-        self._add_obstacles(iy[ok], ix[ok])
+        iy, ix = obstacle_cells(
+            depth, self.obstacle, self.stride, f32(self.max_range), self._right, self._up, 1.0, 0.0,
+            float(self.camera.mount_height), pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw),
+            f32(lo), f32(hi), f32(self.origin[0]), f32(self.origin[1]), f32(self.resolution),
+        )  # fmt: skip
+        self._mark_new_obstacles(iy, ix)
         self._cast_columns(depth, pose)
         self.mark_footprint(pose)
 
     def _add_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
-        """Mark obstacle cells; the cached clearance is updated in place around the new ones (a
-        cell stops being clear when a new obstacle lies within ``robot_radius``: the same cells
-        the distance transform of ``navigable`` would drop), the rest of the cache is dropped."""
+        """Mark obstacle cells (any, inside the map), keeping the cache as ``_mark_new_obstacles`` does."""
         new = ~self.obstacle[iy, ix]
-        if not new.any():
-            return
         iy, ix = iy[new], ix[new]
         self.obstacle[iy, ix] = True
+        self._mark_new_obstacles(iy, ix)
+
+    def _mark_new_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
+        """Cells just marked obstacle (not obstacle before): the cached clearance is updated in place
+        around them (a cell stops being clear when a new obstacle lies within ``robot_radius``: the
+        same cells the distance transform of ``navigable`` would drop), the rest of the cache is dropped."""
+        if iy.size == 0:
+            return
         clear = self._cache.get("clear")
         self._cache = {} if clear is None else {"clear": clear}
-        if clear is None:
-            return
-        r = math.ceil(self.robot_radius / self.resolution)
-        h, w = self.shape
-        y0, y1 = max(int(iy.min()) - r, 0), min(int(iy.max()) + r + 1, h)
-        x0, x1 = max(int(ix.min()) - r, 0), min(int(ix.max()) + r + 1, w)
-        seeds = np.zeros((y1 - y0, x1 - x0), bool)
-        seeds[iy - y0, ix - x0] = True
-        clear[y0:y1, x0:x1] &= ~ndimage.binary_dilation(seeds, structure=self._disk())
-
-    def _disk(self) -> np.ndarray:
-        r = math.ceil(self.robot_radius / self.resolution)
-        dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
-        return np.hypot(dy, dx) * self.resolution <= self.robot_radius
+        if clear is not None:
+            stamp(clear, iy, ix, *self._disk_offsets, False)
 
     def copy(self) -> OccupancyMap:
         """An independent copy (same camera and parameters, own rasters and cache)."""
@@ -153,24 +154,18 @@ class OccupancyMap:
         ray covers the rays of all its pixels. Ending on the floor or beyond ``max_range`` the ray
         explores its end; ending on anything else it stops one cell short.
         """
-        right, up = pixel_offsets(self.camera)
-        valid = depth > 0
-        far = (depth > self.max_range).any(axis=0)
-        row = np.argmax(np.where(valid, depth, -1.0), axis=0)
-        cols = np.arange(depth.shape[1])
-        d = np.minimum(depth[row, cols], self.max_range)
-        floor = far | (up[row] * d + self.camera.mount_height < self.obstacle_band[0])
-        keep = valid.any(axis=0)
-        length = (d * np.hypot(1.0, right) - np.where(floor, 0.0, self.resolution))[keep]
-        bearing = pose.yaw - np.arctan(right[keep])
+        row, keep, far = column_extremes(depth, np.float32(self.max_range))
+        if not keep.any():
+            return
+        d = np.minimum(depth[row, np.arange(depth.shape[1])], self.max_range)
+        floor = far | (self._up[row] * d + self.camera.mount_height < self.obstacle_band[0])
+        length = (d * self._ray_scale - np.where(floor, 0.0, self.resolution))[keep]
+        bearing = pose.yaw - self._ray_turn[keep]
         s = np.arange(0.0, length.max() + self.resolution / 2, self.resolution / 2)
-        xs = pose.x + np.cos(bearing)[:, None] * s[None, :]
-        ys = pose.y + np.sin(bearing)[:, None] * s[None, :]
-        cy, cx = self.world_to_cell(xs, ys)
-        on_ray = (s[None, :] <= length[:, None]) & self.inside(cy, cx)
-        cy, cx = np.where(on_ray, cy, 0), np.where(on_ray, cx, 0)
-        on_ray &= np.cumsum(self.obstacle[cy, cx] & on_ray, axis=1) == 0
-        self.explored[cy[on_ray], cx[on_ray]] = True
+        cast_rays(
+            self.explored, self.obstacle, pose.x, pose.y, np.cos(bearing), np.sin(bearing), length, s,
+            self.origin[0], self.origin[1], self.resolution,
+        )  # fmt: skip
         self._drop_explored_cache()
 
     def _drop_explored_cache(self) -> None:

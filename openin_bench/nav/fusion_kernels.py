@@ -1,0 +1,107 @@
+"""Compiled loops that fuse a depth frame into ``OccupancyMap``'s rasters (numba, one thread, no fastmath).
+
+Each kernel does exactly what the numpy expressions it replaces did, operation for operation, so
+the rasters are bit-identical (``tests/test_fusion_kernels.py`` pins them against those
+expressions): float32 depth compared with float32 thresholds (numpy casts a Python float to the
+array's float32), world points rounded to float32 before their cells are taken in float32, ray
+samples in float64. Transcendental functions stay in numpy, outside.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def column_extremes(depth: np.ndarray, max_range: np.float32):
+    """Per column: the row of its largest valid (> 0) depth (the first such row; 0 when none), whether
+    any pixel is valid, and whether any lies beyond ``max_range`` (float32, as numpy compares)."""
+    h, w = depth.shape
+    row = np.zeros(w, np.int64)
+    best = np.full(w, np.float32(-1.0))
+    valid = np.zeros(w, np.bool_)
+    far = np.zeros(w, np.bool_)
+    for v in range(h):
+        for u in range(w):
+            d = depth[v, u]
+            if d > 0:
+                valid[u] = True
+                if d > best[u]:
+                    best[u] = d
+                    row[u] = v
+            if d > max_range:
+                far[u] = True
+    return row, valid, far
+
+
+@numba.njit(cache=True)
+def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origin_y, resolution) -> None:
+    """March each 2D ray from (x, y) along (cos_b, sin_b) at the sample distances ``s`` (increasing)
+    up to its ``length``: every sample's cell inside the map is explored, until the first obstacle
+    cell; samples outside the map are skipped."""
+    h, w = explored.shape
+    for i in range(length.shape[0]):
+        for k in range(s.shape[0]):
+            if s[k] > length[i]:
+                break
+            cx = math.floor((x + cos_b[i] * s[k] - origin_x) / resolution)
+            cy = math.floor((y + sin_b[i] * s[k] - origin_y) / resolution)
+            if cy < 0 or cy >= h or cx < 0 or cx >= w:
+                continue
+            if obstacle[cy, cx]:
+                break
+            explored[cy, cx] = True
+
+
+@numba.njit(cache=True)
+def obstacle_cells(
+    depth, obstacle, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height,
+    x, y, yaw_cos, yaw_sin, band_lo, band_hi, origin_x, origin_y, resolution,
+):  # fmt: skip
+    """Back-project every ``stride``-th pixel (``pointcloud.backproject``'s arithmetic, rounded to float32),
+    keep the points in the height band [band_lo, band_hi] (float32), and mark their cells obstacle.
+    Returns the (iy, ix) of the cells that were not obstacle before (a cell hit twice appears twice)."""
+    h, w = obstacle.shape
+    out_y = np.empty(depth.size, np.int64)
+    out_x = np.empty(depth.size, np.int64)
+    n = 0
+    for v in range(0, depth.shape[0], stride):
+        for u in range(0, depth.shape[1], stride):
+            d32 = depth[v, u]
+            if not (d32 > 0 and d32 <= max_range):
+                continue
+            d = np.float64(d32)
+            right = right_of_col[u] * d
+            up = up_of_row[v] * d
+            forward_h = pitch_cos * d - pitch_sin * up
+            height = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
+            if not (height >= band_lo and height <= band_hi):
+                continue
+            px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
+            py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
+            cx = math.floor((px - origin_x) / resolution)
+            cy = math.floor((py - origin_y) / resolution)
+            if cy < 0 or cy >= h or cx < 0 or cx >= w:
+                continue
+            if obstacle[cy, cx]:
+                continue
+            out_y[n], out_x[n] = cy, cx
+            n += 1
+    for i in range(n):
+        obstacle[out_y[i], out_x[i]] = True
+    return out_y[:n], out_x[:n]
+
+
+@numba.njit(cache=True)
+def stamp(grid, iy, ix, dy, dx, value) -> None:
+    """Set ``grid`` to ``value`` at every cell (iy + dy, ix + dx) inside it: a footprint (offsets) around each
+    listed cell, i.e. the binary dilation of the listed cells by a symmetric structuring element."""
+    h, w = grid.shape
+    for i in range(iy.shape[0]):
+        for k in range(dy.shape[0]):
+            cy, cx = iy[i] + dy[k], ix[i] + dx[k]
+            if cy >= 0 and cy < h and cx >= 0 and cx < w:
+                grid[cy, cx] = value

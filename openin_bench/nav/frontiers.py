@@ -27,10 +27,17 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
+from .grid_kernels import (
+    bounding_box,
+    cells_by_label,
+    component_of,
+    dilate4,
+    fill_small_unknown,
+    frontier_cells,
+    label,
+    neighbour_offsets,
+)
 from .mapping import OccupancyMap
-
-_EIGHT = np.ones((3, 3), dtype=bool)
-_FOUR = ndimage.generate_binary_structure(2, 1)
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,16 +80,11 @@ def _seen_box(occupancy: OccupancyMap, min_unknown_area: float, explored_dilatio
     when that box reaches the map's edge or leaves too little unknown outside it to be a large
     region (then the rim's region is not known to be large)."""
     whole = (slice(0, occupancy.shape[0]), slice(0, occupancy.shape[1]))
-    seen = occupancy.explored | occupancy.obstacle
-    rows, cols = np.flatnonzero(seen.any(axis=1)), np.flatnonzero(seen.any(axis=0))
-    if rows.size == 0:
+    r0, r1, c0, c1 = bounding_box(occupancy.explored, occupancy.obstacle)
+    if r0 < 0:
         return whole
     pad = int(round(explored_dilation_m / occupancy.resolution)) + 2
-    (h, w), (y0, y1), (x0, x1) = (
-        occupancy.shape,
-        (rows[0] - pad, rows[-1] + pad + 1),
-        (cols[0] - pad, cols[-1] + pad + 1),
-    )
+    (h, w), (y0, y1), (x0, x1) = occupancy.shape, (r0 - pad, r1 + pad + 1), (c0 - pad, c1 + pad + 1)
     outside = h * w - (y1 - y0) * (x1 - x0)
     if y0 < 1 or x0 < 1 or y1 > h - 1 or x1 > w - 1 or outside * occupancy.resolution**2 < min_unknown_area:
         return whole
@@ -97,17 +99,10 @@ def _filtered_explored(
     explored, obstacle = occupancy.explored[box], occupancy.obstacle[box]
     r = int(round(explored_dilation_m / occupancy.resolution))
     if r > 0:  # grown cell by cell around obstacles, so it never jumps a thin wall
-        explored = ndimage.binary_dilation(explored, structure=_FOUR, iterations=r, mask=~obstacle)
-    if min_unknown_area > 0:
-        unknown = ~explored & ~obstacle
-        labels, n = ndimage.label(unknown, structure=_FOUR)
-        if n:
-            area = np.bincount(labels.ravel(), minlength=n + 1) * occupancy.resolution**2
-            small = area < min_unknown_area
-            small[0] = False  # label 0: explored or obstacle
-            if explored.shape != occupancy.shape:  # the rim's region continues outside the box
-                small[labels[0]] = small[labels[-1]] = small[labels[:, 0]] = small[labels[:, -1]] = False
-            explored = explored | small[labels]
+        explored = dilate4(explored, ~obstacle, r)
+    if min_unknown_area > 0:  # in a box smaller than the map, the rim's region continues outside it
+        rim_is_open = explored.shape != occupancy.shape
+        explored = fill_small_unknown(explored, obstacle, occupancy.resolution**2, min_unknown_area, rim_is_open)
     return explored
 
 
@@ -120,8 +115,7 @@ def _frontier_crop(
         _filtered_explored(occupancy, box, min_unknown_area, explored_dilation_m),
         occupancy.obstacle[box],
     )
-    unknown = ~explored & ~obstacle
-    return box, explored & ~obstacle & ndimage.binary_dilation(unknown, structure=_FOUR)
+    return box, frontier_cells(explored, obstacle)
 
 
 def find_frontiers(
@@ -136,18 +130,19 @@ def find_frontiers(
     same order, as on the whole map.
     """
     (rows, cols), mask = _frontier_crop(occupancy, min_unknown_area, explored_dilation_m)
-    labels, n = ndimage.label(mask, structure=_EIGHT)
+    labels, n = label(mask, *neighbour_offsets(eight=True))
+    iy, ix, starts = cells_by_label(labels, n)
     if n == 0:
         return []
-    iy, ix = np.nonzero(labels)
-    order = np.argsort(labels[iy, ix], kind="stable")
-    iy, ix = iy[order] + rows.start, ix[order] + cols.start
-    splits = np.cumsum(np.bincount(labels[iy - rows.start, ix - cols.start], minlength=n + 1)[1:])[:-1]
-    frontiers = []
-    for cy, cx in zip(np.split(iy, splits), np.split(ix, splits)):
-        if cy.size >= min_size:
-            x, y = occupancy.cell_to_world(cy.mean(), cx.mean())
-            frontiers.append(Frontier(np.stack([cy, cx], axis=1), (float(x), float(y))))
+    cells = np.stack([iy + rows.start, ix + cols.start], axis=1)
+    sizes = np.diff(starts)
+    # cluster means: integer sums are exact in float64, as in ``ndarray.mean``
+    x, y = occupancy.cell_to_world(
+        np.add.reduceat(cells[:, 0], starts[:-1]) / sizes, np.add.reduceat(cells[:, 1], starts[:-1]) / sizes
+    )
+    frontiers = [
+        Frontier(cells[starts[k] : starts[k + 1]], (float(x[k]), float(y[k]))) for k in range(n) if sizes[k] >= min_size
+    ]
     return sorted(frontiers, key=lambda f: -f.size)
 
 
@@ -160,8 +155,7 @@ def reachable_area(occupancy: OccupancyMap, robot_xy: tuple[float, float]) -> np
         return np.zeros(occupancy.shape, dtype=bool)
     if not nav[ry, rx]:
         ry, rx = ndimage.distance_transform_edt(~nav, return_distances=False, return_indices=True)[:, ry, rx]
-    labels, _ = ndimage.label(nav, structure=_EIGHT)
-    return labels == labels[ry, rx]
+    return component_of(nav, int(ry), int(rx), *neighbour_offsets(eight=True))
 
 
 def approach_point(

@@ -1,0 +1,209 @@
+"""Compiled loops over boolean rasters for the frontier and reachability queries (numba, one thread).
+
+Each returns what the scipy.ndimage call it replaces returns (``tests/test_grid_kernels.py`` pins
+them against it): labels number components in the raster order of their first cell, as
+``ndimage.label`` does; dilations treat cells outside the raster as background (``border_value=0``).
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+_EIGHT_DY = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
+_EIGHT_DX = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
+_FOUR_DY = np.array([-1, 0, 0, 1])
+_FOUR_DX = np.array([0, -1, 1, 0])
+
+
+def neighbour_offsets(eight: bool) -> tuple[np.ndarray, np.ndarray]:
+    """(dy, dx) of the 8 or 4 neighbours of a cell."""
+    return (_EIGHT_DY, _EIGHT_DX) if eight else (_FOUR_DY, _FOUR_DX)
+
+
+def bounding_box(a: np.ndarray, b: np.ndarray) -> tuple[int, int, int, int]:
+    """(row0, row1, col0, col1), inclusive, of the cells set in ``a`` or ``b`` (same shape); row0 = -1 when
+    none. Rows are scanned eight cells to a 64-bit word when they can be (C-contiguous, width a multiple of 8)."""
+    if a.flags.c_contiguous and b.flags.c_contiguous and a.shape[1] % 8 == 0:
+        return _word_bounding_box(a, b, a.view(np.uint64), b.view(np.uint64))
+    return _word_bounding_box(a, b, np.ascontiguousarray(a), np.ascontiguousarray(b))
+
+
+@numba.njit(cache=True)
+def _word_bounding_box(a, b, wa, wb):
+    """``bounding_box`` with ``wa``, ``wb`` the rows of ``a``, ``b`` in words of ``a.shape[1] // wa.shape[1]``
+    cells (a word is nonzero when one of its cells is set)."""
+    h, w = a.shape
+    n, cells = wa.shape[1], w // wa.shape[1]
+    r0, r1, c0, c1 = -1, -1, w, -1
+    for y in range(h):
+        first = -1
+        for j in range(n):
+            if wa[y, j] or wb[y, j]:
+                first = j
+                break
+        if first < 0:
+            continue
+        if r0 < 0:
+            r0 = y
+        r1 = y
+        last = first
+        for j in range(n - 1, first - 1, -1):
+            if wa[y, j] or wb[y, j]:
+                last = j
+                break
+        for x in range(first * cells, first * cells + cells):
+            if a[y, x] or b[y, x]:
+                c0 = min(c0, x)
+                break
+        for x in range(last * cells + cells - 1, last * cells - 1, -1):
+            if a[y, x] or b[y, x]:
+                c1 = max(c1, x)
+                break
+    return r0, r1, c0, c1
+
+
+@numba.njit(cache=True)
+def label(mask, dy, dx):
+    """Connected components of ``mask`` under the neighbour offsets (``ndimage.label``): int32 labels
+    from 1 in the raster order of each component's first cell, 0 off the mask; and their number."""
+    h, w = mask.shape
+    labels = np.zeros((h, w), np.int32)
+    stack_y, stack_x = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
+    n = 0
+    for y in range(h):
+        for x in range(w):
+            if not mask[y, x] or labels[y, x]:
+                continue
+            n += 1
+            labels[y, x] = n
+            stack_y[0], stack_x[0] = y, x
+            top = 0
+            while top >= 0:
+                cy, cx = stack_y[top], stack_x[top]
+                top -= 1
+                for k in range(dy.shape[0]):
+                    ny, nx = cy + dy[k], cx + dx[k]
+                    if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not labels[ny, nx]:
+                        labels[ny, nx] = n
+                        top += 1
+                        stack_y[top], stack_x[top] = ny, nx
+    return labels, n
+
+
+@numba.njit(cache=True)
+def component_of(mask, y, x, dy, dx):
+    """The cells of ``mask`` connected to (y, x) under the neighbour offsets (``labels == labels[y, x]``
+    of ``ndimage.label``); all False when (y, x) is off the mask."""
+    h, w = mask.shape
+    out = np.zeros((h, w), np.bool_)
+    if not mask[y, x]:
+        return out
+    stack_y, stack_x = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
+    out[y, x] = True
+    stack_y[0], stack_x[0] = y, x
+    top = 0
+    while top >= 0:
+        cy, cx = stack_y[top], stack_x[top]
+        top -= 1
+        for k in range(dy.shape[0]):
+            ny, nx = cy + dy[k], cx + dx[k]
+            if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not out[ny, nx]:
+                out[ny, nx] = True
+                top += 1
+                stack_y[top], stack_x[top] = ny, nx
+    return out
+
+
+@numba.njit(cache=True)
+def dilate4(grid, mask, iterations):
+    """``ndimage.binary_dilation(grid, structure=4-connected cross, iterations=iterations, mask=mask)``:
+    per iteration a cell on ``mask`` becomes set when it or a 4-neighbour is set; others keep their value."""
+    h, w = grid.shape
+    cur = grid.copy()
+    for _ in range(iterations):
+        prev = cur.copy()
+        for y in range(h):
+            for x in range(w):
+                if prev[y, x] or not mask[y, x]:
+                    continue
+                if (
+                    (y > 0 and prev[y - 1, x])
+                    or (y < h - 1 and prev[y + 1, x])
+                    or (x > 0 and prev[y, x - 1])
+                    or (x < w - 1 and prev[y, x + 1])
+                ):
+                    cur[y, x] = True
+    return cur
+
+
+@numba.njit(cache=True)
+def fill_small_unknown(explored, obstacle, cell_area, min_area, rim_is_open):
+    """``explored`` with every 4-connected unknown region (neither explored nor obstacle) of area
+    ``count * cell_area < min_area`` filled in; with ``rim_is_open`` the regions touching the raster's
+    rim are kept (they continue outside it)."""
+    h, w = explored.shape
+    unknown = ~explored & ~obstacle
+    labels, n = label(unknown, _FOUR_DY, _FOUR_DX)
+    count = np.zeros(n + 1, np.int64)
+    for y in range(h):
+        for x in range(w):
+            count[labels[y, x]] += 1
+    small = np.zeros(n + 1, np.bool_)
+    for k in range(1, n + 1):
+        small[k] = count[k] * cell_area < min_area
+    if rim_is_open:
+        for y in range(h):
+            small[labels[y, 0]] = small[labels[y, w - 1]] = False
+        for x in range(w):
+            small[labels[0, x]] = small[labels[h - 1, x]] = False
+    small[0] = False
+    out = explored.copy()
+    for y in range(h):
+        for x in range(w):
+            if small[labels[y, x]]:
+                out[y, x] = True
+    return out
+
+
+@numba.njit(cache=True)
+def frontier_cells(explored, obstacle):
+    """Explored non-obstacle cells with a 4-neighbour (inside the raster) that is unknown."""
+    h, w = explored.shape
+    out = np.zeros((h, w), np.bool_)
+    for y in range(h):
+        for x in range(w):
+            if not explored[y, x] or obstacle[y, x]:
+                continue
+            if (
+                (y > 0 and not explored[y - 1, x] and not obstacle[y - 1, x])
+                or (y < h - 1 and not explored[y + 1, x] and not obstacle[y + 1, x])
+                or (x > 0 and not explored[y, x - 1] and not obstacle[y, x - 1])
+                or (x < w - 1 and not explored[y, x + 1] and not obstacle[y, x + 1])
+            ):
+                out[y, x] = True
+    return out
+
+
+@numba.njit(cache=True)
+def cells_by_label(labels, n):
+    """The labelled cells grouped by label (within a label in raster order): (iy, ix) and the start of
+    each label's run (``n + 1`` offsets, label k's cells at ``starts[k - 1]:starts[k]``)."""
+    h, w = labels.shape
+    starts = np.zeros(n + 1, np.int64)
+    for y in range(h):
+        for x in range(w):
+            if labels[y, x]:
+                starts[labels[y, x]] += 1
+    for k in range(1, n + 1):
+        starts[k] += starts[k - 1]
+    fill = starts[:-1].copy()
+    iy = np.empty(starts[n], np.int64)
+    ix = np.empty(starts[n], np.int64)
+    for y in range(h):
+        for x in range(w):
+            k = labels[y, x]
+            if k:
+                iy[fill[k - 1]], ix[fill[k - 1]] = y, x
+                fill[k - 1] += 1
+    return iy, ix, starts

@@ -13,6 +13,7 @@ from openin_bench.nav.grid_kernels import (
     cells_by_label,
     component_of,
     dilate4,
+    disk_max,
     fill_small_unknown,
     frontier_cells,
     label,
@@ -123,3 +124,22 @@ def test_frontiers_on_rendered_maps_match_the_ndimage_pipeline(env):
                 assert np.array_equal(frontiers.reachable_area(occ, tuple(obs["pose"][:2])), ref == ref[ry, rx])
         obs, *_ = env.step(action)
     assert len(frontiers.find_frontiers(occ)) > 0
+
+
+def test_disk_max_matches_the_masked_window_max():
+    rng = np.random.default_rng(5)
+    grid = rng.random((30, 40)).astype(np.float32)
+    k = 4
+    ky, kx = np.mgrid[-k : k + 1, -k : k + 1]
+    disk = np.hypot(ky, kx) <= k
+    for y, x in [(0, 0), (29, 39), (15, 20), (-3, 5), (33, 45), (2, 38)] + [
+        tuple(rng.integers(-5, 45, 2)) for _ in range(30)
+    ]:
+        h, w = grid.shape
+        y0, y1, x0, x1 = max(y - k, 0), min(y + k + 1, h), max(x - k, 0), min(x + k + 1, w)
+        ref = (
+            0.0
+            if y0 >= y1 or x0 >= x1
+            else grid[y0:y1, x0:x1][disk[y0 - y + k : y1 - y + k, x0 - x + k : x1 - x + k]].max(initial=0.0)
+        )
+        assert float(disk_max(grid, int(y), int(x), disk)) == float(ref)

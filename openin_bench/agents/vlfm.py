@@ -94,9 +94,11 @@ import numpy as np
 from ..llm import make_language_model
 from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import approach_point, find_frontiers, reachable_area
+from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
+from .vlfm_kernels import cone_cells, fuse_cells
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -205,14 +207,11 @@ def fuse(
     ``v = (c1 v1 + c2 v2) / (c1 + c2)``, ``c = (c1^2 + c2^2) / (c1 + c2)``; cells with both
     confidences 0 stay as they are.
     """
-    c1 = np.asarray(confidence, dtype=np.float64)
-    c2 = np.array(new_confidence, dtype=np.float64)
-    c2[(c2 < DECISION_THRESHOLD) & (c2 < c1)] = 0.0
-    total = c1 + c2
-    safe = np.where(total > 0, total, 1.0)
-    v = np.where(total > 0, (c1 * value + c2 * new_value) / safe, value)
-    c = np.where(total > 0, (c1 * c1 + c2 * c2) / safe, c1)
-    return v, c
+    value, c1, c2 = np.broadcast_arrays(
+        np.asarray(value), np.asarray(confidence, dtype=np.float64), np.asarray(new_confidence, dtype=np.float64)
+    )
+    v, c = fuse_cells(value.ravel(), c1.ravel(), float(new_value), c2.ravel(), DECISION_THRESHOLD)
+    return v.reshape(value.shape), c.reshape(value.shape)
 
 
 class VLFMAgent:
@@ -316,10 +315,10 @@ class VLFMAgent:
         self._win_r = r
         self._win_dist = (np.hypot(dy, dx) * self.occ.resolution).astype(np.float32)
         self._win_phi = np.arctan2(dy, dx).astype(np.float32)
+        self._ray_scale = np.hypot(1.0, pixel_offsets(self.camera)[0])  # per image column: ray length / z-depth
         k = math.ceil(FRONTIER_RADIUS_M / self.occ.resolution)
         ky, kx = np.mgrid[-k : k + 1, -k : k + 1]
         self._disk = np.hypot(ky, kx) * self.occ.resolution <= FRONTIER_RADIUS_M
-        self._disk_r = k
 
     # ---- value map -------------------------------------------------------------------------------
 
@@ -348,8 +347,7 @@ class VLFMAgent:
         """Fuse this frame's scalar value over the visible cone (cropped to the cone's box)."""
         depth = observation["depth"]
         value = self.frame_value(observation["detections"], observation["detection_labels"])
-        right, _ = pixel_offsets(self.camera)
-        col_range = np.minimum(depth.max(axis=0), self.max_range) * np.hypot(1.0, right)
+        col_range = np.minimum(depth.max(axis=0), self.max_range) * self._ray_scale
         reach = float(col_range.max()) + self.occ.resolution
         if reach <= self.occ.resolution:
             return
@@ -367,18 +365,16 @@ class VLFMAgent:
         x0, x1 = max(lx, cx - r, 0), min(hx + 1, cx + r + 1, w)
         if y0 >= y1 or x0 >= x1:
             return
-        sl = (slice(y0 - cy + r, y1 - cy + r), slice(x0 - cx + r, x1 - cx + r))
-        theta = np.remainder(self._win_phi[sl] - np.float32(pose.yaw - math.pi), np.float32(2 * math.pi)) - np.float32(
-            math.pi
-        )
-        inside = (np.abs(theta) <= half) & occ.explored[y0:y1, x0:x1]
-        iy, ix = np.nonzero(inside)
-        th = theta[iy, ix]
+        f32 = np.float32
+        iy, ix, th, dist = cone_cells(
+            self._win_phi, self._win_dist, r, int(cy), int(cx), int(y0), int(y1), int(x0), int(x1), occ.explored,
+            f32(pose.yaw - math.pi), f32(2 * math.pi), f32(math.pi), f32(half),
+        )  # fmt: skip
         col = np.clip(
             (-np.tan(th) * self.camera.focal_px + self.camera.width / 2).astype(np.int64), 0, self.camera.width - 1
         )
-        keep = self._win_dist[sl][iy, ix] <= col_range[col] + occ.resolution
-        iy, ix, th = iy[keep] + y0, ix[keep] + x0, th[keep]
+        keep = dist <= col_range[col] + occ.resolution
+        iy, ix, th = iy[keep], ix[keep], th[keep]
         v, c = fuse(self.value[iy, ix], self.confidence[iy, ix], value, map_confidence(th, self.hfov))
         self.value[iy, ix] = v
         self.confidence[iy, ix] = c
@@ -386,13 +382,7 @@ class VLFMAgent:
     def value_near(self, x: float, y: float) -> float:
         """Max value-map value within FRONTIER_RADIUS_M of world (x, y)."""
         iy, ix = self.occ.world_to_cell(x, y)
-        k = self._disk_r
-        h, w = self.occ.shape
-        y0, y1, x0, x1 = max(iy - k, 0), min(iy + k + 1, h), max(ix - k, 0), min(ix + k + 1, w)
-        if y0 >= y1 or x0 >= x1:
-            return 0.0
-        disk = self._disk[y0 - iy + k : y1 - iy + k, x0 - ix + k : x1 - ix + k]
-        return float(self.value[y0:y1, x0:x1][disk].max(initial=0.0))
+        return float(disk_max(self.value, int(iy), int(ix), self._disk))
 
     # ---- target ----------------------------------------------------------------------------------
 
@@ -473,11 +463,16 @@ class VLFMAgent:
         frontiers = find_frontiers(
             self.occ, min_unknown_area=self.min_unknown_area, explored_dilation_m=self.explored_dilation
         )
-        out = []
-        for f in frontiers:
-            cells_xy = np.stack(self.occ.cell_to_world(f.cells[:, 0], f.cells[:, 1]), axis=1)
-            out.append((f, tuple(float(v) for v in cells_xy[np.argmin(np.hypot(*(cells_xy - f.centroid).T))])))
-        return out
+        if not frontiers:
+            return []
+        sizes = [f.size for f in frontiers]
+        starts = np.cumsum([0] + sizes)
+        cells = np.concatenate([f.cells for f in frontiers])
+        x, y = self.occ.cell_to_world(cells[:, 0], cells[:, 1])
+        centroid = np.repeat(np.array([f.centroid for f in frontiers]), sizes, axis=0)
+        gap = np.hypot(x - centroid[:, 0], y - centroid[:, 1])
+        nearest = [a + int(np.argmin(gap[a:b])) for a, b in zip(starts[:-1], starts[1:])]
+        return [(f, (float(x[j]), float(y[j]))) for f, j in zip(frontiers, nearest)]
 
     def _give_up_frontier(self, point) -> None:
         self.bad_frontiers.append(point)

@@ -207,3 +207,21 @@ def cells_by_label(labels, n):
                 iy[fill[k - 1]], ix[fill[k - 1]] = y, x
                 fill[k - 1] += 1
     return iy, ix, starts
+
+
+@numba.njit(cache=True)
+def disk_max(grid, y, x, disk):
+    """Max of ``grid`` over the cells of ``disk`` (a (2k+1, 2k+1) mask) centred at (y, x), inside the grid,
+    and 0 (``max(initial=0.0)``); NaN if one of them is NaN."""
+    h, w = grid.shape
+    k = disk.shape[0] // 2
+    best = np.zeros(1, grid.dtype)[0]
+    for cy in range(max(y - k, 0), min(y + k + 1, h)):
+        for cx in range(max(x - k, 0), min(x + k + 1, w)):
+            if disk[cy - y + k, cx - x + k]:
+                v = grid[cy, cx]
+                if v != v:
+                    return v
+                if v > best:
+                    best = v
+    return best

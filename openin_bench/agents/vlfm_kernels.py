@@ -1,0 +1,63 @@
+"""Compiled loops of the VLFM-like agent's value map (numba, one thread, no fastmath).
+
+They do what ``vlfm.py``'s numpy expressions did, operation for operation and in the same float
+types (``tests/test_vlfm_kernels.py`` pins them): the cells of the view cone in float32, the
+confidence-weighted fusion in float64. Transcendental functions stay in numpy, outside.
+"""
+
+from __future__ import annotations
+
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def remainder32(a, b):
+    """``np.remainder`` of float32 ``a`` by float32 ``b`` > 0: fmod (exact), moved to the sign of ``b``."""
+    mod = np.float32(np.fmod(a, b))
+    if mod != 0:
+        if (b < 0) != (mod < 0):
+            mod = np.float32(mod + b)
+    else:
+        mod = np.float32(np.copysign(np.float32(0.0), b))
+    return mod
+
+
+@numba.njit(cache=True)
+def cone_cells(phi, dist, r, cy, cx, y0, y1, x0, x1, explored, yaw_shift, period, pi, half):
+    """The explored cells of the box [y0, y1) x [x0, x1) whose bearing off the heading lies within ``half``,
+    in raster order: (iy, ix, theta, distance). ``phi`` and ``dist`` are the bearing and distance rasters of
+    the (2r + 1)-cell window centred on the robot's cell (cy, cx); theta = remainder(phi - yaw_shift,
+    period) - pi, all float32 (``yaw_shift`` = yaw - pi, ``period`` = 2 pi, ``half`` the half FOV)."""
+    n = (y1 - y0) * (x1 - x0)
+    iy, ix = np.empty(n, np.int64), np.empty(n, np.int64)
+    theta, gap = np.empty(n, np.float32), np.empty(n, np.float32)
+    k = 0
+    for y in range(y0, y1):
+        for x in range(x0, x1):
+            t = remainder32(np.float32(phi[y - cy + r, x - cx + r] - yaw_shift), period) - pi
+            if abs(t) <= half and explored[y, x]:
+                iy[k], ix[k], theta[k], gap[k] = y, x, t, dist[y - cy + r, x - cx + r]
+                k += 1
+    return iy[:k], ix[:k], theta[:k], gap[:k]
+
+
+@numba.njit(cache=True)
+def fuse_cells(value, confidence, new_value, new_confidence, threshold):
+    """VLFM's fusion per cell (``vlfm.fuse``) in float64: a new confidence below ``threshold`` and below the
+    stored one counts 0; ``v = (c1 v1 + c2 v2) / (c1 + c2)``, ``c = (c1^2 + c2^2) / (c1 + c2)``; unchanged
+    where both are 0."""
+    n = value.shape[0]
+    v_out, c_out = np.empty(n, np.float64), np.empty(n, np.float64)
+    for i in range(n):
+        c1, c2, v1 = np.float64(confidence[i]), np.float64(new_confidence[i]), np.float64(value[i])
+        if c2 < threshold and c2 < c1:
+            c2 = 0.0
+        total = c1 + c2
+        if total > 0:
+            v_out[i] = (c1 * v1 + c2 * new_value) / total
+            c_out[i] = (c1 * c1 + c2 * c2) / total
+        else:
+            v_out[i], c_out[i] = v1, c1
+    return v_out, c_out

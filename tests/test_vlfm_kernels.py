@@ -1,0 +1,83 @@
+"""The VLFM agent's compiled value-map loops (``agents.vlfm_kernels``) against the numpy code they replaced."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from openin_bench.agents.vlfm import DECISION_THRESHOLD, fuse
+from openin_bench.agents.vlfm_kernels import cone_cells, remainder32
+
+
+def reference_fuse(value, confidence, new_value, new_confidence):
+    """``vlfm.fuse`` as it was written in numpy."""
+    c1 = np.asarray(confidence, dtype=np.float64)
+    c2 = np.array(new_confidence, dtype=np.float64)
+    c2[(c2 < DECISION_THRESHOLD) & (c2 < c1)] = 0.0
+    total = c1 + c2
+    safe = np.where(total > 0, total, 1.0)
+    return np.where(total > 0, (c1 * value + c2 * new_value) / safe, value), np.where(
+        total > 0, (c1 * c1 + c2 * c2) / safe, c1
+    )
+
+
+def test_remainder32_is_numpys_float32_remainder():
+    rng = np.random.default_rng(0)
+    a = np.concatenate([rng.uniform(-20, 20, 20000), [0.0, -0.0, 2 * math.pi, -2 * math.pi, math.pi]]).astype(
+        np.float32
+    )
+    b = np.float32(2 * math.pi)
+    got = np.array([remainder32(v, b) for v in a], np.float32)
+    assert np.array_equal(got, np.remainder(a, b)) and np.array_equal(np.signbit(got), np.signbit(np.remainder(a, b)))
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_fuse_matches_the_numpy_fusion(seed):
+    rng = np.random.default_rng(seed)
+    n = 5000
+    value = rng.random(n).astype(np.float32)
+    conf = np.where(rng.random(n) < 0.3, 0.0, rng.random(n)).astype(np.float32)
+    new_conf = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0.25, 1.0, n))
+    for new_value in (0.0, float(rng.random()), 1.0):
+        v, c = fuse(value, conf, new_value, new_conf)
+        rv, rc = reference_fuse(value, conf, new_value, new_conf)
+        assert v.dtype == rv.dtype and np.array_equal(v, rv) and np.array_equal(c, rc)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_cone_cells_match_the_numpy_cone(seed):
+    """Robot anywhere, any heading (boxes clipped by the map's edge): the same cells, order and floats."""
+    rng = np.random.default_rng(seed)
+    r, shape = 40, (90, 110)
+    dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
+    phi, dist = np.arctan2(dy, dx).astype(np.float32), (np.hypot(dy, dx) * 0.05).astype(np.float32)
+    explored = rng.random(shape) < 0.7
+    for _ in range(20):
+        cy, cx = int(rng.integers(0, shape[0])), int(rng.integers(0, shape[1]))
+        yaw, half = float(rng.uniform(-7, 7)), float(rng.uniform(0.3, 1.2))
+        y0, y1 = max(cy - int(rng.integers(0, r)), 0), min(cy + int(rng.integers(1, r)), shape[0])
+        x0, x1 = max(cx - int(rng.integers(0, r)), 0), min(cx + int(rng.integers(1, r)), shape[1])
+        sl = (slice(y0 - cy + r, y1 - cy + r), slice(x0 - cx + r, x1 - cx + r))
+        theta = np.remainder(phi[sl] - np.float32(yaw - math.pi), np.float32(2 * math.pi)) - np.float32(math.pi)
+        iy, ix = np.nonzero((np.abs(theta) <= half) & explored[y0:y1, x0:x1])
+        f32 = np.float32
+        got = cone_cells(
+            phi,
+            dist,
+            r,
+            cy,
+            cx,
+            y0,
+            y1,
+            x0,
+            x1,
+            explored,
+            f32(yaw - math.pi),
+            f32(2 * math.pi),
+            f32(math.pi),
+            f32(half),
+        )
+        assert np.array_equal(got[0], iy + y0) and np.array_equal(got[1], ix + x0)
+        assert np.array_equal(got[2], theta[iy, ix]) and np.array_equal(got[3], dist[sl][iy, ix])

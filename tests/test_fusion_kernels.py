@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.nav.fusion_kernels import obstacle_cells
+from openin_bench.nav.fusion_kernels import labelled_cells, obstacle_cells
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import as_pose, backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -173,3 +173,32 @@ def test_obstacle_cells_match_backprojected_points(seed):
         got = np.zeros_like(expected)
         got[got_y, got_x] = True
         assert np.array_equal(got, new_expected)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_labelled_cells_match_backprojected_masks(seed):
+    """Per accepted detection, the cells (and hit counts) of its strided mask's points, as ofm.integrate had them."""
+    rng = np.random.default_rng(seed)
+    camera = CameraConfig(width=160, height=120)
+    occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
+    right, up = pixel_offsets(camera)
+    f32 = np.float32
+    for _ in range(4):
+        pose = Pose2D(*(rng.integers(-40, 40, 2) * occ.resolution), float(rng.choice([0.0, math.pi / 2, 1.0])))
+        depth = (rng.integers(0, 160, (120, 160)) * occ.resolution).astype(np.float32)
+        labels = rng.integers(-1, 6, (120, 160)).astype(np.int16)
+        accepted = sorted(rng.choice(6, 3, replace=False).tolist())
+        slot_of_label = np.full(6, -1)
+        slot_of_label[accepted] = np.arange(3)
+        slots, cells = labelled_cells(
+            depth, labels, slot_of_label, occ.shape, 2, f32(6.0), right, up, 1.0, 0.0, float(camera.mount_height),
+            pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw), f32(occ.origin[0]), f32(occ.origin[1]),
+            f32(occ.resolution),
+        )  # fmt: skip
+        for slot, k in enumerate(accepted):
+            pts = backproject(depth, pose, camera, mask=labels == k, stride=2, max_range=6.0)
+            iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])
+            ok = occ.inside(iy, ix)
+            ref = np.unique(iy[ok] * occ.shape[1] + ix[ok], return_counts=True)
+            got = np.unique(cells[slots == slot], return_counts=True)
+            assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1]) and ref[0].size > 0

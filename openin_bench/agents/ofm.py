@@ -21,7 +21,8 @@ default). Citations are to github.com/yxKryptonite/OpenFMNav (files and function
   ``threshold`` (tau: 0.4, 0.55 official = OpenFMNav's ``--text_threshold`` default in
   ``arguments.py``, passed to ``GSAM`` in ``agents/sem_exp.py`` and applied to the phrase
   logits in ``Grounded_SAM/grounded_sam_demo.py: get_grounding_output``; 0.7): its mask's
-  depth pixels are back-projected (``pointcloud.backproject``) into its label's channel.
+  depth pixels are back-projected (``pointcloud.backproject``'s arithmetic, compiled in
+  ``nav.fusion_kernels.labelled_cells``) into its label's channel.
   Memory is kept across the goals of an episode, cleared at episode reset.
 - **Goal**: the target's mapped cells are clustered 8-connected (after closing 2-cell gaps: our
   back-projection is strided, OpenFMNav's projected point cloud is dense) and the LARGEST
@@ -65,7 +66,8 @@ from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
 from ..nav.pathdist import grid_distances
-from ..nav.pointcloud import as_pose, backproject
+from ..nav.fusion_kernels import labelled_cells
+from ..nav.pointcloud import as_pose, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
 from .base import EpisodeStart
 
@@ -102,10 +104,13 @@ class _Channel:
     def add(self, cells: np.ndarray, hits: np.ndarray, step: int, color: str | None) -> None:
         det = len(self.colors)
         self.colors.append(color)
+        counts, first, dets = self.counts, self.first, self.dets  # the three share their keys
         for c, n in zip(cells.tolist(), hits.tolist()):
-            self.counts[c] = self.counts.get(c, 0) + n
-            self.first.setdefault(c, step)
-            self.dets.setdefault(c, []).append(det)
+            if c in counts:
+                counts[c] += n
+                dets[c].append(det)
+            else:
+                counts[c], first[c], dets[c] = n, step, [det]
 
 
 def majority_color_is(votes: Counter, color: str) -> bool:
@@ -188,24 +193,35 @@ class OFMAgent:
         """Write this frame's detections with confidence >= threshold into their label's channel;
         returns how many detections entered."""
         occ, pose = self.occ, as_pose(pose)
-        labels_img, depth = observation["detection_labels"], observation["depth"]
-        entered = 0
-        for k, det in enumerate(observation["detections"]):
-            if float(det["confidence"]) < self.threshold:
-                continue
-            pts = backproject(
-                depth, pose, self.camera, mask=labels_img == k, stride=SEMANTIC_STRIDE, max_range=SEMANTIC_RANGE_M
+        labels_img, depth, detections = observation["detection_labels"], observation["depth"], observation["detections"]
+        accepted = [k for k, det in enumerate(detections) if float(det["confidence"]) >= self.threshold]
+        if not accepted:
+            return 0
+        if depth.shape != (self.camera.height, self.camera.width):
+            raise ValueError(
+                f"depth shape {depth.shape} does not match the camera ({self.camera.height}, {self.camera.width})"
             )
-            if len(pts) == 0:
+        slot_of_label = np.full(len(detections), -1, np.int64)
+        slot_of_label[accepted] = np.arange(len(accepted))
+        f32, (right, up) = np.float32, pixel_offsets(self.camera)
+        slots, cells = labelled_cells(
+            depth, labels_img, slot_of_label, occ.shape, SEMANTIC_STRIDE, f32(SEMANTIC_RANGE_M), right, up, 1.0, 0.0,
+            float(self.camera.mount_height), pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw),
+            f32(occ.origin[0]), f32(occ.origin[1]), f32(occ.resolution),
+        )  # fmt: skip
+        n_cells = occ.shape[0] * occ.shape[1]
+        keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order
+        slot_of_key, cells = np.divmod(keys, n_cells)
+        bounds = np.searchsorted(slot_of_key, np.arange(len(accepted) + 1))
+        entered = 0
+        for slot, k in enumerate(accepted):
+            a, b = bounds[slot], bounds[slot + 1]
+            if a == b:  # no pixel in range, or none inside the map
                 continue
-            iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])
-            ok = occ.inside(iy, ix)
-            if not ok.any():
-                continue
-            cells, hits = np.unique(iy[ok] * occ.shape[1] + ix[ok], return_counts=True)
+            det = detections[k]
             colors = color_words(str(det["caption"]))
             self.semantic.setdefault(str(det["label"]), _Channel()).add(
-                cells, hits, self.steps, colors[0] if colors else None
+                cells[a:b], hits[a:b], self.steps, colors[0] if colors else None
             )
             entered += 1
         return entered

@@ -57,6 +57,22 @@ def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origi
 
 
 @numba.njit(cache=True)
+def _cell_of_pixel(
+    d32, right_u, up_v, pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin, origin_x, origin_y, resolution
+):
+    """One pixel's world point by ``pointcloud.backproject``'s arithmetic, rounded to float32, and its cell in
+    float32 arithmetic (``OccupancyMap.world_to_cell`` on float32 points): (iy, ix, height)."""
+    d = np.float64(d32)
+    right = right_u * d
+    up = up_v * d
+    forward_h = pitch_cos * d - pitch_sin * up
+    height = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
+    px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
+    py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
+    return math.floor((py - origin_y) / resolution), math.floor((px - origin_x) / resolution), height
+
+
+@numba.njit(cache=True)
 def obstacle_cells(
     depth, obstacle, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height,
     x, y, yaw_cos, yaw_sin, band_lo, band_hi, origin_x, origin_y, resolution,
@@ -73,17 +89,12 @@ def obstacle_cells(
             d32 = depth[v, u]
             if not (d32 > 0 and d32 <= max_range):
                 continue
-            d = np.float64(d32)
-            right = right_of_col[u] * d
-            up = up_of_row[v] * d
-            forward_h = pitch_cos * d - pitch_sin * up
-            height = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
+            cy, cx, height = _cell_of_pixel(
+                d32, right_of_col[u], up_of_row[v], pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin,
+                origin_x, origin_y, resolution,
+            )  # fmt: skip
             if not (height >= band_lo and height <= band_hi):
                 continue
-            px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
-            py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
-            cx = math.floor((px - origin_x) / resolution)
-            cy = math.floor((py - origin_y) / resolution)
             if cy < 0 or cy >= h or cx < 0 or cx >= w:
                 continue
             if obstacle[cy, cx]:
@@ -93,6 +104,37 @@ def obstacle_cells(
     for i in range(n):
         obstacle[out_y[i], out_x[i]] = True
     return out_y[:n], out_x[:n]
+
+
+@numba.njit(cache=True)
+def labelled_cells(
+    depth, labels, slot_of_label, shape, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin,
+    mount_height, x, y, yaw_cos, yaw_sin, origin_x, origin_y, resolution,
+):  # fmt: skip
+    """Back-project every ``stride``-th pixel whose label l (``labels``, -1: none) has a slot
+    ``slot_of_label[l] >= 0``, as ``obstacle_cells`` does (no height band); returns, per point whose cell
+    lies inside a map of ``shape``, its slot and its flat cell index ``iy * shape[1] + ix``."""
+    h, w = shape
+    slots = np.empty(depth.size, np.int64)
+    cells = np.empty(depth.size, np.int64)
+    n = 0
+    for v in range(0, depth.shape[0], stride):
+        for u in range(0, depth.shape[1], stride):
+            lab = labels[v, u]
+            if lab < 0 or lab >= slot_of_label.shape[0] or slot_of_label[lab] < 0:
+                continue
+            d32 = depth[v, u]
+            if not (d32 > 0 and d32 <= max_range):
+                continue
+            cy, cx, _ = _cell_of_pixel(
+                d32, right_of_col[u], up_of_row[v], pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin,
+                origin_x, origin_y, resolution,
+            )  # fmt: skip
+            if cy < 0 or cy >= h or cx < 0 or cx >= w:
+                continue
+            slots[n], cells[n] = slot_of_label[lab], cy * w + cx
+            n += 1
+    return slots[:n], cells[:n]
 
 
 @numba.njit(cache=True)

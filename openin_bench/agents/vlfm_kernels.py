@@ -8,11 +8,12 @@ confidence-weighted fusion in float64. Transcendental functions stay in numpy, o
 from __future__ import annotations
 
 
-import numba
 import numpy as np
 
+from ..nav.jit import compiled
 
-@numba.njit(cache=True)
+
+@compiled
 def remainder32(a, b):
     """``np.remainder`` of float32 ``a`` by float32 ``b`` > 0: fmod (exact), moved to the sign of ``b``."""
     mod = np.float32(np.fmod(a, b))
@@ -24,7 +25,7 @@ def remainder32(a, b):
     return mod
 
 
-@numba.njit(cache=True)
+@compiled
 def cone_cells(phi, dist, r, cy, cx, y0, y1, x0, x1, explored, yaw_shift, period, pi, half):
     """The explored cells of the box [y0, y1) x [x0, x1) whose bearing off the heading lies within ``half``,
     in raster order: (iy, ix, theta, distance). ``phi`` and ``dist`` are the bearing and distance rasters of
@@ -43,7 +44,7 @@ def cone_cells(phi, dist, r, cy, cx, y0, y1, x0, x1, explored, yaw_shift, period
     return iy[:k], ix[:k], theta[:k], gap[:k]
 
 
-@numba.njit(cache=True)
+@compiled
 def fuse_cells(value, confidence, new_value, new_confidence, threshold):
     """VLFM's fusion per cell (``vlfm.fuse``) in float64: a new confidence below ``threshold`` and below the
     stored one counts 0; ``v = (c1 v1 + c2 v2) / (c1 + c2)``, ``c = (c1^2 + c2^2) / (c1 + c2)``; unchanged

@@ -11,11 +11,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from .jit import compiled
 
-@numba.njit(cache=True)
+
+@compiled
 def column_extremes(depth: np.ndarray, max_range: np.float32):
     """Per column: the row of its largest valid (> 0) depth (the first such row; 0 when none), whether
     any pixel is valid, and whether any lies beyond ``max_range`` (float32, as numpy compares)."""
@@ -37,7 +38,7 @@ def column_extremes(depth: np.ndarray, max_range: np.float32):
     return row, valid, far
 
 
-@numba.njit(cache=True)
+@compiled
 def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origin_y, resolution) -> None:
     """March each 2D ray from (x, y) along (cos_b, sin_b) at the sample distances ``s`` (increasing)
     up to its ``length``: every sample's cell inside the map is explored, until the first obstacle
@@ -56,7 +57,7 @@ def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origi
             explored[cy, cx] = True
 
 
-@numba.njit(cache=True)
+@compiled
 def _cell_of_pixel(
     d32, right_u, up_v, pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin, origin_x, origin_y, resolution
 ):
@@ -72,7 +73,7 @@ def _cell_of_pixel(
     return math.floor((py - origin_y) / resolution), math.floor((px - origin_x) / resolution), height
 
 
-@numba.njit(cache=True)
+@compiled
 def obstacle_cells(
     depth, obstacle, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height,
     x, y, yaw_cos, yaw_sin, band_lo, band_hi, origin_x, origin_y, resolution,
@@ -106,7 +107,7 @@ def obstacle_cells(
     return out_y[:n], out_x[:n]
 
 
-@numba.njit(cache=True)
+@compiled
 def labelled_cells(
     depth, labels, slot_of_label, shape, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin,
     mount_height, x, y, yaw_cos, yaw_sin, origin_x, origin_y, resolution,
@@ -137,7 +138,7 @@ def labelled_cells(
     return slots[:n], cells[:n]
 
 
-@numba.njit(cache=True)
+@compiled
 def stamp(grid, iy, ix, dy, dx, value) -> None:
     """Set ``grid`` to ``value`` at every cell (iy + dy, ix + dx) inside it: a footprint (offsets) around each
     listed cell, i.e. the binary dilation of the listed cells by a symmetric structuring element."""

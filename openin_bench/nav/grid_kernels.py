@@ -7,8 +7,9 @@ them against it): labels number components in the raster order of their first ce
 
 from __future__ import annotations
 
-import numba
 import numpy as np
+
+from .jit import compiled
 
 _EIGHT_DY = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
 _EIGHT_DX = np.array([-1, 0, 1, -1, 1, -1, 0, 1])
@@ -29,7 +30,7 @@ def bounding_box(a: np.ndarray, b: np.ndarray) -> tuple[int, int, int, int]:
     return _word_bounding_box(a, b, np.ascontiguousarray(a), np.ascontiguousarray(b))
 
 
-@numba.njit(cache=True)
+@compiled
 def _word_bounding_box(a, b, wa, wb):
     """``bounding_box`` with ``wa``, ``wb`` the rows of ``a``, ``b`` in words of ``a.shape[1] // wa.shape[1]``
     cells (a word is nonzero when one of its cells is set)."""
@@ -63,7 +64,7 @@ def _word_bounding_box(a, b, wa, wb):
     return r0, r1, c0, c1
 
 
-@numba.njit(cache=True)
+@compiled
 def label(mask, dy, dx):
     """Connected components of ``mask`` under the neighbour offsets (``ndimage.label``): int32 labels
     from 1 in the raster order of each component's first cell, 0 off the mask; and their number."""
@@ -91,7 +92,7 @@ def label(mask, dy, dx):
     return labels, n
 
 
-@numba.njit(cache=True)
+@compiled
 def component_of(mask, y, x, dy, dx):
     """The cells of ``mask`` connected to (y, x) under the neighbour offsets (``labels == labels[y, x]``
     of ``ndimage.label``); all False when (y, x) is off the mask."""
@@ -115,7 +116,7 @@ def component_of(mask, y, x, dy, dx):
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def dilate4(grid, mask, iterations):
     """``ndimage.binary_dilation(grid, structure=4-connected cross, iterations=iterations, mask=mask)``:
     per iteration a cell on ``mask`` becomes set when it or a 4-neighbour is set; others keep their value."""
@@ -137,7 +138,7 @@ def dilate4(grid, mask, iterations):
     return cur
 
 
-@numba.njit(cache=True)
+@compiled
 def fill_small_unknown(explored, obstacle, cell_area, min_area, rim_is_open):
     """``explored`` with every 4-connected unknown region (neither explored nor obstacle) of area
     ``count * cell_area < min_area`` filled in; with ``rim_is_open`` the regions touching the raster's
@@ -166,7 +167,7 @@ def fill_small_unknown(explored, obstacle, cell_area, min_area, rim_is_open):
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def frontier_cells(explored, obstacle):
     """Explored non-obstacle cells with a 4-neighbour (inside the raster) that is unknown."""
     h, w = explored.shape
@@ -185,7 +186,7 @@ def frontier_cells(explored, obstacle):
     return out
 
 
-@numba.njit(cache=True)
+@compiled
 def cells_by_label(labels, n):
     """The labelled cells grouped by label (within a label in raster order): (iy, ix) and the start of
     each label's run (``n + 1`` offsets, label k's cells at ``starts[k - 1]:starts[k]``)."""
@@ -209,7 +210,7 @@ def cells_by_label(labels, n):
     return iy, ix, starts
 
 
-@numba.njit(cache=True)
+@compiled
 def disk_max(grid, y, x, disk):
     """Max of ``grid`` over the cells of ``disk`` (a (2k+1, 2k+1) mask) centred at (y, x), inside the grid,
     and 0 (``max(initial=0.0)``); NaN if one of them is NaN."""

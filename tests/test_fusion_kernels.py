@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.nav.fusion_kernels import labelled_cells, obstacle_cells
+from openin_bench.nav.fusion_kernels import labelled_cells, obstacle_cells, pixel_geometry
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import as_pose, backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -151,8 +151,6 @@ def test_obstacle_cells_match_backprojected_points(seed):
     rng = np.random.default_rng(seed)
     camera = CameraConfig(width=320, height=240)
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=12.0)
-    right, up = pixel_offsets(camera)
-    f32 = np.float32
     for _ in range(4):
         yaw = rng.choice([0.0, math.pi / 2, -math.pi, rng.uniform(-math.pi, math.pi)])
         pose = Pose2D(*(rng.integers(-60, 60, 2) * occ.resolution), float(yaw))
@@ -164,11 +162,9 @@ def test_obstacle_cells_match_backprojected_points(seed):
         expected = occ.obstacle.copy()
         expected[iy[ok], ix[ok]] = True
         new_expected = expected & ~occ.obstacle
-        got_y, got_x = obstacle_cells(
-            depth, occ.obstacle, 1, f32(occ.max_range), right, up, 1.0, 0.0, float(camera.mount_height),
-            pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw), f32(occ.obstacle_band[0]),
-            f32(occ.obstacle_band[1]), f32(occ.origin[0]), f32(occ.origin[1]), f32(occ.resolution),
-        )  # fmt: skip
+        geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
+        band = (np.float32(v) for v in occ.obstacle_band)
+        got_y, got_x = obstacle_cells(depth, occ.obstacle, 1, np.float32(occ.max_range), geometry, *band)
         assert np.array_equal(occ.obstacle, expected)
         got = np.zeros_like(expected)
         got[got_y, got_x] = True
@@ -181,8 +177,6 @@ def test_labelled_cells_match_backprojected_masks(seed):
     rng = np.random.default_rng(seed)
     camera = CameraConfig(width=160, height=120)
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
-    right, up = pixel_offsets(camera)
-    f32 = np.float32
     for _ in range(4):
         pose = Pose2D(*(rng.integers(-40, 40, 2) * occ.resolution), float(rng.choice([0.0, math.pi / 2, 1.0])))
         depth = (rng.integers(0, 160, (120, 160)) * occ.resolution).astype(np.float32)
@@ -190,11 +184,8 @@ def test_labelled_cells_match_backprojected_masks(seed):
         accepted = sorted(rng.choice(6, 3, replace=False).tolist())
         slot_of_label = np.full(6, -1)
         slot_of_label[accepted] = np.arange(3)
-        slots, cells = labelled_cells(
-            depth, labels, slot_of_label, occ.shape, 2, f32(6.0), right, up, 1.0, 0.0, float(camera.mount_height),
-            pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw), f32(occ.origin[0]), f32(occ.origin[1]),
-            f32(occ.resolution),
-        )  # fmt: skip
+        geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
+        slots, cells = labelled_cells(depth, labels, slot_of_label, occ.shape, 2, np.float32(6.0), geometry)
         for slot, k in enumerate(accepted):
             pts = backproject(depth, pose, camera, mask=labels == k, stride=2, max_range=6.0)
             iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])

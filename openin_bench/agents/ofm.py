@@ -66,8 +66,8 @@ from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
 from ..nav.pathdist import grid_distances
-from ..nav.fusion_kernels import labelled_cells
-from ..nav.pointcloud import as_pose, pixel_offsets
+from ..nav.fusion_kernels import labelled_cells, pixel_geometry
+from ..nav.pointcloud import as_pose
 from ..vocab import STOP, TURN_LEFT
 from .base import EpisodeStart
 
@@ -203,12 +203,10 @@ class OFMAgent:
             )
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
-        f32, (right, up) = np.float32, pixel_offsets(self.camera)
+        geometry = pixel_geometry(self.camera, pose, occ.origin, occ.resolution)
         slots, cells = labelled_cells(
-            depth, labels_img, slot_of_label, occ.shape, SEMANTIC_STRIDE, f32(SEMANTIC_RANGE_M), right, up, 1.0, 0.0,
-            float(self.camera.mount_height), pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw),
-            f32(occ.origin[0]), f32(occ.origin[1]), f32(occ.resolution),
-        )  # fmt: skip
+            depth, labels_img, slot_of_label, occ.shape, SEMANTIC_STRIDE, np.float32(SEMANTIC_RANGE_M), geometry
+        )
         n_cells = occ.shape[0] * occ.shape[1]
         keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order
         slot_of_key, cells = np.divmod(keys, n_cells)

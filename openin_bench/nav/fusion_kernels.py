@@ -14,6 +14,7 @@ import math
 import numpy as np
 
 from .jit import compiled
+from .pointcloud import pixel_offsets
 
 
 @compiled
@@ -57,85 +58,80 @@ def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origi
             explored[cy, cx] = True
 
 
-@compiled
-def _cell_of_pixel(
-    d32, right_u, up_v, pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin, origin_x, origin_y, resolution
-):
-    """One pixel's world point by ``pointcloud.backproject``'s arithmetic, rounded to float32, and its cell in
-    float32 arithmetic (``OccupancyMap.world_to_cell`` on float32 points): (iy, ix, height)."""
-    d = np.float64(d32)
-    right = right_u * d
-    up = up_v * d
-    forward_h = pitch_cos * d - pitch_sin * up
-    height = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
-    px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
-    py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
-    return math.floor((py - origin_y) / resolution), math.floor((px - origin_x) / resolution), height
+def pixel_geometry(camera, pose, origin: tuple[float, float], resolution: float, offsets=None) -> tuple:
+    """The pixel kernels' ``geometry`` argument for a level (pitch 0) camera at ``pose`` over a map with
+    ``origin`` and ``resolution``: the pixel offsets (``pointcloud.pixel_offsets``, or ``offsets``), pitch
+    cos and sin, mount height, x, y, yaw cos and sin in float64, the map's origin and cell size in float32."""
+    right, up = pixel_offsets(camera) if offsets is None else offsets
+    f32 = np.float32
+    return (
+        right, up, 1.0, 0.0, float(camera.mount_height), float(pose.x), float(pose.y), math.cos(pose.yaw),
+        math.sin(pose.yaw), f32(origin[0]), f32(origin[1]), f32(resolution),
+    )  # fmt: skip
 
 
 @compiled
-def obstacle_cells(
-    depth, obstacle, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height,
-    x, y, yaw_cos, yaw_sin, band_lo, band_hi, origin_x, origin_y, resolution,
-):  # fmt: skip
-    """Back-project every ``stride``-th pixel (``pointcloud.backproject``'s arithmetic, rounded to float32),
-    keep the points in the height band [band_lo, band_hi] (float32), and mark their cells obstacle.
-    Returns the (iy, ix) of the cells that were not obstacle before (a cell hit twice appears twice)."""
+def _strided_pixel_cells(depth, stride, max_range, geometry):
+    """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares) back-projected by
+    ``pointcloud.backproject``'s arithmetic, the point rounded to float32, and its cell taken in float32
+    arithmetic (``OccupancyMap.world_to_cell`` on float32 points): rows, columns, cell rows, cell columns
+    and float32 heights of those pixels, in raster order."""
+    right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
+    size = ((depth.shape[0] + stride - 1) // stride) * ((depth.shape[1] + stride - 1) // stride)
+    rows, cols = np.empty(size, np.int64), np.empty(size, np.int64)
+    cell_y, cell_x = np.empty(size, np.int64), np.empty(size, np.int64)
+    heights = np.empty(size, np.float32)
+    n = 0
+    for v in range(0, depth.shape[0], stride):
+        for u in range(0, depth.shape[1], stride):
+            d32 = depth[v, u]
+            if not (d32 > 0 and d32 <= max_range):
+                continue
+            d = np.float64(d32)
+            right = right_of_col[u] * d
+            up = up_of_row[v] * d
+            forward_h = pitch_cos * d - pitch_sin * up
+            px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
+            py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
+            rows[n], cols[n] = v, u
+            cell_y[n], cell_x[n] = math.floor((py - oy) / res), math.floor((px - ox) / res)
+            heights[n] = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
+            n += 1
+    return rows[:n], cols[:n], cell_y[:n], cell_x[:n], heights[:n]
+
+
+@compiled
+def obstacle_cells(depth, obstacle, stride, max_range, geometry, band_lo, band_hi):
+    """Mark obstacle the cells of the ``_strided_pixel_cells`` points in the height band [band_lo, band_hi]
+    (float32). Returns the (iy, ix) of the cells that were not obstacle before (a cell hit twice appears twice)."""
     h, w = obstacle.shape
-    out_y = np.empty(depth.size, np.int64)
-    out_x = np.empty(depth.size, np.int64)
-    n = 0
-    for v in range(0, depth.shape[0], stride):
-        for u in range(0, depth.shape[1], stride):
-            d32 = depth[v, u]
-            if not (d32 > 0 and d32 <= max_range):
-                continue
-            cy, cx, height = _cell_of_pixel(
-                d32, right_of_col[u], up_of_row[v], pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin,
-                origin_x, origin_y, resolution,
-            )  # fmt: skip
-            if not (height >= band_lo and height <= band_hi):
-                continue
-            if cy < 0 or cy >= h or cx < 0 or cx >= w:
-                continue
-            if obstacle[cy, cx]:
-                continue
-            out_y[n], out_x[n] = cy, cx
-            n += 1
-    for i in range(n):
-        obstacle[out_y[i], out_x[i]] = True
-    return out_y[:n], out_x[:n]
+    _, _, cell_y, cell_x, heights = _strided_pixel_cells(depth, stride, max_range, geometry)
+    keep = np.zeros(heights.shape[0], np.bool_)
+    for i in range(heights.shape[0]):
+        cy, cx = cell_y[i], cell_x[i]
+        keep[i] = (
+            heights[i] >= band_lo and heights[i] <= band_hi and 0 <= cy < h and 0 <= cx < w and not obstacle[cy, cx]
+        )
+    cell_y, cell_x = cell_y[keep], cell_x[keep]
+    for i in range(cell_y.shape[0]):
+        obstacle[cell_y[i], cell_x[i]] = True
+    return cell_y, cell_x
 
 
 @compiled
-def labelled_cells(
-    depth, labels, slot_of_label, shape, stride, max_range, right_of_col, up_of_row, pitch_cos, pitch_sin,
-    mount_height, x, y, yaw_cos, yaw_sin, origin_x, origin_y, resolution,
-):  # fmt: skip
-    """Back-project every ``stride``-th pixel whose label l (``labels``, -1: none) has a slot
-    ``slot_of_label[l] >= 0``, as ``obstacle_cells`` does (no height band); returns, per point whose cell
-    lies inside a map of ``shape``, its slot and its flat cell index ``iy * shape[1] + ix``."""
+def labelled_cells(depth, labels, slot_of_label, shape, stride, max_range, geometry):
+    """The ``_strided_pixel_cells`` points whose pixel's label l (``labels``, -1: none) has a slot
+    ``slot_of_label[l] >= 0`` and whose cell lies inside a map of ``shape``: their slots and flat cell
+    indices ``iy * shape[1] + ix``."""
     h, w = shape
-    slots = np.empty(depth.size, np.int64)
-    cells = np.empty(depth.size, np.int64)
-    n = 0
-    for v in range(0, depth.shape[0], stride):
-        for u in range(0, depth.shape[1], stride):
-            lab = labels[v, u]
-            if lab < 0 or lab >= slot_of_label.shape[0] or slot_of_label[lab] < 0:
-                continue
-            d32 = depth[v, u]
-            if not (d32 > 0 and d32 <= max_range):
-                continue
-            cy, cx, _ = _cell_of_pixel(
-                d32, right_of_col[u], up_of_row[v], pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin,
-                origin_x, origin_y, resolution,
-            )  # fmt: skip
-            if cy < 0 or cy >= h or cx < 0 or cx >= w:
-                continue
-            slots[n], cells[n] = slot_of_label[lab], cy * w + cx
-            n += 1
-    return slots[:n], cells[:n]
+    rows, cols, cell_y, cell_x, _ = _strided_pixel_cells(depth, stride, max_range, geometry)
+    slots = np.full(rows.shape[0], -1, np.int64)
+    for i in range(rows.shape[0]):
+        lab = labels[rows[i], cols[i]]
+        if 0 <= lab < slot_of_label.shape[0] and 0 <= cell_y[i] < h and 0 <= cell_x[i] < w:
+            slots[i] = slot_of_label[lab]
+    keep = slots >= 0
+    return slots[keep], cell_y[keep] * w + cell_x[keep]
 
 
 @compiled

@@ -65,6 +65,25 @@ def _word_bounding_box(a, b, wa, wb):
 
 
 @compiled
+def _flood(mask, out, y, x, value, dy, dx, stack_y, stack_x) -> None:
+    """Set ``out`` to ``value`` over the cells of ``mask`` connected to (y, x) (on the mask, ``out`` still 0
+    there) under the neighbour offsets; ``stack_y``, ``stack_x``: scratch space of the raster's size."""
+    h, w = mask.shape
+    out[y, x] = value
+    stack_y[0], stack_x[0] = y, x
+    top = 0
+    while top >= 0:
+        cy, cx = stack_y[top], stack_x[top]
+        top -= 1
+        for k in range(dy.shape[0]):
+            ny, nx = cy + dy[k], cx + dx[k]
+            if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not out[ny, nx]:
+                out[ny, nx] = value
+                top += 1
+                stack_y[top], stack_x[top] = ny, nx
+
+
+@compiled
 def label(mask, dy, dx):
     """Connected components of ``mask`` under the neighbour offsets (``ndimage.label``): int32 labels
     from 1 in the raster order of each component's first cell, 0 off the mask; and their number."""
@@ -74,21 +93,9 @@ def label(mask, dy, dx):
     n = 0
     for y in range(h):
         for x in range(w):
-            if not mask[y, x] or labels[y, x]:
-                continue
-            n += 1
-            labels[y, x] = n
-            stack_y[0], stack_x[0] = y, x
-            top = 0
-            while top >= 0:
-                cy, cx = stack_y[top], stack_x[top]
-                top -= 1
-                for k in range(dy.shape[0]):
-                    ny, nx = cy + dy[k], cx + dx[k]
-                    if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not labels[ny, nx]:
-                        labels[ny, nx] = n
-                        top += 1
-                        stack_y[top], stack_x[top] = ny, nx
+            if mask[y, x] and not labels[y, x]:
+                n += 1
+                _flood(mask, labels, y, x, n, dy, dx, stack_y, stack_x)
     return labels, n
 
 
@@ -98,21 +105,8 @@ def component_of(mask, y, x, dy, dx):
     of ``ndimage.label``); all False when (y, x) is off the mask."""
     h, w = mask.shape
     out = np.zeros((h, w), np.bool_)
-    if not mask[y, x]:
-        return out
-    stack_y, stack_x = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
-    out[y, x] = True
-    stack_y[0], stack_x[0] = y, x
-    top = 0
-    while top >= 0:
-        cy, cx = stack_y[top], stack_x[top]
-        top -= 1
-        for k in range(dy.shape[0]):
-            ny, nx = cy + dy[k], cx + dx[k]
-            if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not out[ny, nx]:
-                out[ny, nx] = True
-                top += 1
-                stack_y[top], stack_x[top] = ny, nx
+    if mask[y, x]:
+        _flood(mask, out, y, x, True, dy, dx, np.empty(h * w, np.int32), np.empty(h * w, np.int32))
     return out
 
 

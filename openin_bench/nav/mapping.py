@@ -20,7 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..types import CameraConfig, Pose2D
-from .fusion_kernels import cast_rays, column_extremes, obstacle_cells, stamp
+from .fusion_kernels import cast_rays, column_extremes, obstacle_cells, pixel_geometry, stamp
 from .pointcloud import as_pose, pixel_offsets
 
 
@@ -110,13 +110,9 @@ class OccupancyMap:
         if depth.dtype != np.float32 or depth.shape != (self.camera.height, self.camera.width):
             raise ValueError(f"depth must be float32 of the camera's shape, got {depth.dtype} {depth.shape}")
         depth = np.ascontiguousarray(depth)
-        f32 = np.float32
-        lo, hi = self.obstacle_band
-        iy, ix = obstacle_cells(
-            depth, self.obstacle, self.stride, f32(self.max_range), self._right, self._up, 1.0, 0.0,
-            float(self.camera.mount_height), pose.x, pose.y, math.cos(pose.yaw), math.sin(pose.yaw),
-            f32(lo), f32(hi), f32(self.origin[0]), f32(self.origin[1]), f32(self.resolution),
-        )  # fmt: skip
+        geometry = pixel_geometry(self.camera, pose, self.origin, self.resolution, (self._right, self._up))
+        lo, hi = (np.float32(v) for v in self.obstacle_band)
+        iy, ix = obstacle_cells(depth, self.obstacle, self.stride, np.float32(self.max_range), geometry, lo, hi)
         self._mark_new_obstacles(iy, ix)
         self._cast_columns(depth, pose)
         self.mark_footprint(pose)

@@ -1,0 +1,146 @@
+"""Compiled loops that fuse a depth frame into ``OccupancyMap``'s rasters (numba, one thread, no fastmath).
+
+Each kernel does exactly what the numpy expressions it replaces did, operation for operation, so
+the rasters are bit-identical (``tests/test_fusion_kernels.py`` pins them against those
+expressions): float32 depth compared with float32 thresholds (numpy casts a Python float to the
+array's float32), world points rounded to float32 before their cells are taken in float32, ray
+samples in float64. Transcendental functions stay in numpy, outside.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .jit import compiled
+from .pointcloud import pixel_offsets
+
+
+@compiled
+def column_extremes(depth: np.ndarray, max_range: np.float32):
+    """Per column: the row of its largest valid (> 0) depth (the first such row; 0 when none), whether
+    any pixel is valid, and whether any lies beyond ``max_range`` (float32, as numpy compares)."""
+    h, w = depth.shape
+    row = np.zeros(w, np.int64)
+    best = np.full(w, np.float32(-1.0))
+    valid = np.zeros(w, np.bool_)
+    far = np.zeros(w, np.bool_)
+    for v in range(h):
+        for u in range(w):
+            d = depth[v, u]
+            if d > 0:
+                valid[u] = True
+                if d > best[u]:
+                    best[u] = d
+                    row[u] = v
+            if d > max_range:
+                far[u] = True
+    return row, valid, far
+
+
+@compiled
+def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origin_y, resolution) -> None:
+    """March each 2D ray from (x, y) along (cos_b, sin_b) at the sample distances ``s`` (increasing)
+    up to its ``length``: every sample's cell inside the map is explored, until the first obstacle
+    cell; samples outside the map are skipped."""
+    h, w = explored.shape
+    for i in range(length.shape[0]):
+        for k in range(s.shape[0]):
+            if s[k] > length[i]:
+                break
+            cx = math.floor((x + cos_b[i] * s[k] - origin_x) / resolution)
+            cy = math.floor((y + sin_b[i] * s[k] - origin_y) / resolution)
+            if cy < 0 or cy >= h or cx < 0 or cx >= w:
+                continue
+            if obstacle[cy, cx]:
+                break
+            explored[cy, cx] = True
+
+
+def pixel_geometry(camera, pose, origin: tuple[float, float], resolution: float, offsets=None) -> tuple:
+    """The pixel kernels' ``geometry`` argument for a level (pitch 0) camera at ``pose`` over a map with
+    ``origin`` and ``resolution``: the pixel offsets (``pointcloud.pixel_offsets``, or ``offsets``), pitch
+    cos and sin, mount height, x, y, yaw cos and sin in float64, the map's origin and cell size in float32."""
+    right, up = pixel_offsets(camera) if offsets is None else offsets
+    f32 = np.float32
+    return (
+        right, up, 1.0, 0.0, float(camera.mount_height), float(pose.x), float(pose.y), math.cos(pose.yaw),
+        math.sin(pose.yaw), f32(origin[0]), f32(origin[1]), f32(resolution),
+    )  # fmt: skip
+
+
+@compiled
+def _strided_pixel_cells(depth, stride, max_range, geometry):
+    """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares) back-projected by
+    ``pointcloud.backproject``'s arithmetic, the point rounded to float32, and its cell taken in float32
+    arithmetic (``OccupancyMap.world_to_cell`` on float32 points): rows, columns, cell rows, cell columns
+    and float32 heights of those pixels, in raster order."""
+    right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
+    size = ((depth.shape[0] + stride - 1) // stride) * ((depth.shape[1] + stride - 1) // stride)
+    rows, cols = np.empty(size, np.int64), np.empty(size, np.int64)
+    cell_y, cell_x = np.empty(size, np.int64), np.empty(size, np.int64)
+    heights = np.empty(size, np.float32)
+    n = 0
+    for v in range(0, depth.shape[0], stride):
+        for u in range(0, depth.shape[1], stride):
+            d32 = depth[v, u]
+            if not (d32 > 0 and d32 <= max_range):
+                continue
+            d = np.float64(d32)
+            right = right_of_col[u] * d
+            up = up_of_row[v] * d
+            forward_h = pitch_cos * d - pitch_sin * up
+            px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
+            py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
+            rows[n], cols[n] = v, u
+            cell_y[n], cell_x[n] = math.floor((py - oy) / res), math.floor((px - ox) / res)
+            heights[n] = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
+            n += 1
+    return rows[:n], cols[:n], cell_y[:n], cell_x[:n], heights[:n]
+
+
+@compiled
+def obstacle_cells(depth, obstacle, stride, max_range, geometry, band_lo, band_hi):
+    """Mark obstacle the cells of the ``_strided_pixel_cells`` points in the height band [band_lo, band_hi]
+    (float32). Returns the (iy, ix) of the cells that were not obstacle before (a cell hit twice appears twice)."""
+    h, w = obstacle.shape
+    _, _, cell_y, cell_x, heights = _strided_pixel_cells(depth, stride, max_range, geometry)
+    keep = np.zeros(heights.shape[0], np.bool_)
+    for i in range(heights.shape[0]):
+        cy, cx = cell_y[i], cell_x[i]
+        keep[i] = (
+            heights[i] >= band_lo and heights[i] <= band_hi and 0 <= cy < h and 0 <= cx < w and not obstacle[cy, cx]
+        )
+    cell_y, cell_x = cell_y[keep], cell_x[keep]
+    for i in range(cell_y.shape[0]):
+        obstacle[cell_y[i], cell_x[i]] = True
+    return cell_y, cell_x
+
+
+@compiled
+def labelled_cells(depth, labels, slot_of_label, shape, stride, max_range, geometry):
+    """The ``_strided_pixel_cells`` points whose pixel's label l (``labels``, -1: none) has a slot
+    ``slot_of_label[l] >= 0`` and whose cell lies inside a map of ``shape``: their slots and flat cell
+    indices ``iy * shape[1] + ix``."""
+    h, w = shape
+    rows, cols, cell_y, cell_x, _ = _strided_pixel_cells(depth, stride, max_range, geometry)
+    slots = np.full(rows.shape[0], -1, np.int64)
+    for i in range(rows.shape[0]):
+        lab = labels[rows[i], cols[i]]
+        if 0 <= lab < slot_of_label.shape[0] and 0 <= cell_y[i] < h and 0 <= cell_x[i] < w:
+            slots[i] = slot_of_label[lab]
+    keep = slots >= 0
+    return slots[keep], cell_y[keep] * w + cell_x[keep]
+
+
+@compiled
+def stamp(grid, iy, ix, dy, dx, value) -> None:
+    """Set ``grid`` to ``value`` at every cell (iy + dy, ix + dx) inside it: a footprint (offsets) around each
+    listed cell, i.e. the binary dilation of the listed cells by a symmetric structuring element."""
+    h, w = grid.shape
+    for i in range(iy.shape[0]):
+        for k in range(dy.shape[0]):
+            cy, cx = iy[i] + dy[k], ix[i] + dx[k]
+            if cy >= 0 and cy < h and cx >= 0 and cx < w:
+                grid[cy, cx] = value

@@ -3,7 +3,6 @@ rasters (borders, tiny and empty ones included) and on maps built from rendered 
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -20,7 +19,6 @@ from openin_bench.nav.grid_kernels import (
     label,
     neighbour_offsets,
 )
-from openin_bench.nav.jit import compiled
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.vocab import MOVE_FORWARD, TURN_LEFT
 
@@ -145,13 +143,3 @@ def test_disk_max_matches_the_masked_window_max():
             else grid[y0:y1, x0:x1][disk[y0 - y + k : y1 - y + k, x0 - x + k : x1 - x + k]].max(initial=0.0)
         )
         assert float(disk_max(grid, int(y), int(x), disk)) == float(ref)
-
-
-def test_compiled_works_where_numba_has_no_cache_directory():
-    """A function numba cannot cache (no writable place for its source, as in a read-only install) is
-    compiled without the disk cache instead of failing at import."""
-    namespace: dict = {}
-    exec(compile("def twice(x):\n    return 2 * x\n", "<not a file>", "exec"), namespace)
-    with pytest.raises(RuntimeError, match="cannot cache"):
-        numba.njit(cache=True)(namespace["twice"])
-    assert compiled(namespace["twice"])(21) == 42

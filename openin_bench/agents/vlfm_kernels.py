@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..nav.jit import compiled
+from ..jit import compiled
 
 
 @compiled

@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from .jit import compiled
+from ..jit import compiled
 from .pointcloud import pixel_offsets
 
 

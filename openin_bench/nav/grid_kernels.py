@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .jit import compiled
+from ..jit import compiled
 
 _EIGHT_DY = np.array([-1, -1, -1, 0, 0, 1, 1, 1])
 _EIGHT_DX = np.array([-1, 0, 1, -1, 1, -1, 0, 1])

@@ -68,5 +68,20 @@ install_python_env() {
   log "python environment installed"
 }
 
+warm_compiled_kernels() {
+  # numba's cache of a fresh checkout is empty: compile the kernels once, with the types a suite
+  # run gives them (one smoke episode each of vlfm and ofm-0.55), before tests start many
+  # processes that would each compile them at once. numba recompiles a kernel whose source changed.
+  if ls openin_bench/nav/__pycache__/*.nbi >/dev/null 2>&1; then
+    log "compiled kernels cached"; return
+  fi
+  local warm; warm=$(mktemp -d)
+  HF_HUB_OFFLINE=1 .venv/bin/openin-bench run suite smoke-v0 --agents vlfm,ofm-0.55 --limit 1 --workers 1 \
+    --out "$warm/run" >/dev/null
+  rm -rf "$warm"
+  log "compiled kernels cached"
+}
+
 install_system_packages
 install_python_env
+warm_compiled_kernels

@@ -48,6 +48,8 @@ class PathFollower:
         self.plan: list[int] | None = None  # remaining heading indices
         self._at: tuple[float, float] | None = None  # where the remaining plan starts
         self._goal: tuple[float, float, float] | None = None  # (x, y, radius) the plan is for
+        n = math.ceil(FORWARD_STEP_M / (occupancy.resolution / 2))
+        self._samples = np.arange(1, n + 1) / n  # fractions of a move where the plan check samples it
         self._forward_from: tuple[float, float, float] | None = None  # pose before the last forward move
 
     def step(self, pose: Pose2D | np.ndarray, target: tuple[float, float], radius: float = 0.25) -> FollowStep:
@@ -150,14 +152,13 @@ class PathFollower:
         occ = self.map
         if not self.plan:
             return False
-        n = math.ceil(FORWARD_STEP_M / (occ.resolution / 2))
         ry, rx = occ.world_to_cell(*self._at)
         return plan_is_clear(
             float(self._at[0]),
             float(self._at[1]),
             np.array(self.plan, dtype=np.int64),
             _MOVES,
-            np.arange(1, n + 1) / n,
+            self._samples,
             float(occ.origin[0]),
             float(occ.origin[1]),
             float(occ.resolution),

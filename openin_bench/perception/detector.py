@@ -60,9 +60,8 @@ from statistics import NormalDist
 
 import numpy as np
 
-from openin_bench.types import CameraConfig, Frame, Vec3
-
 from openin_bench.perception.pixel_stats import boxes_and_middle_depths, pixel_counts, relabel
+from openin_bench.types import CameraConfig, Frame, Vec3
 
 # Hues an observer confuses at range (the colour noise below).
 NEIGHBOUR_COLORS: dict[str, tuple[str, ...]] = {

@@ -53,13 +53,33 @@ def test_sbert_cache_does_not_reencode(encoder, monkeypatch):
     monkeypatch.setattr(encoder.model, "encode", counting)
     texts = ["a teal kettle by a window", "an ochre scarf", "a teal kettle by a window"]
     first = encoder.encode(texts)
-    assert calls == [["a teal kettle by a window", "an ochre scarf"]]  # misses only, deduplicated, one batch
+    assert calls == [["a teal kettle by a window"], ["an ochre scarf"]]  # misses only, deduplicated, each alone
     second = encoder.encode(["an ochre scarf", "a teal kettle by a window"])
-    assert len(calls) == 1
+    assert len(calls) == 2
     np.testing.assert_array_equal(second, first[[1, 0]])
     encoder.encode(["an ochre scarf", "a lilac umbrella"])
-    assert calls[1] == ["a lilac umbrella"]
+    assert calls[2] == ["a lilac umbrella"]
     assert encoder.encode([]).shape == (0, 384)
+
+
+
+def test_sbert_vector_does_not_depend_on_neighbours_or_threads(encoder):
+    """Batched with a longer text (padding) or on more torch threads, the last bits moved (about 1e-7)."""
+    import torch
+
+    text, long_neighbour = "a mug", "a bottle of water next to the sink in the kitchen by the window"
+    encoder._cache.pop(text, None)
+    alone = encoder.encode([text])[0].copy()
+    encoder._cache.pop(text, None)
+    torch.set_num_threads(2)
+    try:
+        encoder._cache.pop(long_neighbour, None)
+        assert torch.get_num_threads() == 2
+        beside = encoder.encode([long_neighbour, text])[1]
+        assert torch.get_num_threads() == 2  # the caller's setting is left as it was
+    finally:
+        torch.set_num_threads(1)
+    np.testing.assert_array_equal(beside, alone)
 
 
 # ---------------------------------------------------------------- histogram

@@ -268,7 +268,7 @@ def test_ten_seeded_kills_resume_to_every_job_once_and_the_uninterrupted_records
 # ---------------------------------------------------------------- stopped runs: Ctrl-C, SIGTERM, a killed parent
 
 TINY_JOBS = 3  # ``tiny_suite``: 3 one-goal episodes, one agent
-STOP_GUARD_S = 120
+STOP_GUARD_S = 300  # a hang guard, not a timing test: one stop under load plus concurrent first compiles took >120 s
 
 
 @pytest.fixture(scope="module")

@@ -253,7 +253,9 @@ class LiveCRSG:
         self._ids = itertools.count(max((i.id for i in crsg.instances), default=-1) + 1)
         self._trees = {c: cKDTree(inst.points) for c, inst in self.carriers.items()}  # queried every frame
         self._centers = {c: np.array(inst.center) for c, inst in self.carriers.items()}
-        self._boxes = {c: (np.array(inst.box_min), np.array(inst.box_max)) for c, inst in self.carriers.items()}
+        self._slot = {c: k for k, c in enumerate(self.carriers)}  # a carrier's row in the arrays below
+        self._box_lo = np.array([inst.box_min for inst in self.carriers.values()], np.float64).reshape(-1, 3)
+        self._box_hi = np.array([inst.box_max for inst in self.carriers.values()], np.float64).reshape(-1, 3)
 
     # ---- queries -----------------------------------------------------------------------------
 
@@ -328,15 +330,17 @@ class LiveCRSG:
             return None
         lo, hi = obs.points.min(axis=0), obs.points.max(axis=0)
         centre, extent = 0.5 * (lo + hi), float(max(hi[0] - lo[0], hi[1] - lo[1]))
+        rows = np.array([self._slot[c] for c in sub], np.int64)
+        cmin, cmax = self._box_lo[rows], self._box_hi[rows]
+        outside = np.any(centre < cmin - p.carrier_center_pad_m, axis=1) | np.any(
+            centre > cmax + p.carrier_center_pad_m, axis=1
+        )
+        too_big = extent > np.maximum(cmax[:, 0] - cmin[:, 0], cmax[:, 1] - cmin[:, 1]) + p.carrier_size_slack_m
         best, best_key = None, None
-        for c in sub:
-            inst = self.carriers[c]
-            cmin, cmax = self._boxes[c]
-            if np.any(centre < cmin - p.carrier_center_pad_m) or np.any(centre > cmax + p.carrier_center_pad_m):
+        for c, rejected in zip(sub, (outside | too_big).tolist()):
+            if rejected:
                 continue
-            if extent > max(cmax[0] - cmin[0], cmax[1] - cmin[1]) + p.carrier_size_slack_m:
-                continue
-            sim = float(inst.text_feature @ features[obs.caption])
+            sim = float(self.carriers[c].text_feature @ features[obs.caption])
             if sim < p.carrier_min_sim:
                 continue
             share = overlap_fraction(obs.points, self._trees[c], p.overlap_m)
@@ -348,7 +352,8 @@ class LiveCRSG:
         return best
 
     def _coverage(self, carrier: int, points: np.ndarray) -> float:
-        cmin, cmax = (b[:2] for b in self._boxes[carrier])
+        row = self._slot[carrier]
+        cmin, cmax = self._box_lo[row, :2], self._box_hi[row, :2]
         lo = np.maximum(points[:, :2].min(axis=0), cmin)
         hi = np.minimum(points[:, :2].max(axis=0), cmax)
         area = float(np.prod(np.clip(cmax - cmin, 1e-6, None)))

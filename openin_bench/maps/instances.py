@@ -259,8 +259,8 @@ def largest_cluster(points: np.ndarray, eps: float, min_points: int) -> np.ndarr
     flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]  # one int per cell: a fast 1-D unique
     _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
-    centres = np.zeros((len(counts), 3))
-    np.add.at(centres, inverse, points)
+    # per-cell sums in point order, as np.add.at would add them (bincount is its fast equal)
+    centres = np.stack([np.bincount(inverse, weights=points[:, k], minlength=len(counts)) for k in range(3)], axis=1)
     centres /= counts[:, None]
     labels = np.asarray(as_cloud(centres).cluster_dbscan(eps=eps, min_points=min_points))[inverse]
     clustered = labels[labels >= 0]
@@ -435,6 +435,9 @@ def overlap_fraction(
     """Fraction of ``query`` points with a ``target`` point within ``distance`` (KD-tree)."""
     if len(query) == 0:
         return 0.0
+    if isinstance(target, cKDTree):  # searches pruned at ``distance``: a farther neighbour comes back inf, uncounted
+        pruned = target.query(np.asarray(query, np.float64).reshape(-1, 3), distance_upper_bound=distance)[0]
+        return float(np.mean(pruned < distance))
     return float(np.mean(nearest_distances(query, target) < distance))
 
 

@@ -104,3 +104,17 @@ def unusable_path(path: Path, directory: bool) -> str | None:
         return None
     parent = next(p for p in path.parents if p.exists())
     return None if parent.is_dir() else f"{parent} is a file, so {path} cannot be created"
+
+
+SQLITE_HEADER = b"SQLite format 3\x00"
+
+
+def sqlite_file_problem(path: Path) -> str | None:
+    """Why ``path`` cannot hold an SQLite store (a directory, under a file, a file that is not
+    SQLite), or None."""
+    problem = unusable_path(path, directory=False)
+    if problem is None and path.is_file() and path.stat().st_size:
+        with open(path, "rb") as f:
+            if f.read(len(SQLITE_HEADER)) != SQLITE_HEADER:
+                problem = f"{path} is not an SQLite database"
+    return problem

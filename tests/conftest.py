@@ -11,6 +11,10 @@ import pytest
 from openin_bench.env.rollout import make_env
 from openin_bench.env.suite import load_suite
 
+# The tests' SBERT vectors live in memory only: a vector from an earlier session's disk cache would
+# hide the model calls that tests count (tests/test_sbert_cache.py turns the disk cache on itself).
+os.environ["OPENIN_SBERT_CACHE"] = "off"
+
 SHORT_STEPS = 3  # steps per goal of ``short_env``: enough to reach every ending, quick to play
 
 

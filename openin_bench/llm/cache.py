@@ -17,24 +17,13 @@ import time
 from contextlib import closing
 from pathlib import Path
 
-from openin_bench.fsutil import unusable_path
+from openin_bench.fsutil import sqlite_file_problem as cache_file_problem  # factory.py checks with it too
 
 BUSY_TIMEOUT_S = 30.0
-SQLITE_HEADER = b"SQLite format 3\x00"
 
 
 class ReplyCacheError(ValueError):
     """A reply-cache path that cannot hold the cache; one line."""
-
-
-def cache_file_problem(path: Path) -> str | None:
-    """Why ``path`` cannot hold the reply cache (a directory, not SQLite, under a file), or None."""
-    problem = unusable_path(path, directory=False)
-    if problem is None and path.is_file() and path.stat().st_size:
-        with open(path, "rb") as f:
-            if f.read(len(SQLITE_HEADER)) != SQLITE_HEADER:
-                problem = f"{path} is not an SQLite database"
-    return problem
 
 
 def cache_key(model: str, messages: list[dict], params: dict) -> str:

@@ -1,0 +1,114 @@
+"""SQLite store of SBERT vectors shared by the processes of a machine, keyed by (stack, text).
+
+Exact: ``sbert.TextEncoder`` encodes every text alone on one torch thread, so a text's vector
+is a function of the text and the stack that computed it; the stack tag (``stack_tag``) names
+the weights (sha256 of the file), the torch and sentence-transformers versions, torch's CPU
+kernel level and the CPU model, so a vector is only ever read where it would be computed
+bit-for-bit the same. Vectors are the float32 bytes themselves. Several worker processes read
+and write one file (WAL journal, busy timeout); every write is one transaction, first writer
+wins (any writer's vector is the same). A stored row of the wrong size is ignored and replaced.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sqlite3
+from contextlib import closing
+from pathlib import Path
+
+import numpy as np
+
+from openin_bench.fsutil import sqlite_file_problem
+
+BUSY_TIMEOUT_S = 30.0
+
+
+class VectorCacheError(ValueError):
+    """A path that cannot hold the vector cache; one line naming it."""
+
+
+def file_digest(path: Path) -> str:
+    """Hex sha256 of a file's bytes."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux ``/proc/cpuinfo``), "" where it cannot be read."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return ""
+
+
+def stack_tag(weights: Path) -> str:
+    """What a vector's bits depend on besides the text: weights, library versions, CPU kernels."""
+    import sentence_transformers
+    import torch
+
+    parts = (file_digest(weights), torch.__version__, sentence_transformers.__version__)
+    return "|".join((*parts, torch.backends.cpu.get_cpu_capability(), cpu_model()))
+
+
+class VectorCache:
+    """float32 vectors of ``dim`` values by (stack tag, text) in one SQLite file."""
+
+    def __init__(self, path: str | Path, tag: str, dim: int) -> None:
+        self.path, self.tag, self.dim = Path(path).expanduser(), tag, dim
+        problem = sqlite_file_problem(self.path)
+        if problem is not None:
+            raise VectorCacheError(f"SBERT vector cache: {problem}")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            with self._connect() as con:
+                con.execute("PRAGMA journal_mode=WAL")
+                con.execute(
+                    "CREATE TABLE IF NOT EXISTS vectors (tag TEXT NOT NULL, text TEXT NOT NULL, "
+                    "vector BLOB NOT NULL, PRIMARY KEY (tag, text))"
+                )
+        except (OSError, sqlite3.Error) as error:
+            raise VectorCacheError(f"SBERT vector cache: cannot use {self.path} ({error})") from None
+
+    def _connect(self):
+        return closing(sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None))
+
+    def _vector(self, blob: bytes) -> np.ndarray | None:
+        if len(blob) != 4 * self.dim:
+            return None
+        vector = np.frombuffer(blob, np.float32).copy()
+        vector.setflags(write=False)
+        return vector
+
+    def load(self) -> dict[str, np.ndarray]:
+        """Every stored vector of this stack, by text."""
+        with self._connect() as con:
+            rows = con.execute("SELECT text, vector FROM vectors WHERE tag = ?", (self.tag,)).fetchall()
+        found = ((text, self._vector(blob)) for text, blob in rows)
+        return {text: vector for text, vector in found if vector is not None}
+
+    def get(self, text: str) -> np.ndarray | None:
+        with self._connect() as con:
+            row = con.execute("SELECT vector FROM vectors WHERE tag = ? AND text = ?", (self.tag, text)).fetchone()
+        return None if row is None else self._vector(row[0])
+
+    def put(self, text: str, vector: np.ndarray) -> None:
+        """Store a vector unless a well-formed one is there (a damaged row is replaced)."""
+        blob = np.ascontiguousarray(vector, np.float32).tobytes()
+        if len(blob) != 4 * self.dim:
+            raise ValueError(f"vector of {len(blob) // 4} values, expected {self.dim}")
+        with self._connect() as con:
+            con.execute(
+                "INSERT INTO vectors VALUES (?, ?, ?) ON CONFLICT (tag, text) DO UPDATE SET vector = excluded.vector "
+                "WHERE length(vectors.vector) != ?",
+                (self.tag, text, blob, len(blob)),
+            )
+
+    def __len__(self) -> int:
+        with self._connect() as con:
+            return con.execute("SELECT COUNT(*) FROM vectors WHERE tag = ?", (self.tag,)).fetchone()[0]

@@ -42,7 +42,11 @@ def bench_agent_cmd(
     width: int = typer.Option(320, min=0, help="camera width (0: the suite's)"),
     height: int = typer.Option(240, min=0, help="camera height (0: the suite's)"),
 ):
-    """Per step: rendering, simulated detection, the env's bookkeeping and act(), on a suite's first episodes."""
+    """Per step: rendering, simulated detection, the env's bookkeeping and act(), on a suite's first episodes,
+    with the thread limits of a suite's worker process (one OpenMP / BLAS / llvmpipe thread)."""
+    from ..runner.worker import limit_threads
+
+    limit_threads()  # before the env, torch and Open3D load: what a worker pays, not a free-threaded process
     from ..runner.bench_agent import bench_agent
 
     print_measures(bench_agent(agent, suite, episodes, width or None, height or None))

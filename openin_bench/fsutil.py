@@ -6,8 +6,10 @@ from __future__ import annotations
 import gzip
 import json
 import os
+import sqlite3
 import tempfile
 import zlib
+from contextlib import closing
 from pathlib import Path
 
 
@@ -118,3 +120,20 @@ def sqlite_file_problem(path: Path) -> str | None:
             if f.read(len(SQLITE_HEADER)) != SQLITE_HEADER:
                 problem = f"{path} is not an SQLite database"
     return problem
+
+
+SQLITE_BUSY_TIMEOUT_S = 30.0  # how long a writer waits for another process's transaction
+
+
+def sqlite_connect(path: Path):
+    """A connection (closed on leaving ``with``) in autocommit mode: every statement its own transaction."""
+    return closing(sqlite3.connect(path, timeout=SQLITE_BUSY_TIMEOUT_S, isolation_level=None))
+
+
+def sqlite_create(path: Path, table: str) -> None:
+    """Create the file (and its directory) with the table (``CREATE TABLE IF NOT EXISTS ...``), in WAL
+    journal mode so that several processes read and write it at once."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with sqlite_connect(path) as con:
+        con.execute("PRAGMA journal_mode=WAL")
+        con.execute(table)

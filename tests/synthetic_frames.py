@@ -112,10 +112,19 @@ def box_points(lo, hi, step: float = 0.025) -> np.ndarray:
 
 
 def box_instance(
-    i: int, lo, hi, caption: str, label: str, feature: np.ndarray, n_views: int = 5, mean_depth: float = 2.0
+    i: int,
+    lo,
+    hi,
+    caption: str,
+    label: str,
+    feature: np.ndarray,
+    n_views: int = 5,
+    mean_depth: float = 2.0,
+    points: np.ndarray | None = None,
 ) -> Instance:
-    """A fused instance whose points are the faces of the box ``lo``-``hi``, seen in ``n_views`` frames."""
-    points = box_points(lo, hi)
+    """A fused instance whose points are the faces of the box ``lo``-``hi`` (or ``points``, whose box
+    it then has), seen in ``n_views`` frames."""
+    points = box_points(lo, hi) if points is None else points
     return Instance(
         id=i,
         captions=((caption, n_views),),

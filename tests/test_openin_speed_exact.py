@@ -102,22 +102,7 @@ def _carrier(i: int, rng: np.random.Generator, feature: np.ndarray) -> Instance:
     """A carrier instance: random points filling a random box on the floor."""
     lo = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), 0.0])
     points = (lo + rng.random((400, 3)) * rng.uniform(0.2, 1.5, 3)).astype(np.float32)
-    return Instance(
-        id=i,
-        captions=((f"carrier {i}", 3),),
-        labels=(("table", 3),),
-        text_feature=feature,
-        histogram=np.full(24, 1 / 24, np.float32),
-        crop=np.zeros((3, 4, 3), np.uint8),
-        best_view=(0, 12),
-        points=points,
-        box_min=tuple(float(v) for v in points.min(0)),
-        box_max=tuple(float(v) for v in points.max(0)),
-        n_views=3,
-        mean_confidence=0.8,
-        mean_depth=1.5,
-        frames=(0, 1, 2),
-    )
+    return box_instance(i, None, None, f"carrier {i}", "table", feature, n_views=3, points=points)
 
 
 def _unit(rng: np.random.Generator, base: np.ndarray, noise: float) -> np.ndarray:

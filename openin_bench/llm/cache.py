@@ -12,14 +12,11 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sqlite3
 import time
-from contextlib import closing
 from pathlib import Path
 
+from openin_bench.fsutil import sqlite_connect, sqlite_create
 from openin_bench.fsutil import sqlite_file_problem as cache_file_problem  # factory.py checks with it too
-
-BUSY_TIMEOUT_S = 30.0
 
 
 class ReplyCacheError(ValueError):
@@ -49,16 +46,14 @@ class ReplyCache:
             if not self.path.is_file():
                 raise FileNotFoundError(f"LLM reply cache not found: {self.path}")
             return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with self._connect() as con:
-            con.execute("PRAGMA journal_mode=WAL")
-            con.execute(
-                "CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
-                "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)"
-            )
+        sqlite_create(
+            self.path,
+            "CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
+            "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)",
+        )
 
     def _connect(self):
-        return closing(sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None))
+        return sqlite_connect(self.path)
 
     def get(self, key: str) -> str | None:
         with self._connect() as con:

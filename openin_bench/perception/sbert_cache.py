@@ -13,14 +13,11 @@ from __future__ import annotations
 
 import hashlib
 import sqlite3
-from contextlib import closing
 from pathlib import Path
 
 import numpy as np
 
-from openin_bench.fsutil import sqlite_file_problem
-
-BUSY_TIMEOUT_S = 30.0
+from openin_bench.fsutil import sqlite_connect, sqlite_create, sqlite_file_problem
 
 
 class VectorCacheError(ValueError):
@@ -65,18 +62,16 @@ class VectorCache:
         if problem is not None:
             raise VectorCacheError(f"SBERT vector cache: {problem}")
         try:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            with self._connect() as con:
-                con.execute("PRAGMA journal_mode=WAL")
-                con.execute(
-                    "CREATE TABLE IF NOT EXISTS vectors (tag TEXT NOT NULL, text TEXT NOT NULL, "
-                    "vector BLOB NOT NULL, PRIMARY KEY (tag, text))"
-                )
+            sqlite_create(
+                self.path,
+                "CREATE TABLE IF NOT EXISTS vectors (tag TEXT NOT NULL, text TEXT NOT NULL, "
+                "vector BLOB NOT NULL, PRIMARY KEY (tag, text))",
+            )
         except (OSError, sqlite3.Error) as error:
             raise VectorCacheError(f"SBERT vector cache: cannot use {self.path} ({error})") from None
 
     def _connect(self):
-        return closing(sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None))
+        return sqlite_connect(self.path)
 
     def _vector(self, blob: bytes) -> np.ndarray | None:
         if len(blob) != 4 * self.dim:

@@ -12,29 +12,15 @@ from __future__ import annotations
 
 import hashlib
 import json
-import sqlite3
 import time
-from contextlib import closing
 from pathlib import Path
 
-from openin_bench.fsutil import unusable_path
-
-BUSY_TIMEOUT_S = 30.0
-SQLITE_HEADER = b"SQLite format 3\x00"
+from openin_bench.fsutil import sqlite_connect, sqlite_create
+from openin_bench.fsutil import sqlite_file_problem as cache_file_problem  # factory.py checks with it too
 
 
 class ReplyCacheError(ValueError):
     """A reply-cache path that cannot hold the cache; one line."""
-
-
-def cache_file_problem(path: Path) -> str | None:
-    """Why ``path`` cannot hold the reply cache (a directory, not SQLite, under a file), or None."""
-    problem = unusable_path(path, directory=False)
-    if problem is None and path.is_file() and path.stat().st_size:
-        with open(path, "rb") as f:
-            if f.read(len(SQLITE_HEADER)) != SQLITE_HEADER:
-                problem = f"{path} is not an SQLite database"
-    return problem
 
 
 def cache_key(model: str, messages: list[dict], params: dict) -> str:
@@ -60,16 +46,14 @@ class ReplyCache:
             if not self.path.is_file():
                 raise FileNotFoundError(f"LLM reply cache not found: {self.path}")
             return
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        with self._connect() as con:
-            con.execute("PRAGMA journal_mode=WAL")
-            con.execute(
-                "CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
-                "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)"
-            )
+        sqlite_create(
+            self.path,
+            "CREATE TABLE IF NOT EXISTS replies (key TEXT PRIMARY KEY, model TEXT NOT NULL, "
+            "method TEXT NOT NULL, reply TEXT NOT NULL, created REAL NOT NULL)",
+        )
 
     def _connect(self):
-        return closing(sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None))
+        return sqlite_connect(self.path)
 
     def get(self, key: str) -> str | None:
         with self._connect() as con:

@@ -11,12 +11,22 @@ import numpy as np
 import pytest
 
 from openin_bench.perception.sbert import DIM, TextEncoder, get_encoder, vector_cache_problem
-from openin_bench.perception.sbert_cache import VectorCache, VectorCacheError
+from openin_bench.perception.sbert_cache import VectorCache, VectorCacheError, stack_tag
 from openin_bench.runner.preflight import PreflightError, preflight
 
 
 def _vectors(n: int, seed: int) -> np.ndarray:
     return np.random.default_rng(seed).normal(size=(n, DIM)).astype(np.float32)
+
+
+def test_stack_tag_names_the_procedure_and_the_weights(tmp_path):
+    """A changed encoding procedure or other weights must not read the old vectors."""
+    weights = tmp_path / "w.bin"
+    weights.write_bytes(b"a")
+    tag = stack_tag(weights, 1)
+    assert stack_tag(weights, 1) == tag and stack_tag(weights, 2) != tag
+    weights.write_bytes(b"b")
+    assert stack_tag(weights, 1) != tag
 
 
 def test_vectors_round_trip_bit_for_bit_per_stack_tag(tmp_path):

@@ -28,6 +28,7 @@ from openin_bench.perception.sbert_cache import VectorCache, stack_tag
 
 DIM = 384
 CACHE_ENV = "OPENIN_SBERT_CACHE"
+ENCODING_VERSION = 1  # bump on any change of how ``_encode_alone`` makes a vector: the disk cache keys on it
 
 
 def vector_cache_path() -> Path | None:
@@ -70,7 +71,9 @@ class TextEncoder:
         self.encoded = 0  # texts sent through the model (misses of both caches)
         self.from_disk = 0  # texts found on disk after this process started (another process wrote them)
         file = vector_cache_path()
-        self.disk = None if file is None else VectorCache(file, stack_tag(path / "model.safetensors"), DIM)
+        self.disk = (
+            None if file is None else VectorCache(file, stack_tag(path / "model.safetensors", ENCODING_VERSION), DIM)
+        )
         self._cache: dict[str, np.ndarray] = {} if self.disk is None else self.disk.load()
 
     def encode(self, texts: list[str]) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 Exact: ``sbert.TextEncoder`` encodes every text alone on one torch thread, so a text's vector
 is a function of the text and the stack that computed it; the stack tag (``stack_tag``) names
-the weights (sha256 of the file), the torch and sentence-transformers versions, torch's CPU
+the encoder's procedure version (``sbert.ENCODING_VERSION``), the weights (sha256 of the file), the torch and sentence-transformers versions, torch's CPU
 kernel level and the CPU model, so a vector is only ever read where it would be computed
 bit-for-bit the same. Vectors are the float32 bytes themselves. Several worker processes read
 and write one file (WAL journal, busy timeout); every write is one transaction, first writer
@@ -44,12 +44,13 @@ def cpu_model() -> str:
     return ""
 
 
-def stack_tag(weights: Path) -> str:
-    """What a vector's bits depend on besides the text: weights, library versions, CPU kernels."""
+def stack_tag(weights: Path, procedure: int) -> str:
+    """What a vector's bits depend on besides the text: the encoder's procedure version, weights,
+    library versions, CPU kernels."""
     import sentence_transformers
     import torch
 
-    parts = (file_digest(weights), torch.__version__, sentence_transformers.__version__)
+    parts = (f"procedure {procedure}", file_digest(weights), torch.__version__, sentence_transformers.__version__)
     return "|".join((*parts, torch.backends.cpu.get_cpu_capability(), cpu_model()))
 
 

@@ -136,28 +136,43 @@ def dilate4(grid, mask, iterations):
 def fill_small_unknown(explored, obstacle, cell_area, min_area, rim_is_open):
     """``explored`` with every 4-connected unknown region (neither explored nor obstacle) of area
     ``count * cell_area < min_area`` filled in; with ``rim_is_open`` the regions touching the raster's
-    rim are kept (they continue outside it)."""
+    rim are kept (they continue outside it). One raster scan: each unknown cell not yet seen starts a
+    flood of its region, whose cells (kept in visiting order) are filled when the region is small."""
     h, w = explored.shape
-    unknown = ~explored & ~obstacle
-    labels, n = label(unknown, _FOUR_DY, _FOUR_DX)
-    count = np.zeros(n + 1, np.int64)
-    for y in range(h):
-        for x in range(w):
-            count[labels[y, x]] += 1
-    small = np.zeros(n + 1, np.bool_)
-    for k in range(1, n + 1):
-        small[k] = count[k] * cell_area < min_area
-    if rim_is_open:
-        for y in range(h):
-            small[labels[y, 0]] = small[labels[y, w - 1]] = False
-        for x in range(w):
-            small[labels[0, x]] = small[labels[h - 1, x]] = False
-    small[0] = False
     out = explored.copy()
+    todo = ~explored & ~obstacle  # unknown cells not yet flooded
+    queue_y, queue_x = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
     for y in range(h):
         for x in range(w):
-            if small[labels[y, x]]:
-                out[y, x] = True
+            if not todo[y, x]:
+                continue
+            todo[y, x] = False
+            queue_y[0], queue_x[0] = y, x
+            head, tail, on_rim = 0, 1, False
+            while head < tail:
+                cy, cx = queue_y[head], queue_x[head]
+                head += 1
+                if cy == 0 or cy == h - 1 or cx == 0 or cx == w - 1:
+                    on_rim = True
+                if cy > 0 and todo[cy - 1, cx]:
+                    todo[cy - 1, cx] = False
+                    queue_y[tail], queue_x[tail] = cy - 1, cx
+                    tail += 1
+                if cx > 0 and todo[cy, cx - 1]:
+                    todo[cy, cx - 1] = False
+                    queue_y[tail], queue_x[tail] = cy, cx - 1
+                    tail += 1
+                if cx < w - 1 and todo[cy, cx + 1]:
+                    todo[cy, cx + 1] = False
+                    queue_y[tail], queue_x[tail] = cy, cx + 1
+                    tail += 1
+                if cy < h - 1 and todo[cy + 1, cx]:
+                    todo[cy + 1, cx] = False
+                    queue_y[tail], queue_x[tail] = cy + 1, cx
+                    tail += 1
+            if tail * cell_area < min_area and not (rim_is_open and on_rim):
+                for i in range(tail):
+                    out[queue_y[i], queue_x[i]] = True
     return out
 
 

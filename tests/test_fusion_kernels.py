@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.nav.fusion_kernels import labelled_cells, obstacle_cells, pixel_geometry
+from openin_bench.nav.fusion_kernels import labelled_cells, obstacle_cells, pixel_cells, pixel_geometry
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import as_pose, backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -59,7 +59,7 @@ class NumpyOccupancyMap(OccupancyMap):
         iy, ix = cy + dy[disk], cx + dx[disk]
         ok = self.inside(iy, ix)
         self.explored[iy[ok], ix[ok]] = True
-        self._drop_explored_cache()
+        self._cache.pop(False, None)  # recomputed from the rasters when asked
 
     def _cast_columns(self, depth, pose):
         right, up = pixel_offsets(self.camera)
@@ -80,7 +80,7 @@ class NumpyOccupancyMap(OccupancyMap):
         cy, cx = np.where(on_ray, cy, 0), np.where(on_ray, cx, 0)
         on_ray &= np.cumsum(self.obstacle[cy, cx] & on_ray, axis=1) == 0
         self.explored[cy[on_ray], cx[on_ray]] = True
-        self._drop_explored_cache()
+        self._cache.pop(False, None)  # recomputed from the rasters when asked
 
 
 def assert_same(a: OccupancyMap, b: OccupancyMap) -> None:
@@ -164,7 +164,8 @@ def test_obstacle_cells_match_backprojected_points(seed):
         new_expected = expected & ~occ.obstacle
         geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
         band = (np.float32(v) for v in occ.obstacle_band)
-        got_y, got_x = obstacle_cells(depth, occ.obstacle, 1, np.float32(occ.max_range), geometry, *band)
+        _, _, cell_y, cell_x, heights = pixel_cells(depth, 1, np.float32(occ.max_range), geometry)
+        got_y, got_x = obstacle_cells(occ.obstacle, cell_y, cell_x, heights, *band)
         assert np.array_equal(occ.obstacle, expected)
         got = np.zeros_like(expected)
         got[got_y, got_x] = True
@@ -185,7 +186,8 @@ def test_labelled_cells_match_backprojected_masks(seed):
         slot_of_label = np.full(6, -1)
         slot_of_label[accepted] = np.arange(3)
         geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
-        slots, cells = labelled_cells(depth, labels, slot_of_label, occ.shape, 2, np.float32(6.0), geometry)
+        rows, cols, cell_y, cell_x, _ = pixel_cells(depth, 2, np.float32(6.0), geometry)
+        slots, cells = labelled_cells(labels, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
         for slot, k in enumerate(accepted):
             pts = backproject(depth, pose, camera, mask=labels == k, stride=2, max_range=6.0)
             iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])
@@ -193,3 +195,29 @@ def test_labelled_cells_match_backprojected_masks(seed):
             ref = np.unique(iy[ok] * occ.shape[1] + ix[ok], return_counts=True)
             got = np.unique(cells[slots == slot], return_counts=True)
             assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1]) and ref[0].size > 0
+
+
+def test_frame_pixels_are_kept_for_the_same_frame_only():
+    """A second caller on the same frame (depth array, pose, stride, range) gets the update's pixel cells; any other
+    frame is back-projected afresh."""
+    rng = np.random.default_rng(3)
+    camera = CameraConfig(width=64, height=48)
+    occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
+    depth, pose = random_depth(rng, camera), Pose2D(0.3, -0.2, 0.7)
+    occ.update(depth, pose)
+
+    def fresh(d, p, stride, max_range):
+        geometry = pixel_geometry(camera, p, occ.origin, occ.resolution)
+        return pixel_cells(d, stride, np.float32(max_range), geometry)
+
+    kept = occ.frame_pixels(depth, pose, occ.stride, occ.max_range)
+    assert kept is occ.frame_pixels(depth, pose, occ.stride, occ.max_range)
+    for d, p, stride, max_range in (
+        (depth, pose, occ.stride, occ.max_range),
+        (depth.copy() * 0.5, pose, occ.stride, occ.max_range),
+        (depth, Pose2D(0.3, -0.2, 0.8), occ.stride, occ.max_range),
+        (depth, pose, 1, occ.max_range),
+        (depth, pose, occ.stride, 3.0),
+    ):
+        got, ref = occ.frame_pixels(d, p, stride, max_range), fresh(d, p, stride, max_range)
+        assert all(np.array_equal(g, r) for g, r in zip(got, ref))

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.nav import frontiers
+from openin_bench.nav import frontiers, pathdist
 from openin_bench.nav.grid_kernels import (
     bounding_box,
     cells_by_label,
@@ -143,3 +143,26 @@ def test_disk_max_matches_the_masked_window_max():
             else grid[y0:y1, x0:x1][disk[y0 - y + k : y1 - y + k, x0 - x + k : x1 - x + k]].max(initial=0.0)
         )
         assert float(disk_max(grid, int(y), int(x), disk)) == float(ref)
+
+
+def reference_edges(passable, cell):
+    """The numpy edge lists ``pathdist.grid_edges`` replaced (``grid_distances`` before it)."""
+    index = np.arange(passable.size).reshape(passable.shape)
+    rows, cols, costs = [], [], []
+    for dy, dx, cost in pathdist._MOVES:
+        src = (slice(0, passable.shape[0] - dy), slice(max(-dx, 0), passable.shape[1] - max(dx, 0)))
+        dst = (slice(dy, passable.shape[0]), slice(max(dx, 0), passable.shape[1] - max(-dx, 0)))
+        ok = passable[src] & passable[dst]
+        rows.append(index[src][ok])
+        cols.append(index[dst][ok])
+        costs.append(np.full(int(ok.sum()), cost * cell))
+    return np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_grid_edges_match_the_numpy_edge_lists(seed):
+    for a, _ in random_rasters(seed + 20, count=40):
+        for cell in (1.0, 0.1):
+            got = pathdist.grid_edges(np.ascontiguousarray(a), np.array([m[2] * cell for m in pathdist._MOVES]))
+            for g, r in zip(got, reference_edges(a, cell)):
+                assert g.dtype == r.dtype and np.array_equal(g, r)

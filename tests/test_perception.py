@@ -62,7 +62,6 @@ def test_sbert_cache_does_not_reencode(encoder, monkeypatch):
     assert encoder.encode([]).shape == (0, 384)
 
 
-
 def test_sbert_vector_does_not_depend_on_neighbours_or_threads(encoder):
     """Batched with a longer text (padding) or on more torch threads, the last bits moved (about 1e-7)."""
     import torch

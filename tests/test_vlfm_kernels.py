@@ -25,9 +25,12 @@ def reference_fuse(value, confidence, new_value, new_confidence):
 
 def test_remainder32_is_numpys_float32_remainder():
     rng = np.random.default_rng(0)
-    a = np.concatenate([rng.uniform(-20, 20, 20000), [0.0, -0.0, 2 * math.pi, -2 * math.pi, math.pi]]).astype(
-        np.float32
-    )
+    a = np.concatenate(
+        [
+            rng.uniform(-20, 20, 20000),
+            [0.0, -0.0, 2 * math.pi, -2 * math.pi, math.pi, 1e-45, -1e-45, 6.2831850, 6.2831855, 6.2831860],
+        ]
+    ).astype(np.float32)
     b = np.float32(2 * math.pi)
     got = np.array([remainder32(v, b) for v in a], np.float32)
     assert np.array_equal(got, np.remainder(a, b)) and np.array_equal(np.signbit(got), np.signbit(np.remainder(a, b)))

@@ -66,7 +66,7 @@ from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import OccupancyMap
 from ..nav.pathdist import grid_distances
-from ..nav.fusion_kernels import labelled_cells, pixel_geometry
+from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
 from ..vocab import STOP, TURN_LEFT
 from .base import EpisodeStart
@@ -203,10 +203,8 @@ class OFMAgent:
             )
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
-        geometry = pixel_geometry(self.camera, pose, occ.origin, occ.resolution)
-        slots, cells = labelled_cells(
-            depth, labels_img, slot_of_label, occ.shape, SEMANTIC_STRIDE, np.float32(SEMANTIC_RANGE_M), geometry
-        )
+        rows, cols, cell_y, cell_x, _ = occ.frame_pixels(depth, pose, SEMANTIC_STRIDE, SEMANTIC_RANGE_M)
+        slots, cells = labelled_cells(labels_img, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
         n_cells = occ.shape[0] * occ.shape[1]
         keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order
         slot_of_key, cells = np.divmod(keys, n_cells)

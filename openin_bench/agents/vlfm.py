@@ -381,8 +381,14 @@ class VLFMAgent:
 
     def value_near(self, x: float, y: float) -> float:
         """Max value-map value within FRONTIER_RADIUS_M of world (x, y)."""
-        iy, ix = self.occ.world_to_cell(x, y)
-        return float(disk_max(self.value, int(iy), int(ix), self._disk))
+        return self.values_near([(x, y)])[0]
+
+    def values_near(self, points) -> list[float]:
+        """``value_near`` of each world point (x, y), their cells found in one call."""
+        if not points:
+            return []
+        iy, ix = self.occ.world_to_cell(np.array([p[0] for p in points]), np.array([p[1] for p in points]))
+        return [float(disk_max(self.value, y, x, self._disk)) for y, x in zip(iy.tolist(), ix.tolist())]
 
     # ---- target ----------------------------------------------------------------------------------
 
@@ -489,7 +495,7 @@ class VLFMAgent:
             for f, p in frontiers
             if not any(math.hypot(p[0] - bx, p[1] - by) < 0.5 for bx, by in self.bad_frontiers)
         ]
-        values = [self.value_near(*p) for _, p in usable]
+        values = self.values_near([p for _, p in usable])
         robot = (pose.x, pose.y)
         reachable = None
         while usable:

@@ -15,7 +15,10 @@ from ..jit import compiled
 
 @compiled
 def remainder32(a, b):
-    """``np.remainder`` of float32 ``a`` by float32 ``b`` > 0: fmod (exact), moved to the sign of ``b``."""
+    """``np.remainder`` of float32 ``a`` by float32 ``b`` > 0: fmod (exact), moved to the sign of ``b``; ``a``
+    itself when 0 < a < b (what fmod gives there, without its call: most cells of the view cone)."""
+    if a > 0 and a < b:
+        return a
     mod = np.float32(np.fmod(a, b))
     if mod != 0:
         if (b < 0) != (mod < 0):

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..vocab import FORWARD_STEP_M, MOVE_FORWARD, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..types import Pose2D
+from .grid_kernels import bounding_box
 from .lattice import HEADINGS, plan_moves
 from .lattice_kernel import plan_is_clear
 from .mapping import OccupancyMap
@@ -108,14 +109,13 @@ class PathFollower:
     def _window(self, robot: tuple[float, float], target: tuple[float, float]) -> tuple[slice, slice]:
         """The box around seen cells, robot and target, grown by ``margin``."""
         occ = self.map
-        rows = np.flatnonzero((occ.explored | occ.obstacle).any(axis=1))
-        cols = np.flatnonzero((occ.explored | occ.obstacle).any(axis=0))
+        r0, r1, c0, c1 = bounding_box(occ.explored, occ.obstacle)  # never empty: the robot's footprint is explored
         ry, rx = occ.world_to_cell(*robot)
         ty, tx = occ.world_to_cell(*target)
         pad = math.ceil(self.margin / occ.resolution)
         h, w = occ.shape
-        y0, y1 = max(min(rows[0], ry, ty) - pad, 0), min(max(rows[-1], ry, ty) + pad + 1, h)
-        x0, x1 = max(min(cols[0], rx, tx) - pad, 0), min(max(cols[-1], rx, tx) + pad + 1, w)
+        y0, y1 = max(min(r0, ry, ty) - pad, 0), min(max(r1, ry, ty) + pad + 1, h)
+        x0, x1 = max(min(c0, rx, tx) - pad, 0), min(max(c1, rx, tx) + pad + 1, w)
         return slice(y0, y1), slice(x0, x1)
 
     def _replan(self, pose: Pose2D, goal: tuple[float, float, float]) -> None:

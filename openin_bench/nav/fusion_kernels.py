@@ -71,7 +71,7 @@ def pixel_geometry(camera, pose, origin: tuple[float, float], resolution: float,
 
 
 @compiled
-def _strided_pixel_cells(depth, stride, max_range, geometry):
+def pixel_cells(depth, stride, max_range, geometry):
     """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares) back-projected by
     ``pointcloud.backproject``'s arithmetic, the point rounded to float32, and its cell taken in float32
     arithmetic (``OccupancyMap.world_to_cell`` on float32 points): rows, columns, cell rows, cell columns
@@ -101,11 +101,10 @@ def _strided_pixel_cells(depth, stride, max_range, geometry):
 
 
 @compiled
-def obstacle_cells(depth, obstacle, stride, max_range, geometry, band_lo, band_hi):
-    """Mark obstacle the cells of the ``_strided_pixel_cells`` points in the height band [band_lo, band_hi]
+def obstacle_cells(obstacle, cell_y, cell_x, heights, band_lo, band_hi):
+    """Mark obstacle the cells of a frame's ``pixel_cells`` points in the height band [band_lo, band_hi]
     (float32). Returns the (iy, ix) of the cells that were not obstacle before (a cell hit twice appears twice)."""
     h, w = obstacle.shape
-    _, _, cell_y, cell_x, heights = _strided_pixel_cells(depth, stride, max_range, geometry)
     keep = np.zeros(heights.shape[0], np.bool_)
     for i in range(heights.shape[0]):
         cy, cx = cell_y[i], cell_x[i]
@@ -119,12 +118,11 @@ def obstacle_cells(depth, obstacle, stride, max_range, geometry, band_lo, band_h
 
 
 @compiled
-def labelled_cells(depth, labels, slot_of_label, shape, stride, max_range, geometry):
-    """The ``_strided_pixel_cells`` points whose pixel's label l (``labels``, -1: none) has a slot
+def labelled_cells(labels, slot_of_label, shape, rows, cols, cell_y, cell_x):
+    """A frame's ``pixel_cells`` points whose pixel's label l (``labels``, -1: none) has a slot
     ``slot_of_label[l] >= 0`` and whose cell lies inside a map of ``shape``: their slots and flat cell
     indices ``iy * shape[1] + ix``."""
     h, w = shape
-    rows, cols, cell_y, cell_x, _ = _strided_pixel_cells(depth, stride, max_range, geometry)
     slots = np.full(rows.shape[0], -1, np.int64)
     for i in range(rows.shape[0]):
         lab = labels[rows[i], cols[i]]

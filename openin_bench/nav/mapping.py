@@ -20,7 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..types import CameraConfig, Pose2D
-from .fusion_kernels import cast_rays, column_extremes, obstacle_cells, pixel_geometry, stamp
+from .fusion_kernels import cast_rays, column_extremes, obstacle_cells, pixel_cells, pixel_geometry, stamp
 from .pointcloud import as_pose, pixel_offsets
 
 
@@ -57,11 +57,13 @@ class OccupancyMap:
         )
         self.explored = np.zeros((n, n), dtype=bool)
         self.obstacle = np.zeros((n, n), dtype=bool)
-        self._cache: dict[bool | str, np.ndarray] = {}  # "clear": obstacle clearance; True / False: navigable
+        self._cache: dict[bool | str, np.ndarray] = {}  # "clear": obstacle clearance (optimistic); False: navigable
+        self._frame: tuple | None = None  # (depth, (pose, stride, range), pixel cells) of the last frame_pixels
         r = math.ceil(self.robot_radius / self.resolution)
         dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
         disk = np.hypot(dy, dx) * self.resolution <= self.robot_radius
         self._disk_offsets = dy[disk].astype(np.int64), dx[disk].astype(np.int64)  # the footprint's cells
+        self._disk_radius = r
         self._right, self._up = pixel_offsets(camera)
         self._ray_scale, self._ray_turn = np.hypot(1.0, self._right), np.arctan(self._right)  # per image column
         self.mark_footprint(start)
@@ -100,7 +102,8 @@ class OccupancyMap:
         pose = as_pose(pose)
         cy, cx = self.world_to_cell(pose.x, pose.y)
         stamp(self.explored, np.array([cy]), np.array([cx]), *self._disk_offsets, True)
-        self._drop_explored_cache()
+        r = self._disk_radius
+        self._explored_changed(int(cy) - r, int(cy) + r + 1, int(cx) - r, int(cx) + r + 1)
 
     def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> None:
         """Fuse one level (pitch 0) depth frame (float32, the camera's shape) taken at ``pose``: the points
@@ -109,13 +112,23 @@ class OccupancyMap:
         pose = as_pose(pose)
         if depth.dtype != np.float32 or depth.shape != (self.camera.height, self.camera.width):
             raise ValueError(f"depth must be float32 of the camera's shape, got {depth.dtype} {depth.shape}")
-        depth = np.ascontiguousarray(depth)
-        geometry = pixel_geometry(self.camera, pose, self.origin, self.resolution, (self._right, self._up))
+        _, _, cell_y, cell_x, heights = self.frame_pixels(depth, pose, self.stride, self.max_range)
         lo, hi = (np.float32(v) for v in self.obstacle_band)
-        iy, ix = obstacle_cells(depth, self.obstacle, self.stride, np.float32(self.max_range), geometry, lo, hi)
+        iy, ix = obstacle_cells(self.obstacle, cell_y, cell_x, heights, lo, hi)
         self._mark_new_obstacles(iy, ix)
-        self._cast_columns(depth, pose)
+        self._cast_columns(np.ascontiguousarray(depth), pose)
         self.mark_footprint(pose)
+
+    def frame_pixels(self, depth: np.ndarray, pose: Pose2D, stride: int, max_range: float) -> tuple:
+        """``fusion_kernels.pixel_cells`` of a frame over this map: the rows, columns, cells and heights of its
+        ``stride``-th pixels within ``max_range``. Kept for the last frame, so a caller mapping more of the same
+        frame (the same depth array, pose, stride and range) gets them without a second back-projection."""
+        key = (pose, int(stride), float(max_range))
+        if self._frame is None or self._frame[0] is not depth or self._frame[1] != key:
+            geometry = pixel_geometry(self.camera, pose, self.origin, self.resolution, (self._right, self._up))
+            cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), geometry)
+            self._frame = (depth, key, cells)
+        return self._frame[2]
 
     def _add_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
         """Mark obstacle cells (any, inside the map), keeping the cache as ``_mark_new_obstacles`` does."""
@@ -125,15 +138,13 @@ class OccupancyMap:
         self._mark_new_obstacles(iy, ix)
 
     def _mark_new_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
-        """Cells just marked obstacle (not obstacle before): the cached clearance is updated in place
-        around them (a cell stops being clear when a new obstacle lies within ``robot_radius``: the
-        same cells the distance transform of ``navigable`` would drop), the rest of the cache is dropped."""
+        """Cells just marked obstacle (not obstacle before): the cached clearance and navigable mask are
+        updated in place around them (a cell stops being clear when a new obstacle lies within
+        ``robot_radius``: the same cells the distance transform of ``navigable`` would drop)."""
         if iy.size == 0:
             return
-        clear = self._cache.get("clear")
-        self._cache = {} if clear is None else {"clear": clear}
-        if clear is not None:
-            stamp(clear, iy, ix, *self._disk_offsets, False)
+        for mask in self._cache.values():
+            stamp(mask, iy, ix, *self._disk_offsets, False)
 
     def copy(self) -> OccupancyMap:
         """An independent copy (same camera and parameters, own rasters and cache)."""
@@ -162,11 +173,16 @@ class OccupancyMap:
             self.explored, self.obstacle, pose.x, pose.y, np.cos(bearing), np.sin(bearing), length, s,
             self.origin[0], self.origin[1], self.resolution,
         )  # fmt: skip
-        self._drop_explored_cache()
+        (y0, y1), (x0, x1) = self.world_to_cell(pose.x + np.array([-1, 1]) * s[-1], pose.y + np.array([-1, 1]) * s[-1])
+        self._explored_changed(int(y0) - 1, int(y1) + 2, int(x0) - 1, int(x1) + 2)
 
-    def _drop_explored_cache(self) -> None:
-        """Explored cells changed: only what depends on them (the non-optimistic mask) is recomputed."""
-        self._cache.pop(False, None)
+    def _explored_changed(self, y0: int, y1: int, x0: int, x1: int) -> None:
+        """Explored cells changed inside rows [y0, y1) x columns [x0, x1): the cached navigable mask is
+        redone there (the clearance does not depend on them)."""
+        nav = self._cache.get(False)
+        if nav is not None:
+            box = slice(max(y0, 0), max(y1, 0)), slice(max(x0, 0), max(x1, 0))
+            np.logical_and(self._cache["clear"][box], self.explored[box], out=nav[box])
 
     def mark_obstacle(self, x: float, y: float) -> None:
         """An obstacle known other than by sight (a bump where a forward move stopped short)."""
@@ -183,7 +199,8 @@ class OccupancyMap:
 
     def navigable(self, optimistic: bool = False) -> np.ndarray:
         """Cells farther than ``robot_radius`` from every obstacle: explored free ones, or (optimistic)
-        every such cell, unexplored included. Cached until the next update."""
+        every such cell, unexplored included. Computed once, then kept up to date in place by every update
+        (read it, do not write it; it changes with the map)."""
         if "clear" not in self._cache:
             clear = np.ones(self.shape, dtype=bool)
             rows, cols = np.flatnonzero(self.obstacle.any(axis=1)), np.flatnonzero(self.obstacle.any(axis=0))
@@ -195,11 +212,11 @@ class OccupancyMap:
                 )
                 clear[box] = ndimage.distance_transform_edt(~self.obstacle[box]) * self.resolution > self.robot_radius
             self._cache["clear"] = clear
-        if optimistic not in self._cache:
-            clear = self._cache["clear"]
-            self._cache[True] = clear.copy()
-            self._cache[False] = clear & self.explored
-        return self._cache[optimistic]
+        if optimistic:
+            return self._cache["clear"]
+        if False not in self._cache:
+            self._cache[False] = self._cache["clear"] & self.explored
+        return self._cache[False]
 
     def is_navigable(self, x: float, y: float, optimistic: bool = False) -> bool:
         iy, ix = self.world_to_cell(x, y)

@@ -16,9 +16,11 @@ from scipy import ndimage
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
+from ..jit import compiled
 from .mapping import OccupancyMap
 
 _MOVES = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) > (0, 0))
+_MOVE_DY, _MOVE_DX = (np.array([m[k] for m in _MOVES], np.int64) for k in (0, 1))
 
 
 def grid_distances(
@@ -28,19 +30,28 @@ def grid_distances(
     passable cells; a diagonal costs sqrt(2) cells), in units of ``cell``; inf where unreachable
     or beyond ``limit``."""
     shape = passable.shape
-    index = np.arange(passable.size).reshape(shape)
-    rows, cols, costs = [], [], []
-    for dy, dx, cost in _MOVES:  # dy in {0, 1}: each undirected edge once
-        src = (slice(0, shape[0] - dy), slice(max(-dx, 0), shape[1] - max(dx, 0)))
-        dst = (slice(dy, shape[0]), slice(max(dx, 0), shape[1] - max(-dx, 0)))
-        ok = passable[src] & passable[dst]
-        rows.append(index[src][ok])
-        cols.append(index[dst][ok])
-        costs.append(np.full(int(ok.sum()), cost * cell))
-    graph = coo_matrix(
-        (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(passable.size, passable.size)
-    ).tocsr()
-    return dijkstra(graph, directed=False, indices=int(index[start]), limit=limit).reshape(shape)
+    rows, cols, costs = grid_edges(np.ascontiguousarray(passable), np.array([m[2] * cell for m in _MOVES]))
+    graph = coo_matrix((costs, (rows, cols)), shape=(passable.size, passable.size)).tocsr()
+    return dijkstra(graph, directed=False, indices=int(np.ravel_multi_index(start, shape)), limit=limit).reshape(shape)
+
+
+@compiled
+def grid_edges(passable, move_costs):
+    """The undirected edges between 8-connected passable cells, each once (from the cell with the
+    smaller index): flat source and destination indices and costs, grouped by move in ``_MOVES``
+    order and within a move in raster order of the source (the order of boolean-mask indexing)."""
+    h, w = passable.shape
+    n = 4 * h * w
+    rows, cols, costs = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.float64)
+    k = 0
+    for m in range(4):
+        dy, dx = _MOVE_DY[m], _MOVE_DX[m]
+        for y in range(h - dy):
+            for x in range(max(-dx, 0), w - max(dx, 0)):
+                if passable[y, x] and passable[y + dy, x + dx]:
+                    rows[k], cols[k], costs[k] = y * w + x, (y + dy) * w + x + dx, move_costs[m]
+                    k += 1
+    return rows[:k], cols[:k], costs[:k]
 
 
 class DistanceField:

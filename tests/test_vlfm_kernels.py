@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from openin_bench.agents.vlfm import DECISION_THRESHOLD, fuse
-from openin_bench.agents.vlfm_kernels import cone_cells, remainder32
+from openin_bench.agents.vlfm_kernels import cone_cells, label_areas, remainder32
 
 
 def reference_fuse(value, confidence, new_value, new_confidence):
@@ -84,3 +84,15 @@ def test_cone_cells_match_the_numpy_cone(seed):
         )
         assert np.array_equal(got[0], iy + y0) and np.array_equal(got[1], ix + x0)
         assert np.array_equal(got[2], theta[iy, ix]) and np.array_equal(got[3], dist[sl][iy, ix])
+
+
+def test_label_areas_is_the_bincount_of_the_detections_labels():
+    rng = np.random.default_rng(4)
+    for n in (0, 1, 3, 8):
+        image = rng.integers(-1, 10, (24, 32)).astype(np.int16)
+        ref = np.bincount(image.ravel().astype(np.int64) + 1, minlength=n + 1)[1:][:n]
+        got = label_areas(image, n)
+        assert got.dtype == np.int64 and np.array_equal(got, ref)
+        assert np.array_equal(
+            label_areas(image[::2, 1:], n), np.bincount(image[::2, 1:].ravel() + 1, minlength=n + 1)[1:][:n]
+        )

@@ -98,7 +98,7 @@ from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
-from .vlfm_kernels import cone_cells, fuse_cells
+from .vlfm_kernels import cone_cells, fuse_cells, label_areas
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -339,9 +339,9 @@ class VLFMAgent:
         goal category or no detection."""
         if not self.categories or not detections:
             return 0.0
-        areas = np.bincount(label_image.ravel().astype(np.int64) + 1, minlength=len(detections) + 1)[1:]
+        areas = label_areas(label_image, len(detections))
         scores = [self.label_score(d["label"]) for d in detections]
-        return pool_frame_value(scores, areas[: len(detections)], self.value_temperature)
+        return pool_frame_value(scores, areas, self.value_temperature)
 
     def _update_value_map(self, observation: dict, pose) -> None:
         """Fuse this frame's scalar value over the visible cone (cropped to the cone's box)."""

@@ -65,3 +65,16 @@ def fuse_cells(value, confidence, new_value, new_confidence, threshold):
         else:
             v_out[i], c_out[i] = v1, c1
     return v_out, c_out
+
+
+@compiled
+def label_areas(label_image, n):
+    """Pixels of each label 0 .. n - 1 in ``label_image`` (other values, -1 for none, are not counted):
+    ``np.bincount(label_image.ravel() + 1, minlength=n + 1)[1 : n + 1]`` without the int64 copy."""
+    areas = np.zeros(n, np.int64)
+    for v in range(label_image.shape[0]):
+        for u in range(label_image.shape[1]):
+            k = label_image[v, u]
+            if 0 <= k < n:
+                areas[k] += 1
+    return areas

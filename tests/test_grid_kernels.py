@@ -3,9 +3,13 @@ rasters (borders, tiny and empty ones included) and on maps built from rendered 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 
 from openin_bench.nav import frontiers, pathdist
 from openin_bench.nav.grid_kernels import (
@@ -145,8 +149,8 @@ def test_disk_max_matches_the_masked_window_max():
         assert float(disk_max(grid, int(y), int(x), disk)) == float(ref)
 
 
-def reference_edges(passable, cell):
-    """The numpy edge lists ``pathdist.grid_edges`` replaced (``grid_distances`` before it)."""
+def reference_distances(passable, start, cell, limit):
+    """``pathdist.grid_distances`` as it was: scipy's Dijkstra over the edge lists of the 8-connected grid."""
     index = np.arange(passable.size).reshape(passable.shape)
     rows, cols, costs = [], [], []
     for dy, dx, cost in pathdist._MOVES:
@@ -156,13 +160,19 @@ def reference_edges(passable, cell):
         rows.append(index[src][ok])
         cols.append(index[dst][ok])
         costs.append(np.full(int(ok.sum()), cost * cell))
-    return np.concatenate(rows), np.concatenate(cols), np.concatenate(costs)
+    graph = coo_matrix(
+        (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(passable.size, passable.size)
+    ).tocsr()
+    return dijkstra(graph, directed=False, indices=int(index[start]), limit=limit).reshape(passable.shape)
 
 
 @pytest.mark.parametrize("seed", range(2))
-def test_grid_edges_match_the_numpy_edge_lists(seed):
-    for a, _ in random_rasters(seed + 20, count=40):
-        for cell in (1.0, 0.1):
-            got = pathdist.grid_edges(np.ascontiguousarray(a), np.array([m[2] * cell for m in pathdist._MOVES]))
-            for g, r in zip(got, reference_edges(a, cell)):
-                assert g.dtype == r.dtype and np.array_equal(g, r)
+def test_grid_distances_match_scipys_dijkstra(seed):
+    """Random grids (starts on and off the passable cells, limits on exact path lengths) and a rendered-size open one."""
+    rng = np.random.default_rng(seed + 20)
+    grids = [a for a, _ in random_rasters(seed + 20, count=40)] + [rng.random((120, 150)) < 0.85]
+    for a in grids:
+        start = tuple(int(v) for v in rng.integers(0, a.shape))
+        for cell, limit in ((1.0, np.inf), (0.1, np.inf), (1.0, 5.0), (1.0, 3.0 + math.sqrt(2)), (0.05, 1.2)):
+            got = pathdist.grid_distances(a, start, cell, limit=limit)
+            assert np.array_equal(got, reference_distances(a, start, cell, limit))

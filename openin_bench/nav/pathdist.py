@@ -9,12 +9,11 @@ navigable when any of its cells is) and cropped to the box around what was seen 
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
 from ..jit import compiled
 from .mapping import OccupancyMap
@@ -28,30 +27,39 @@ def grid_distances(
 ) -> np.ndarray:
     """Dijkstra distances from ``start`` over the 8-connected ``passable`` cells (a move joins two
     passable cells; a diagonal costs sqrt(2) cells), in units of ``cell``; inf where unreachable
-    or beyond ``limit``."""
-    shape = passable.shape
-    rows, cols, costs = grid_edges(np.ascontiguousarray(passable), np.array([m[2] * cell for m in _MOVES]))
-    graph = coo_matrix((costs, (rows, cols)), shape=(passable.size, passable.size)).tocsr()
-    return dijkstra(graph, directed=False, indices=int(np.ravel_multi_index(start, shape)), limit=limit).reshape(shape)
+    or beyond ``limit``. Each distance is the least ``d(neighbour) + move cost`` in float64, the one
+    value any label-setting order gives, so this equals scipy's ``csgraph.dijkstra`` on the same grid
+    (``tests/test_grid_kernels.py`` pins it)."""
+    costs = np.array([m[2] * cell for m in _MOVES])
+    return _grid_dijkstra(np.ascontiguousarray(passable), int(start[0]), int(start[1]), costs, float(limit))
 
 
 @compiled
-def grid_edges(passable, move_costs):
-    """The undirected edges between 8-connected passable cells, each once (from the cell with the
-    smaller index): flat source and destination indices and costs, grouped by move in ``_MOVES``
-    order and within a move in raster order of the source (the order of boolean-mask indexing)."""
+def _grid_dijkstra(passable, sy, sx, move_costs, limit):
+    """``grid_distances`` with a binary heap (stale entries skipped); ``move_costs`` per ``_MOVES`` entry, each
+    move taken both ways."""
     h, w = passable.shape
-    n = 4 * h * w
-    rows, cols, costs = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.float64)
-    k = 0
-    for m in range(4):
-        dy, dx = _MOVE_DY[m], _MOVE_DX[m]
-        for y in range(h - dy):
-            for x in range(max(-dx, 0), w - max(dx, 0)):
-                if passable[y, x] and passable[y + dy, x + dx]:
-                    rows[k], cols[k], costs[k] = y * w + x, (y + dy) * w + x + dx, move_costs[m]
-                    k += 1
-    return rows[:k], cols[:k], costs[:k]
+    dist = np.full((h, w), np.inf)
+    done = np.zeros((h, w), np.bool_)
+    dist[sy, sx] = 0.0
+    heap = [(0.0, sy * w + sx)]
+    while heap:
+        d, node = heapq.heappop(heap)
+        y, x = node // w, node % w
+        if done[y, x]:
+            continue
+        done[y, x] = True
+        if not passable[y, x]:
+            continue
+        for m in range(4):
+            for sign in (1, -1):
+                ny, nx = y + sign * _MOVE_DY[m], x + sign * _MOVE_DX[m]
+                if 0 <= ny < h and 0 <= nx < w and passable[ny, nx] and not done[ny, nx]:
+                    nd = d + move_costs[m]
+                    if nd < dist[ny, nx] and nd <= limit:
+                        dist[ny, nx] = nd
+                        heapq.heappush(heap, (nd, ny * w + nx))
+    return dist
 
 
 class DistanceField:

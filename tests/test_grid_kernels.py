@@ -3,11 +3,15 @@ rasters (borders, tiny and empty ones included) and on maps built from rendered 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
 
-from openin_bench.nav import frontiers
+from openin_bench.nav import frontiers, pathdist
 from openin_bench.nav.grid_kernels import (
     bounding_box,
     cells_by_label,
@@ -143,3 +147,32 @@ def test_disk_max_matches_the_masked_window_max():
             else grid[y0:y1, x0:x1][disk[y0 - y + k : y1 - y + k, x0 - x + k : x1 - x + k]].max(initial=0.0)
         )
         assert float(disk_max(grid, int(y), int(x), disk)) == float(ref)
+
+
+def reference_distances(passable, start, cell, limit):
+    """``pathdist.grid_distances`` as it was: scipy's Dijkstra over the edge lists of the 8-connected grid."""
+    index = np.arange(passable.size).reshape(passable.shape)
+    rows, cols, costs = [], [], []
+    for dy, dx, cost in pathdist._MOVES:
+        src = (slice(0, passable.shape[0] - dy), slice(max(-dx, 0), passable.shape[1] - max(dx, 0)))
+        dst = (slice(dy, passable.shape[0]), slice(max(dx, 0), passable.shape[1] - max(-dx, 0)))
+        ok = passable[src] & passable[dst]
+        rows.append(index[src][ok])
+        cols.append(index[dst][ok])
+        costs.append(np.full(int(ok.sum()), cost * cell))
+    graph = coo_matrix(
+        (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(passable.size, passable.size)
+    ).tocsr()
+    return dijkstra(graph, directed=False, indices=int(index[start]), limit=limit).reshape(passable.shape)
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_grid_distances_match_scipys_dijkstra(seed):
+    """Random grids (starts on and off the passable cells, limits on exact path lengths) and a rendered-size open one."""
+    rng = np.random.default_rng(seed + 20)
+    grids = [a for a, _ in random_rasters(seed + 20, count=40)] + [rng.random((120, 150)) < 0.85]
+    for a in grids:
+        start = tuple(int(v) for v in rng.integers(0, a.shape))
+        for cell, limit in ((1.0, np.inf), (0.1, np.inf), (1.0, 5.0), (1.0, 3.0 + math.sqrt(2)), (0.05, 1.2)):
+            got = pathdist.grid_distances(a, start, cell, limit=limit)
+            assert np.array_equal(got, reference_distances(a, start, cell, limit))

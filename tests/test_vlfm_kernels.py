@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from openin_bench.agents.vlfm import DECISION_THRESHOLD, fuse
-from openin_bench.agents.vlfm_kernels import cone_cells, remainder32
+from openin_bench.agents.vlfm_kernels import cone_cells, label_areas, remainder32
 
 
 def reference_fuse(value, confidence, new_value, new_confidence):
@@ -25,9 +25,12 @@ def reference_fuse(value, confidence, new_value, new_confidence):
 
 def test_remainder32_is_numpys_float32_remainder():
     rng = np.random.default_rng(0)
-    a = np.concatenate([rng.uniform(-20, 20, 20000), [0.0, -0.0, 2 * math.pi, -2 * math.pi, math.pi]]).astype(
-        np.float32
-    )
+    a = np.concatenate(
+        [
+            rng.uniform(-20, 20, 20000),
+            [0.0, -0.0, 2 * math.pi, -2 * math.pi, math.pi, 1e-45, -1e-45, 6.2831850, 6.2831855, 6.2831860],
+        ]
+    ).astype(np.float32)
     b = np.float32(2 * math.pi)
     got = np.array([remainder32(v, b) for v in a], np.float32)
     assert np.array_equal(got, np.remainder(a, b)) and np.array_equal(np.signbit(got), np.signbit(np.remainder(a, b)))
@@ -81,3 +84,15 @@ def test_cone_cells_match_the_numpy_cone(seed):
         )
         assert np.array_equal(got[0], iy + y0) and np.array_equal(got[1], ix + x0)
         assert np.array_equal(got[2], theta[iy, ix]) and np.array_equal(got[3], dist[sl][iy, ix])
+
+
+def test_label_areas_is_the_bincount_of_the_detections_labels():
+    rng = np.random.default_rng(4)
+    for n in (0, 1, 3, 8):
+        image = rng.integers(-1, 10, (24, 32)).astype(np.int16)
+        ref = np.bincount(image.ravel().astype(np.int64) + 1, minlength=n + 1)[1:][:n]
+        got = label_areas(image, n)
+        assert got.dtype == np.int64 and np.array_equal(got, ref)
+        assert np.array_equal(
+            label_areas(image[::2, 1:], n), np.bincount(image[::2, 1:].ravel() + 1, minlength=n + 1)[1:][:n]
+        )

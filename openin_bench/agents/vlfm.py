@@ -98,7 +98,7 @@ from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
-from .vlfm_kernels import cone_cells, fuse_cells
+from .vlfm_kernels import cone_cells, fuse_cells, label_areas
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -339,9 +339,9 @@ class VLFMAgent:
         goal category or no detection."""
         if not self.categories or not detections:
             return 0.0
-        areas = np.bincount(label_image.ravel().astype(np.int64) + 1, minlength=len(detections) + 1)[1:]
+        areas = label_areas(label_image, len(detections))
         scores = [self.label_score(d["label"]) for d in detections]
-        return pool_frame_value(scores, areas[: len(detections)], self.value_temperature)
+        return pool_frame_value(scores, areas, self.value_temperature)
 
     def _update_value_map(self, observation: dict, pose) -> None:
         """Fuse this frame's scalar value over the visible cone (cropped to the cone's box)."""
@@ -381,8 +381,14 @@ class VLFMAgent:
 
     def value_near(self, x: float, y: float) -> float:
         """Max value-map value within FRONTIER_RADIUS_M of world (x, y)."""
-        iy, ix = self.occ.world_to_cell(x, y)
-        return float(disk_max(self.value, int(iy), int(ix), self._disk))
+        return self.values_near([(x, y)])[0]
+
+    def values_near(self, points) -> list[float]:
+        """``value_near`` of each world point (x, y), their cells found in one call."""
+        if not points:
+            return []
+        iy, ix = self.occ.world_to_cell(np.array([p[0] for p in points]), np.array([p[1] for p in points]))
+        return [float(disk_max(self.value, y, x, self._disk)) for y, x in zip(iy.tolist(), ix.tolist())]
 
     # ---- target ----------------------------------------------------------------------------------
 
@@ -489,7 +495,7 @@ class VLFMAgent:
             for f, p in frontiers
             if not any(math.hypot(p[0] - bx, p[1] - by) < 0.5 for bx, by in self.bad_frontiers)
         ]
-        values = [self.value_near(*p) for _, p in usable]
+        values = self.values_near([p for _, p in usable])
         robot = (pose.x, pose.y)
         reachable = None
         while usable:

@@ -9,16 +9,17 @@ navigable when any of its cells is) and cropped to the box around what was seen 
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numpy as np
 from scipy import ndimage
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import dijkstra
 
+from ..jit import compiled
 from .mapping import OccupancyMap
 
 _MOVES = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dy, dx) > (0, 0))
+_MOVE_DY, _MOVE_DX = (np.array([m[k] for m in _MOVES], np.int64) for k in (0, 1))
 
 
 def grid_distances(
@@ -26,21 +27,39 @@ def grid_distances(
 ) -> np.ndarray:
     """Dijkstra distances from ``start`` over the 8-connected ``passable`` cells (a move joins two
     passable cells; a diagonal costs sqrt(2) cells), in units of ``cell``; inf where unreachable
-    or beyond ``limit``."""
-    shape = passable.shape
-    index = np.arange(passable.size).reshape(shape)
-    rows, cols, costs = [], [], []
-    for dy, dx, cost in _MOVES:  # dy in {0, 1}: each undirected edge once
-        src = (slice(0, shape[0] - dy), slice(max(-dx, 0), shape[1] - max(dx, 0)))
-        dst = (slice(dy, shape[0]), slice(max(dx, 0), shape[1] - max(-dx, 0)))
-        ok = passable[src] & passable[dst]
-        rows.append(index[src][ok])
-        cols.append(index[dst][ok])
-        costs.append(np.full(int(ok.sum()), cost * cell))
-    graph = coo_matrix(
-        (np.concatenate(costs), (np.concatenate(rows), np.concatenate(cols))), shape=(passable.size, passable.size)
-    ).tocsr()
-    return dijkstra(graph, directed=False, indices=int(index[start]), limit=limit).reshape(shape)
+    or beyond ``limit``. Each distance is the least ``d(neighbour) + move cost`` in float64, the one
+    value any label-setting order gives, so this equals scipy's ``csgraph.dijkstra`` on the same grid
+    (``tests/test_grid_kernels.py`` pins it)."""
+    costs = np.array([m[2] * cell for m in _MOVES])
+    return _grid_dijkstra(np.ascontiguousarray(passable), int(start[0]), int(start[1]), costs, float(limit))
+
+
+@compiled
+def _grid_dijkstra(passable, sy, sx, move_costs, limit):
+    """``grid_distances`` with a binary heap (stale entries skipped); ``move_costs`` per ``_MOVES`` entry, each
+    move taken both ways."""
+    h, w = passable.shape
+    dist = np.full((h, w), np.inf)
+    done = np.zeros((h, w), np.bool_)
+    dist[sy, sx] = 0.0
+    heap = [(0.0, sy * w + sx)]
+    while heap:
+        d, node = heapq.heappop(heap)
+        y, x = node // w, node % w
+        if done[y, x]:
+            continue
+        done[y, x] = True
+        if not passable[y, x]:
+            continue
+        for m in range(4):
+            for sign in (1, -1):
+                ny, nx = y + sign * _MOVE_DY[m], x + sign * _MOVE_DX[m]
+                if 0 <= ny < h and 0 <= nx < w and passable[ny, nx] and not done[ny, nx]:
+                    nd = d + move_costs[m]
+                    if nd < dist[ny, nx] and nd <= limit:
+                        dist[ny, nx] = nd
+                        heapq.heappush(heap, (nd, ny * w + nx))
+    return dist
 
 
 class DistanceField:

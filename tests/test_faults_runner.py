@@ -366,6 +366,12 @@ def _alive(pid: int) -> bool:
         return False
 
 
+def _signal_state(pid: int) -> str:
+    """The blocked, ignored and caught signal masks of ``pid`` (hex, as /proc shows them)."""
+    lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    return " ".join(line.replace("\t", "") for line in lines if line.startswith(("SigBlk", "SigIgn", "SigCgt")))
+
+
 def _gone_within(pids: list[int], seconds: float) -> bool:
     deadline = time.monotonic() + seconds
     while any(map(_alive, pids)):
@@ -380,9 +386,10 @@ def _stopped_in_one_line(run: GatedRun, send, code: int, word: str) -> None:
     workers gone, the finished line intact."""
     proc, workers = run.start_and_wait_mid_job()
     written = (run.out / "episodes.jsonl").read_bytes()
+    dispositions = _signal_state(proc.pid)  # said on failure: was the signal blocked, ignored or caught?
     send(proc)
     _, stderr = proc.communicate(timeout=STOP_GUARD_S)
-    assert proc.returncode == code, stderr
+    assert proc.returncode == code, f"run's signal masks before the signal: {dispositions}\n{stderr}"
     assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr, stderr
     assert [x for x in stderr.splitlines() if x.startswith(f"{word}:")] == [
         f"{word}: {run.out} keeps 1 of {TINY_JOBS} jobs finished; run the same command again to resume"

@@ -328,6 +328,7 @@ class GatedRun:
             stderr=subprocess.PIPE,
             text=True,
             start_new_session=True,  # a process group of its own, as a command started in a terminal
+            preexec_fn=_terminal_signals,
         )
         self.procs.append(proc)
         deadline = time.monotonic() + STOP_GUARD_S
@@ -364,6 +365,12 @@ def _alive(pid: int) -> bool:
         return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
     except FileNotFoundError:
         return False
+
+
+def _terminal_signals() -> None:
+    """In the child before exec: SIGINT as a terminal leaves it (default), whatever the test process inherited
+    (a run keeps a SIGINT ignored at its start ignored, by design, as a background job of a script)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _signal_state(pid: int) -> str:

@@ -10,7 +10,7 @@ from pathlib import Path
 from test_runner_fixtures import BROKEN, finished_records, reference_run
 
 from openin_bench.agents.registry import resolve_agents
-from openin_bench.runner.run import run_suite
+from openin_bench.runner.run import FloorTally, run_suite
 from openin_bench.runner.store import ResultStore
 
 CLI = str(Path(sys.executable).with_name("openin-bench"))
@@ -59,3 +59,15 @@ def test_a_rerun_retries_failed_jobs_only(tmp_path):
     lines = ResultStore(out).lines()
     assert Counter(x["status"] for x in lines) == {"ok": SMOKE_JOBS, "error": 8}
     assert len(ResultStore(out).view()) == 12
+
+
+def test_the_render_floor_prices_each_job_at_the_bare_frame_time_measured_after_it():
+    tally = FloorTally()
+    assert tally.floor(10.0) is None
+    tally.add(100, 0.010, "host:1")  # a cheap home
+    tally.add(300, 0.030, "host:2")  # a dear one, or a minute when the machine was loaded
+    tally.add(100, 0.020, "host:1")
+    floor = tally.floor(20.0)
+    assert floor.frames == 500 and floor.workers == 2
+    assert abs(floor.bare_frame_s - (1.0 + 9.0 + 2.0) / 500) < 1e-12  # frame-weighted, not 0.02 per job
+    assert abs(floor.floor_s - 6.0) < 1e-9 and abs(floor.ratio - 20.0 / 6.0) < 1e-9

@@ -15,7 +15,7 @@ from .nav_env import OpenINNavEnv
 from .suite import load_suite
 
 BLOCK = 20
-FLOOR_FRAMES = 10  # frames of ``bare_frame_s``: under 1 s per worker process at 320x240 here
+FLOOR_FRAMES = 5  # frames of ``bare_frame_s``, after every job: ~0.1 s at 320x240 here, ~1 % of a paper-v0 job
 
 
 def bare_frame_s(env: OpenINNavEnv, frames: int = FLOOR_FRAMES) -> float:

@@ -37,8 +37,10 @@ class RunInterrupted(Exception):
 @dataclass(frozen=True)
 class RenderFloor:
     """The run's render floor: ``frames`` (one per reset and per step of the episodes run) x the
-    bare frame time (``env.bench.bare_frame_s``, measured in each worker process after its first
-    episode, while the others work) / the number of worker processes; ``ratio`` = wall / floor."""
+    bare frame time / the number of worker processes; ``ratio`` = wall / floor. The bare frame time
+    (``env.bench.bare_frame_s``) is measured after every job, in its home and worker process while
+    the others work, and weighted by the job's frames: load that comes and goes during a run slows
+    the floor as it slows the jobs, and each home's frames are priced at that home's cost."""
 
     frames: int
     bare_frame_s: float
@@ -52,6 +54,23 @@ class RenderFloor:
     @property
     def ratio(self) -> float:
         return self.wall_s / self.floor_s
+
+
+class FloorTally:
+    """The render floor's sums over the jobs of a run: frames, their bare seconds, the worker processes."""
+
+    def __init__(self) -> None:
+        self.frames, self.bare_s, self.processes = 0, 0.0, set()
+
+    def add(self, frames: int, bare_frame_s: float, worker: str) -> None:
+        """A finished job: its ``frames``, the bare frame time measured after it, the process that ran it."""
+        self.frames += frames
+        self.bare_s += frames * bare_frame_s
+        self.processes.add(worker)
+
+    def floor(self, wall_s: float) -> RenderFloor | None:
+        """The ``RenderFloor`` of the jobs added (None if none was)."""
+        return RenderFloor(self.frames, self.bare_s / self.frames, len(self.processes), wall_s) if self.frames else None
 
 
 @dataclass(frozen=True)
@@ -128,7 +147,7 @@ def run_suite(
         done = len(jobs) - len(todo)
         failed = 0
         sealed_steps, sealed_s = 0, 0.0
-        frames, bare = 0, []  # the render floor's frames and per-process frame times
+        tally = FloorTally()
         t_start = time.perf_counter()
         if todo:
             meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
@@ -141,10 +160,10 @@ def run_suite(
                     pool = _pool(executor, workers, suite_ref, address, len(todo))
                     for job, result in execute(todo, pool):
                         pngs, picture_error = result.pop("pictures", None), result.pop("picture_error", None)
-                        if "bare_frame_s" in result:
-                            bare.append(result.pop("bare_frame_s"))
-                        if result["status"] == "ok":
-                            frames += 1 + sum(g["steps"] for g in result["record"]["goals"])
+                        bare_frame_s = result.pop("bare_frame_s", None)
+                        if result["status"] == "ok" and bare_frame_s is not None:
+                            job_frames = 1 + sum(g["steps"] for g in result["record"]["goals"])
+                            tally.add(job_frames, bare_frame_s, result["worker"])
                         if pngs:  # before the line: a job whose line is written has its pictures
                             save_pictures(out, job.agent.label, job.episode.id, pngs)
                         if picture_error:
@@ -169,7 +188,7 @@ def run_suite(
             finally:
                 if pool is not None:
                     pool.close()
-    floor = RenderFloor(frames, sum(bare) / len(bare), len(bare), time.perf_counter() - t_start) if bare else None
+    floor = tally.floor(time.perf_counter() - t_start)
     return RunSummary(
         len(jobs),
         len(jobs) - len(todo),

@@ -37,7 +37,6 @@ class Worker:
         self.suite_ref = suite_ref
         self._env = None
         self._sealed: dict[str, object] = {}  # agent hash -> its SealedProcess
-        self._bare_frame_s: float | None = None  # measured once, after this process's first episode
 
     @property
     def env(self):
@@ -73,10 +72,10 @@ class Worker:
             out["status"] = "error"
             out["error"] = traceback.format_exc()
         out["timing"] = {"started": started, "wall_s": round(time.perf_counter() - t0, 4)}
-        if out["status"] == "ok" and self._bare_frame_s is None:  # the render floor's frame time (run.py)
+        if out["status"] == "ok":  # the render floor's frame time in this job's home (run.py)
             from ..env.bench import bare_frame_s
 
-            self._bare_frame_s = out["bare_frame_s"] = bare_frame_s(self.env.unwrapped)
+            out["bare_frame_s"] = bare_frame_s(self.env.unwrapped)
         out["worker"] = _worker_name()
         return out
 

@@ -41,15 +41,17 @@ def bench_agent_cmd(
     episodes: int = typer.Option(1, min=1),
     width: int = typer.Option(320, min=0, help="camera width (0: the suite's)"),
     height: int = typer.Option(240, min=0, help="camera height (0: the suite's)"),
+    replays: int = typer.Option(0, min=0, help="then time act() alone this many times on the first episode, replayed"),
 ):
-    """Per step: rendering, simulated detection, the env's bookkeeping and act(), on a suite's first episodes,
-    with the thread limits of a suite's worker process (one OpenMP / BLAS / llvmpipe thread)."""
+    """Per step: rendering, simulated detection, the env's bookkeeping and act() (wall and thread CPU time), on a
+    suite's first episodes, with the thread limits of a suite's worker process (one OpenMP / BLAS / llvmpipe
+    thread); with --replays, act()'s CPU time on a recording of the first episode (actions checked against it)."""
     from ..runner.worker import limit_threads
 
     limit_threads()  # before the env, torch and Open3D load: what a worker pays, not a free-threaded process
     from ..runner.bench_agent import bench_agent
 
-    print_measures(bench_agent(agent, suite, episodes, width or None, height or None))
+    print_measures(bench_agent(agent, suite, episodes, width or None, height or None, replays))
 
 
 @app.command("leaks")

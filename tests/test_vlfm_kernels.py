@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from openin_bench.agents.vlfm import DECISION_THRESHOLD, fuse
-from openin_bench.agents.vlfm_kernels import cone_cells, label_areas, remainder32
+from openin_bench.agents.vlfm import DECISION_THRESHOLD, MIN_CONFIDENCE, fuse, map_confidence
+from openin_bench.agents.vlfm_kernels import cone_cells, fuse_cone, label_areas, remainder32, visible_cells
 
 
 def reference_fuse(value, confidence, new_value, new_confidence):
@@ -96,3 +96,39 @@ def test_label_areas_is_the_bincount_of_the_detections_labels():
         assert np.array_equal(
             label_areas(image[::2, 1:], n), np.bincount(image[::2, 1:].ravel() + 1, minlength=n + 1)[1:][:n]
         )
+
+
+def reference_cone_fusion(value, confidence, iy, ix, th, dist, col_range, new_value, hfov, focal, width, res):
+    """``VLFMAgent._update_value_map`` after ``cone_cells`` as it was written in numpy (in place)."""
+    col = np.clip((-np.tan(th) * focal + width / 2).astype(np.int64), 0, width - 1)
+    keep = dist <= col_range[col] + res
+    iy, ix, th = iy[keep], ix[keep], th[keep]
+    v, c = fuse(value[iy, ix], confidence[iy, ix], new_value, map_confidence(th, hfov))
+    value[iy, ix] = v
+    confidence[iy, ix] = c
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_visible_cells_and_fuse_cone_match_the_numpy_fusion(seed):
+    """Random cones (thetas up to the float32 half FOV, which may lie past the float64 one), depths and maps."""
+    rng = np.random.default_rng(seed)
+    shape, n, width = (60, 70), 3000, 320
+    hfov = math.radians(float(rng.uniform(60, 100)))
+    half, focal = hfov / 2, (width / 2) / math.tan(hfov / 2)
+    flat = rng.permutation(shape[0] * shape[1])[:n]
+    iy, ix = np.divmod(flat, shape[1])
+    th = rng.uniform(-half, half, n).astype(np.float32)
+    th[:4] = [np.float32(half), -np.float32(half), np.nextafter(np.float32(half), np.float32(0)), 0.0]
+    dist = rng.uniform(0, 7, n).astype(np.float32)
+    col_range = rng.uniform(0, 7, width) * np.hypot(1.0, rng.uniform(-1, 1, width))
+    value = np.where(rng.random(shape) < 0.4, 0.0, rng.random(shape)).astype(np.float32)
+    confidence = np.where(rng.random(shape) < 0.4, 0.0, rng.random(shape)).astype(np.float32)
+    for new_value in (0.0, float(rng.random()), 1.0):
+        want_v, want_c = value.copy(), confidence.copy()
+        reference_cone_fusion(want_v, want_c, iy, ix, th, dist, col_range, new_value, hfov, focal, width, 0.05)
+        kept, arg = visible_cells(
+            th, np.tan(th), dist, col_range, np.float32(focal), np.float32(width / 2), width, 0.05, half
+        )
+        fuse_cone(value, confidence, iy, ix, th, kept, np.cos(arg), half, MIN_CONFIDENCE, new_value, DECISION_THRESHOLD)
+        assert 0 < kept.size < n
+        assert np.array_equal(value, want_v) and np.array_equal(confidence, want_c)

@@ -98,7 +98,7 @@ from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
-from .vlfm_kernels import cone_cells, fuse_cells, label_areas
+from .vlfm_kernels import cone_cells, fuse_cells, fuse_cone, label_areas, visible_cells
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -370,14 +370,13 @@ class VLFMAgent:
             self._win_phi, self._win_dist, r, int(cy), int(cx), int(y0), int(y1), int(x0), int(x1), occ.explored,
             f32(pose.yaw - math.pi), f32(2 * math.pi), f32(math.pi), f32(half),
         )  # fmt: skip
-        col = np.clip(
-            (-np.tan(th) * self.camera.focal_px + self.camera.width / 2).astype(np.int64), 0, self.camera.width - 1
+        cam = self.camera
+        kept, arg = visible_cells(
+            th, np.tan(th), dist, col_range, f32(cam.focal_px), f32(cam.width / 2), cam.width, occ.resolution, half
         )
-        keep = dist <= col_range[col] + occ.resolution
-        iy, ix, th = iy[keep], ix[keep], th[keep]
-        v, c = fuse(self.value[iy, ix], self.confidence[iy, ix], value, map_confidence(th, self.hfov))
-        self.value[iy, ix] = v
-        self.confidence[iy, ix] = c
+        fuse_cone(
+            self.value, self.confidence, iy, ix, th, kept, np.cos(arg), half, MIN_CONFIDENCE, value, DECISION_THRESHOLD
+        )
 
     def value_near(self, x: float, y: float) -> float:
         """Max value-map value within FRONTIER_RADIUS_M of world (x, y)."""

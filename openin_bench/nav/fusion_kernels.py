@@ -18,9 +18,19 @@ from .pointcloud import pixel_offsets
 
 
 @compiled
-def column_extremes(depth: np.ndarray, max_range: np.float32):
-    """Per column: the row of its largest valid (> 0) depth (the first such row; 0 when none), whether
-    any pixel is valid, and whether any lies beyond ``max_range`` (float32, as numpy compares)."""
+def floor_index(v):
+    """``math.floor`` of a finite float32 or float64 as an int64, by the floor intrinsic in the value's own
+    type (exact either way; numba's ``math.floor`` on a float32 costs several times more)."""
+    return np.int64(np.floor(v))
+
+
+@compiled
+def column_rays(depth, max_range, up_of_row, ray_scale, mount_height, floor_height, resolution):
+    """The 2D ray of each image column with a valid (> 0) depth, ``OccupancyMap._cast_columns``' numpy
+    arithmetic: its farthest valid pixel (the first row of the largest depth), that depth capped at
+    ``max_range`` (float32); the ray's length is that depth times ``ray_scale`` in float64, less one cell
+    unless the column saw beyond ``max_range`` or the pixel lies below ``floor_height``
+    (``up_of_row * depth + mount_height``). Returns the columns and their lengths."""
     h, w = depth.shape
     row = np.zeros(w, np.int64)
     best = np.full(w, np.float32(-1.0))
@@ -36,26 +46,40 @@ def column_extremes(depth: np.ndarray, max_range: np.float32):
                     row[u] = v
             if d > max_range:
                 far[u] = True
-    return row, valid, far
+    cols, length = np.empty(w, np.int64), np.empty(w, np.float64)
+    n = 0
+    for u in range(w):
+        if not valid[u]:
+            continue
+        d = depth[row[u], u]
+        d = max_range if d > max_range else d
+        floor = far[u] or up_of_row[row[u]] * np.float64(d) + mount_height < floor_height
+        cols[n], length[n] = u, np.float64(d) * ray_scale[u] - (0.0 if floor else resolution)
+        n += 1
+    return cols[:n], length[:n]
 
 
 @compiled
-def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origin_y, resolution) -> None:
+def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origin_y, resolution):
     """March each 2D ray from (x, y) along (cos_b, sin_b) at the sample distances ``s`` (increasing)
     up to its ``length``: every sample's cell inside the map is explored, until the first obstacle
-    cell; samples outside the map are skipped."""
+    cell; samples outside the map are skipped. Returns the box (row0, row1, col0, col1, inclusive) of
+    the cells it marked (row0 > row1 when none)."""
     h, w = explored.shape
+    y0, y1, x0, x1 = h, -1, w, -1
     for i in range(length.shape[0]):
         for k in range(s.shape[0]):
             if s[k] > length[i]:
                 break
-            cx = math.floor((x + cos_b[i] * s[k] - origin_x) / resolution)
-            cy = math.floor((y + sin_b[i] * s[k] - origin_y) / resolution)
+            cx = floor_index((x + cos_b[i] * s[k] - origin_x) / resolution)
+            cy = floor_index((y + sin_b[i] * s[k] - origin_y) / resolution)
             if cy < 0 or cy >= h or cx < 0 or cx >= w:
                 continue
             if obstacle[cy, cx]:
                 break
             explored[cy, cx] = True
+            y0, y1, x0, x1 = min(y0, cy), max(y1, cy), min(x0, cx), max(x1, cx)
+    return y0, y1, x0, x1
 
 
 def pixel_geometry(camera, pose, origin: tuple[float, float], resolution: float, offsets=None) -> tuple:
@@ -94,7 +118,7 @@ def pixel_cells(depth, stride, max_range, geometry):
             px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
             py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
             rows[n], cols[n] = v, u
-            cell_y[n], cell_x[n] = math.floor((py - oy) / res), math.floor((px - ox) / res)
+            cell_y[n], cell_x[n] = floor_index((py - oy) / res), floor_index((px - ox) / res)
             heights[n] = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
             n += 1
     return rows[:n], cols[:n], cell_y[:n], cell_x[:n], heights[:n]

@@ -20,7 +20,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..types import CameraConfig, Pose2D
-from .fusion_kernels import cast_rays, column_extremes, obstacle_cells, pixel_cells, pixel_geometry, stamp
+from .fusion_kernels import cast_rays, column_rays, obstacle_cells, pixel_cells, pixel_geometry, stamp
 from .pointcloud import as_pose, pixel_offsets
 
 
@@ -161,20 +161,19 @@ class OccupancyMap:
         ray covers the rays of all its pixels. Ending on the floor or beyond ``max_range`` the ray
         explores its end; ending on anything else it stops one cell short.
         """
-        row, keep, far = column_extremes(depth, np.float32(self.max_range))
-        if not keep.any():
+        cols, length = column_rays(
+            depth, np.float32(self.max_range), self._up, self._ray_scale, float(self.camera.mount_height),
+            float(self.obstacle_band[0]), self.resolution,
+        )  # fmt: skip
+        if cols.size == 0:
             return
-        d = np.minimum(depth[row, np.arange(depth.shape[1])], self.max_range)
-        floor = far | (self._up[row] * d + self.camera.mount_height < self.obstacle_band[0])
-        length = (d * self._ray_scale - np.where(floor, 0.0, self.resolution))[keep]
-        bearing = pose.yaw - self._ray_turn[keep]
+        bearing = pose.yaw - self._ray_turn[cols]
         s = np.arange(0.0, length.max() + self.resolution / 2, self.resolution / 2)
-        cast_rays(
+        y0, y1, x0, x1 = cast_rays(
             self.explored, self.obstacle, pose.x, pose.y, np.cos(bearing), np.sin(bearing), length, s,
             self.origin[0], self.origin[1], self.resolution,
         )  # fmt: skip
-        (y0, y1), (x0, x1) = self.world_to_cell(pose.x + np.array([-1, 1]) * s[-1], pose.y + np.array([-1, 1]) * s[-1])
-        self._explored_changed(int(y0) - 1, int(y1) + 2, int(x0) - 1, int(x1) + 2)
+        self._explored_changed(y0, y1 + 1, x0, x1 + 1)
 
     def _explored_changed(self, y0: int, y1: int, x0: int, x1: int) -> None:
         """Explored cells changed inside rows [y0, y1) x columns [x0, x1): the cached navigable mask is

@@ -197,21 +197,21 @@ def test_labelled_cells_match_backprojected_masks(seed):
             assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1]) and ref[0].size > 0
 
 
-def test_frame_pixels_are_kept_for_the_same_frame_only():
-    """A second caller on the same frame (depth array, pose, stride, range) gets the update's pixel cells; any other
-    frame is back-projected afresh."""
+def test_update_returns_the_frames_pixel_cells():
+    """``update`` hands back the pixel cells it mapped (what ``frame_pixels`` computes for that frame, stride and
+    range); ``frame_pixels`` back-projects every frame afresh."""
     rng = np.random.default_rng(3)
     camera = CameraConfig(width=64, height=48)
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
     depth, pose = random_depth(rng, camera), Pose2D(0.3, -0.2, 0.7)
-    occ.update(depth, pose)
+    pixels = occ.update(depth, pose)
+    assert (pixels.stride, pixels.max_range) == (occ.stride, occ.max_range)
 
     def fresh(d, p, stride, max_range):
         geometry = pixel_geometry(camera, p, occ.origin, occ.resolution)
         return pixel_cells(d, stride, np.float32(max_range), geometry)
 
-    kept = occ.frame_pixels(depth, pose, occ.stride, occ.max_range)
-    assert kept is occ.frame_pixels(depth, pose, occ.stride, occ.max_range)
+    assert all(np.array_equal(g, r) for g, r in zip(pixels[2:], fresh(depth, pose, occ.stride, occ.max_range)))
     for d, p, stride, max_range in (
         (depth, pose, occ.stride, occ.max_range),
         (depth.copy() * 0.5, pose, occ.stride, occ.max_range),
@@ -220,4 +220,5 @@ def test_frame_pixels_are_kept_for_the_same_frame_only():
         (depth, pose, occ.stride, 3.0),
     ):
         got, ref = occ.frame_pixels(d, p, stride, max_range), fresh(d, p, stride, max_range)
-        assert all(np.array_equal(g, r) for g, r in zip(got, ref))
+        assert (got.stride, got.max_range) == (stride, max_range)
+        assert all(np.array_equal(g, r) for g, r in zip(got[2:], ref))

@@ -14,13 +14,12 @@ from scipy.sparse.csgraph import dijkstra
 from openin_bench.nav import frontiers, pathdist
 from openin_bench.nav.grid_kernels import (
     bounding_box,
-    cells_by_label,
+    clusters,
     component_of,
     dilate4,
     disk_max,
     fill_small_unknown,
     frontier_cells,
-    label,
     neighbour_offsets,
 )
 from openin_bench.nav.mapping import OccupancyMap
@@ -51,13 +50,16 @@ def test_kernels_match_ndimage_on_random_rasters(seed):
         assert bounding_box(a, b) == tuple(int(v) for v in box)
         for eight, structure in ((True, EIGHT), (False, FOUR)):
             ref, n = ndimage.label(a, structure=structure)
-            got, m = label(a, *neighbour_offsets(eight))
-            assert m == n and np.array_equal(got, ref)
+            iy, ix, starts = clusters(a, *neighbour_offsets(eight))
+            ry, rx = np.nonzero(ref)  # raster order; grouped by label number, stably
+            order = np.argsort(ref[ry, rx], kind="stable")
+            assert len(starts) == n + 1 and np.array_equal(iy, ry[order]) and np.array_equal(ix, rx[order])
+            assert np.array_equal(np.diff(starts), np.bincount(ref.ravel(), minlength=n + 1)[1:])
             if a.any():
                 y, x = np.argwhere(a)[len(np.argwhere(a)) // 2]
                 assert np.array_equal(component_of(a, y, x, *neighbour_offsets(eight)), ref == ref[y, x])
         assert not component_of(a, 0, 0, *neighbour_offsets(True)).any() or a[0, 0]
-        for r in (1, 2, 3):
+        for r in (1, 2, 3, 5):
             assert np.array_equal(dilate4(a, ~b, r), ndimage.binary_dilation(a, structure=FOUR, iterations=r, mask=~b))
         unknown = ~a & ~b
         assert np.array_equal(frontier_cells(a, b), a & ~b & ndimage.binary_dilation(unknown, structure=FOUR))
@@ -76,19 +78,13 @@ def reference_fill(explored, obstacle, cell_area, min_area, rim_is_open):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_fill_small_unknown_and_cells_by_label_match_numpy(seed):
+def test_fill_small_unknown_matches_numpy(seed):
     rng = np.random.default_rng(seed + 10)
     for a, b in random_rasters(seed + 10):
         for rim_is_open in (False, True):
             area = float(rng.choice([0.0025, 0.01, 0.05]))
             ref = reference_fill(a, b, 0.05**2, area, rim_is_open)
             assert np.array_equal(fill_small_unknown(a, b, 0.05**2, area, rim_is_open), ref)
-        labels, n = ndimage.label(a, structure=EIGHT)
-        iy, ix, starts = cells_by_label(labels, n)
-        ry, rx = np.nonzero(labels)
-        order = np.argsort(labels[ry, rx], kind="stable")
-        assert np.array_equal(iy, ry[order]) and np.array_equal(ix, rx[order])
-        assert np.array_equal(np.diff(starts), np.bincount(labels.ravel(), minlength=n + 1)[1:])
 
 
 def test_frontiers_on_rendered_maps_match_the_ndimage_pipeline(env):

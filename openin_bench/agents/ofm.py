@@ -64,7 +64,7 @@ from scipy import ndimage
 from ..llm.appearance import color_words
 from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
-from ..nav.mapping import OccupancyMap
+from ..nav.mapping import FramePixels, OccupancyMap
 from ..nav.pathdist import grid_distances
 from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
@@ -172,8 +172,8 @@ class OFMAgent:
             self.occ = OccupancyMap(self.camera, pose)
             self.follower = PathFollower(self.occ)
         self.steps += 1
-        self.occ.update(observation["depth"], pose)
-        self.integrate(observation, pose)
+        pixels = self.occ.update(observation["depth"], pose)
+        self.integrate(observation, pose, pixels)
         if int(observation["goal_index"]) != self.goal_index:
             self._begin_goal(int(observation["goal_index"]), observation["instruction"])
         if self._spin_left > 0:
@@ -189,9 +189,10 @@ class OFMAgent:
 
     # ---------------------------------------------------------------- semantic map
 
-    def integrate(self, observation: dict, pose) -> int:
+    def integrate(self, observation: dict, pose, pixels: FramePixels | None = None) -> int:
         """Write this frame's detections with confidence >= threshold into their label's channel;
-        returns how many detections entered."""
+        returns how many detections entered. ``pixels``: the frame's pixel cells from the map's ``update``,
+        used when taken at this agent's stride and range (else the frame is back-projected here)."""
         occ, pose = self.occ, as_pose(pose)
         labels_img, depth, detections = observation["detection_labels"], observation["depth"], observation["detections"]
         accepted = [k for k, det in enumerate(detections) if float(det["confidence"]) >= self.threshold]
@@ -203,7 +204,9 @@ class OFMAgent:
             )
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
-        rows, cols, cell_y, cell_x, _ = occ.frame_pixels(depth, pose, SEMANTIC_STRIDE, SEMANTIC_RANGE_M)
+        if pixels is None or (pixels.stride, pixels.max_range) != (SEMANTIC_STRIDE, SEMANTIC_RANGE_M):
+            pixels = occ.frame_pixels(depth, pose, SEMANTIC_STRIDE, SEMANTIC_RANGE_M)
+        _, _, rows, cols, cell_y, cell_x, _ = pixels
         slots, cells = labelled_cells(labels_img, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
         n_cells = occ.shape[0] * occ.shape[1]
         keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order

@@ -29,12 +29,11 @@ from scipy import ndimage
 
 from .grid_kernels import (
     bounding_box,
-    cells_by_label,
+    clusters,
     component_of,
     dilate4,
     fill_small_unknown,
     frontier_cells,
-    label,
     neighbour_offsets,
 )
 from .mapping import OccupancyMap
@@ -96,7 +95,7 @@ def _filtered_explored(
 ) -> np.ndarray:
     """``filtered_explored`` inside ``box`` (from ``_seen_box``). Outside a box smaller than the map
     lies one unknown ring region, larger than ``min_unknown_area``: the box's unknown rim is part of it."""
-    explored, obstacle = occupancy.explored[box], occupancy.obstacle[box]
+    explored, obstacle = np.ascontiguousarray(occupancy.explored[box]), np.ascontiguousarray(occupancy.obstacle[box])
     r = int(round(explored_dilation_m / occupancy.resolution))
     if r > 0:  # grown cell by cell around obstacles, so it never jumps a thin wall
         explored = dilate4(explored, ~obstacle, r)
@@ -113,7 +112,7 @@ def _frontier_crop(
     box = _seen_box(occupancy, min_unknown_area, explored_dilation_m)
     explored, obstacle = (
         _filtered_explored(occupancy, box, min_unknown_area, explored_dilation_m),
-        occupancy.obstacle[box],
+        np.ascontiguousarray(occupancy.obstacle[box]),
     )
     return box, frontier_cells(explored, obstacle)
 
@@ -130,8 +129,8 @@ def find_frontiers(
     same order, as on the whole map.
     """
     (rows, cols), mask = _frontier_crop(occupancy, min_unknown_area, explored_dilation_m)
-    labels, n = label(mask, *neighbour_offsets(eight=True))
-    iy, ix, starts = cells_by_label(labels, n)
+    iy, ix, starts = clusters(mask, *neighbour_offsets(eight=True))
+    n = len(starts) - 1
     if n == 0:
         return []
     cells = np.stack([iy + rows.start, ix + cols.start], axis=1)

@@ -65,38 +65,47 @@ def _word_bounding_box(a, b, wa, wb):
 
 
 @compiled
-def _flood(mask, out, y, x, value, dy, dx, stack_y, stack_x) -> None:
+def _flood(mask, out, y, x, value, dy, dx, queue_y, queue_x):
     """Set ``out`` to ``value`` over the cells of ``mask`` connected to (y, x) (on the mask, ``out`` still 0
-    there) under the neighbour offsets; ``stack_y``, ``stack_x``: scratch space of the raster's size."""
+    there) under the neighbour offsets, breadth first; ``queue_y``, ``queue_x``: scratch space of the raster's
+    size, left holding the component's cells. Returns their number."""
     h, w = mask.shape
     out[y, x] = value
-    stack_y[0], stack_x[0] = y, x
-    top = 0
-    while top >= 0:
-        cy, cx = stack_y[top], stack_x[top]
-        top -= 1
+    queue_y[0], queue_x[0] = y, x
+    head, tail = 0, 1
+    while head < tail:
+        cy, cx = queue_y[head], queue_x[head]
+        head += 1
         for k in range(dy.shape[0]):
             ny, nx = cy + dy[k], cx + dx[k]
             if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not out[ny, nx]:
                 out[ny, nx] = value
-                top += 1
-                stack_y[top], stack_x[top] = ny, nx
+                queue_y[tail], queue_x[tail] = ny, nx
+                tail += 1
+    return tail
 
 
 @compiled
-def label(mask, dy, dx):
-    """Connected components of ``mask`` under the neighbour offsets (``ndimage.label``): int32 labels
-    from 1 in the raster order of each component's first cell, 0 off the mask; and their number."""
+def clusters(mask, dy, dx):
+    """Connected components of ``mask`` under the neighbour offsets, numbered as ``ndimage.label`` does (in the
+    raster order of each component's first cell): their cells (iy, ix), grouped by component and within one in
+    raster order, and the start of each component's run (``n + 1`` offsets, component k at
+    ``starts[k]:starts[k + 1]``)."""
     h, w = mask.shape
-    labels = np.zeros((h, w), np.int32)
-    stack_y, stack_x = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
-    n = 0
+    seen = np.zeros((h, w), np.bool_)
+    iy, ix = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
+    starts = np.zeros(h * w + 1, np.int64)
+    n, total = 0, 0
     for y in range(h):
         for x in range(w):
-            if mask[y, x] and not labels[y, x]:
+            if mask[y, x] and not seen[y, x]:
+                size = _flood(mask, seen, y, x, True, dy, dx, iy[total:], ix[total:])
+                flat = np.sort(iy[total : total + size].astype(np.int64) * w + ix[total : total + size])
+                iy[total : total + size], ix[total : total + size] = flat // w, flat % w
+                total += size
                 n += 1
-                _flood(mask, labels, y, x, n, dy, dx, stack_y, stack_x)
-    return labels, n
+                starts[n] = total
+    return iy[:total].astype(np.int64), ix[:total].astype(np.int64), starts[: n + 1].copy()
 
 
 @compiled
@@ -113,23 +122,41 @@ def component_of(mask, y, x, dy, dx):
 @compiled
 def dilate4(grid, mask, iterations):
     """``ndimage.binary_dilation(grid, structure=4-connected cross, iterations=iterations, mask=mask)``:
-    per iteration a cell on ``mask`` becomes set when it or a 4-neighbour is set; others keep their value."""
+    per iteration a cell on ``mask`` becomes set when it or a 4-neighbour is set; others keep their value.
+    Breadth first: one scan finds the cells the first iteration sets, each later one looks only at the
+    neighbours of the cells the one before set."""
     h, w = grid.shape
-    cur = grid.copy()
-    for _ in range(iterations):
-        prev = cur.copy()
-        for y in range(h):
-            for x in range(w):
-                if prev[y, x] or not mask[y, x]:
-                    continue
-                if (
-                    (y > 0 and prev[y - 1, x])
-                    or (y < h - 1 and prev[y + 1, x])
-                    or (x > 0 and prev[y, x - 1])
-                    or (x < w - 1 and prev[y, x + 1])
-                ):
-                    cur[y, x] = True
-    return cur
+    out = grid.copy()
+    if iterations <= 0:
+        return out
+    ly, lx = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
+    n = 0
+    for y in range(h):  # ``out`` is ``grid`` until the scan ends (a contiguous copy: faster to read)
+        for x in range(w):
+            if out[y, x] or not mask[y, x]:
+                continue
+            if (
+                (y > 0 and out[y - 1, x])
+                or (y < h - 1 and out[y + 1, x])
+                or (x > 0 and out[y, x - 1])
+                or (x < w - 1 and out[y, x + 1])
+            ):
+                ly[n], lx[n] = y, x
+                n += 1
+    for i in range(n):
+        out[ly[i], lx[i]] = True
+    start = 0
+    for _ in range(iterations - 1):
+        end = n
+        for i in range(start, end):
+            for k in range(4):
+                ny, nx = ly[i] + _FOUR_DY[k], lx[i] + _FOUR_DX[k]
+                if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not out[ny, nx]:
+                    out[ny, nx] = True
+                    ly[n], lx[n] = ny, nx
+                    n += 1
+        start = end
+    return out
 
 
 @compiled
@@ -193,30 +220,6 @@ def frontier_cells(explored, obstacle):
             ):
                 out[y, x] = True
     return out
-
-
-@compiled
-def cells_by_label(labels, n):
-    """The labelled cells grouped by label (within a label in raster order): (iy, ix) and the start of
-    each label's run (``n + 1`` offsets, label k's cells at ``starts[k - 1]:starts[k]``)."""
-    h, w = labels.shape
-    starts = np.zeros(n + 1, np.int64)
-    for y in range(h):
-        for x in range(w):
-            if labels[y, x]:
-                starts[labels[y, x]] += 1
-    for k in range(1, n + 1):
-        starts[k] += starts[k - 1]
-    fill = starts[:-1].copy()
-    iy = np.empty(starts[n], np.int64)
-    ix = np.empty(starts[n], np.int64)
-    for y in range(h):
-        for x in range(w):
-            k = labels[y, x]
-            if k:
-                iy[fill[k - 1]], ix[fill[k - 1]] = y, x
-                fill[k - 1] += 1
-    return iy, ix, starts
 
 
 @compiled

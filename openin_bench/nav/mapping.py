@@ -15,6 +15,7 @@ Layout as in ``NavGrid``: arrays ``[iy, ix]``, cell ``(iy, ix)`` centred at
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy import ndimage
@@ -22,6 +23,19 @@ from scipy import ndimage
 from ..types import CameraConfig, Pose2D
 from .fusion_kernels import cast_rays, column_rays, obstacle_cells, pixel_cells, pixel_geometry, stamp
 from .pointcloud import as_pose, pixel_offsets
+
+
+class FramePixels(NamedTuple):
+    """``fusion_kernels.pixel_cells`` of one frame over a map, with the stride and range they were taken at:
+    the rows, columns, cells and float32 heights of its ``stride``-th pixels within ``max_range``."""
+
+    stride: int
+    max_range: float
+    rows: np.ndarray
+    cols: np.ndarray
+    cell_y: np.ndarray
+    cell_x: np.ndarray
+    heights: np.ndarray
 
 
 class OccupancyMap:
@@ -58,7 +72,6 @@ class OccupancyMap:
         self.explored = np.zeros((n, n), dtype=bool)
         self.obstacle = np.zeros((n, n), dtype=bool)
         self._cache: dict[bool | str, np.ndarray] = {}  # "clear": obstacle clearance (optimistic); False: navigable
-        self._frame: tuple | None = None  # (depth, (pose, stride, range), pixel cells) of the last frame_pixels
         r = math.ceil(self.robot_radius / self.resolution)
         dy, dx = np.mgrid[-r : r + 1, -r : r + 1]
         disk = np.hypot(dy, dx) * self.resolution <= self.robot_radius
@@ -105,30 +118,28 @@ class OccupancyMap:
         r = self._disk_radius
         self._explored_changed(int(cy) - r, int(cy) + r + 1, int(cx) - r, int(cx) + r + 1)
 
-    def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> None:
+    def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> FramePixels:
         """Fuse one level (pitch 0) depth frame (float32, the camera's shape) taken at ``pose``: the points
         of every ``stride``-th pixel in the obstacle band (``pointcloud.backproject``'s arithmetic) mark
-        obstacles, then the columns' rays explore."""
+        obstacles, then the columns' rays explore. Returns the frame's pixel cells (``frame_pixels``), for a
+        caller mapping more of the same frame."""
         pose = as_pose(pose)
         if depth.dtype != np.float32 or depth.shape != (self.camera.height, self.camera.width):
             raise ValueError(f"depth must be float32 of the camera's shape, got {depth.dtype} {depth.shape}")
-        _, _, cell_y, cell_x, heights = self.frame_pixels(depth, pose, self.stride, self.max_range)
+        depth = np.ascontiguousarray(depth)
+        pixels = self.frame_pixels(depth, pose, self.stride, self.max_range)
         lo, hi = (np.float32(v) for v in self.obstacle_band)
-        iy, ix = obstacle_cells(self.obstacle, cell_y, cell_x, heights, lo, hi)
+        iy, ix = obstacle_cells(self.obstacle, pixels.cell_y, pixels.cell_x, pixels.heights, lo, hi)
         self._mark_new_obstacles(iy, ix)
-        self._cast_columns(np.ascontiguousarray(depth), pose)
+        self._cast_columns(depth, pose)
         self.mark_footprint(pose)
+        return pixels
 
-    def frame_pixels(self, depth: np.ndarray, pose: Pose2D, stride: int, max_range: float) -> tuple:
-        """``fusion_kernels.pixel_cells`` of a frame over this map: the rows, columns, cells and heights of its
-        ``stride``-th pixels within ``max_range``. Kept for the last frame, so a caller mapping more of the same
-        frame (the same depth array, pose, stride and range) gets them without a second back-projection."""
-        key = (pose, int(stride), float(max_range))
-        if self._frame is None or self._frame[0] is not depth or self._frame[1] != key:
-            geometry = pixel_geometry(self.camera, pose, self.origin, self.resolution, (self._right, self._up))
-            cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), geometry)
-            self._frame = (depth, key, cells)
-        return self._frame[2]
+    def frame_pixels(self, depth: np.ndarray, pose: Pose2D, stride: int, max_range: float) -> FramePixels:
+        """``fusion_kernels.pixel_cells`` of a frame taken at ``pose`` over this map."""
+        geometry = pixel_geometry(self.camera, as_pose(pose), self.origin, self.resolution, (self._right, self._up))
+        cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), geometry)
+        return FramePixels(int(stride), float(max_range), *cells)
 
     def _add_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
         """Mark obstacle cells (any, inside the map), keeping the cache as ``_mark_new_obstacles`` does."""
@@ -198,8 +209,9 @@ class OccupancyMap:
 
     def navigable(self, optimistic: bool = False) -> np.ndarray:
         """Cells farther than ``robot_radius`` from every obstacle: explored free ones, or (optimistic)
-        every such cell, unexplored included. Computed once, then kept up to date in place by every update
-        (read it, do not write it; it changes with the map)."""
+        every such cell, unexplored included. Computed once, then kept up to date in place by every update:
+        the map's own live array, which every later update changes: copy it to keep a snapshot, and never write
+        into it (numba kernels with fixed signatures take it, so it is not flagged read-only)."""
         if "clear" not in self._cache:
             clear = np.ones(self.shape, dtype=bool)
             rows, cols = np.flatnonzero(self.obstacle.any(axis=1)), np.flatnonzero(self.obstacle.any(axis=0))

@@ -8,7 +8,14 @@ import numpy as np
 import pytest
 
 from openin_bench.agents.vlfm import DECISION_THRESHOLD, MIN_CONFIDENCE, fuse, map_confidence
-from openin_bench.agents.vlfm_kernels import cone_cells, fuse_cone, label_areas, remainder32, visible_cells
+from openin_bench.agents.vlfm_kernels import (
+    cone_cells,
+    fuse_cone,
+    label_areas,
+    remainder32,
+    segment_argmin,
+    visible_cells,
+)
 
 
 def reference_fuse(value, confidence, new_value, new_confidence):
@@ -132,3 +139,14 @@ def test_visible_cells_and_fuse_cone_match_the_numpy_fusion(seed):
         fuse_cone(value, confidence, iy, ix, th, kept, np.cos(arg), half, MIN_CONFIDENCE, new_value, DECISION_THRESHOLD)
         assert 0 < kept.size < n
         assert np.array_equal(value, want_v) and np.array_equal(confidence, want_c)
+
+
+def test_segment_argmin_is_numpys_argmin_per_run():
+    """Runs of random lengths (one cell included) with ties: the first minimum of each, as ``np.argmin``."""
+    rng = np.random.default_rng(7)
+    for _ in range(50):
+        sizes = rng.integers(1, 12, rng.integers(1, 20))
+        starts = np.concatenate([[0], np.cumsum(sizes)])
+        values = rng.integers(0, 4, starts[-1]).astype(np.float64) * 0.05
+        want = [a + int(np.argmin(values[a:b])) for a, b in zip(starts[:-1], starts[1:])]
+        assert segment_argmin(values, starts).tolist() == want

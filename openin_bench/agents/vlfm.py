@@ -98,7 +98,7 @@ from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
-from .vlfm_kernels import cone_cells, fuse_cells, fuse_cone, label_areas, visible_cells
+from .vlfm_kernels import cone_cells, fuse_cells, fuse_cone, label_areas, segment_argmin, visible_cells
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -476,8 +476,8 @@ class VLFMAgent:
         x, y = self.occ.cell_to_world(cells[:, 0], cells[:, 1])
         centroid = np.repeat(np.array([f.centroid for f in frontiers]), sizes, axis=0)
         gap = np.hypot(x - centroid[:, 0], y - centroid[:, 1])
-        nearest = [a + int(np.argmin(gap[a:b])) for a, b in zip(starts[:-1], starts[1:])]
-        return [(f, (float(x[j]), float(y[j]))) for f, j in zip(frontiers, nearest)]
+        nearest = segment_argmin(gap, starts)
+        return list(zip(frontiers, zip(x[nearest].tolist(), y[nearest].tolist())))
 
     def _give_up_frontier(self, point) -> None:
         self.bad_frontiers.append(point)

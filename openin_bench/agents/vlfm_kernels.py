@@ -118,3 +118,17 @@ def label_areas(label_image, n):
             if 0 <= k < n:
                 areas[k] += 1
     return areas
+
+
+@compiled
+def segment_argmin(values, starts):
+    """Per run ``values[starts[k]:starts[k + 1]]`` (non-empty), the index into ``values`` of its first minimum
+    (``np.argmin`` of the run, NaN-free)."""
+    out = np.empty(starts.shape[0] - 1, np.int64)
+    for k in range(out.shape[0]):
+        best = starts[k]
+        for i in range(starts[k] + 1, starts[k + 1]):
+            if values[i] < values[best]:
+                best = i
+        out[k] = best
+    return out

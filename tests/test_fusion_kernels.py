@@ -205,13 +205,13 @@ def test_update_returns_the_frames_pixel_cells():
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
     depth, pose = random_depth(rng, camera), Pose2D(0.3, -0.2, 0.7)
     pixels = occ.update(depth, pose)
-    assert (pixels.stride, pixels.max_range) == (occ.stride, occ.max_range)
 
     def fresh(d, p, stride, max_range):
         geometry = pixel_geometry(camera, p, occ.origin, occ.resolution)
         return pixel_cells(d, stride, np.float32(max_range), geometry)
 
-    assert all(np.array_equal(g, r) for g, r in zip(pixels[2:], fresh(depth, pose, occ.stride, occ.max_range)))
+    ref = fresh(depth, pose, occ.stride, occ.max_range)
+    assert len(pixels) == len(ref) and all(np.array_equal(g, r) for g, r in zip(pixels, ref))
     for d, p, stride, max_range in (
         (depth, pose, occ.stride, occ.max_range),
         (depth.copy() * 0.5, pose, occ.stride, occ.max_range),
@@ -220,5 +220,4 @@ def test_update_returns_the_frames_pixel_cells():
         (depth, pose, occ.stride, 3.0),
     ):
         got, ref = occ.frame_pixels(d, p, stride, max_range), fresh(d, p, stride, max_range)
-        assert (got.stride, got.max_range) == (stride, max_range)
-        assert all(np.array_equal(g, r) for g, r in zip(got[2:], ref))
+        assert len(got) == len(ref) and all(np.array_equal(g, r) for g, r in zip(got, ref))

@@ -74,7 +74,7 @@ from .base import EpisodeStart
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M
 SEMANTIC_RANGE_M = 6.0  # detections' pixels farther than this are not mapped
-SEMANTIC_STRIDE = 2
+SEMANTIC_STRIDE = 2  # every 2nd pixel; the occupancy map is built at this stride and range too (one back-projection)
 SPIN_TURNS = 12  # 12 x 30 deg: one full look-around at each goal's start
 FRONTIER_MIN_CELLS = 5  # main.py remove_small_points: props.area > threshold_point (4)
 FRONTIER_MIN_M, FRONTIER_MAX_M = 0.5, 5.0  # remove_small_points: dist > 50 and dist < 500 (cm)
@@ -169,7 +169,7 @@ class OFMAgent:
     def act(self, observation: dict) -> int:
         pose = as_pose(observation["pose"])
         if self.occ is None:
-            self.occ = OccupancyMap(self.camera, pose)
+            self.occ = OccupancyMap(self.camera, pose, stride=SEMANTIC_STRIDE, max_range=SEMANTIC_RANGE_M)
             self.follower = PathFollower(self.occ)
         self.steps += 1
         pixels = self.occ.update(observation["depth"], pose)
@@ -189,10 +189,10 @@ class OFMAgent:
 
     # ---------------------------------------------------------------- semantic map
 
-    def integrate(self, observation: dict, pose, pixels: FramePixels | None = None) -> int:
+    def integrate(self, observation: dict, pose, pixels: FramePixels) -> int:
         """Write this frame's detections with confidence >= threshold into their label's channel;
-        returns how many detections entered. ``pixels``: the frame's pixel cells from the map's ``update``,
-        used when taken at this agent's stride and range (else the frame is back-projected here)."""
+        returns how many detections entered. ``pixels``: the frame's pixel cells, as the map's ``update``
+        returns them (the map is built at ``SEMANTIC_STRIDE`` and ``SEMANTIC_RANGE_M``)."""
         occ, pose = self.occ, as_pose(pose)
         labels_img, depth, detections = observation["detection_labels"], observation["depth"], observation["detections"]
         accepted = [k for k, det in enumerate(detections) if float(det["confidence"]) >= self.threshold]
@@ -204,9 +204,7 @@ class OFMAgent:
             )
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
-        if pixels is None or (pixels.stride, pixels.max_range) != (SEMANTIC_STRIDE, SEMANTIC_RANGE_M):
-            pixels = occ.frame_pixels(depth, pose, SEMANTIC_STRIDE, SEMANTIC_RANGE_M)
-        _, _, rows, cols, cell_y, cell_x, _ = pixels
+        rows, cols, cell_y, cell_x, _ = pixels
         slots, cells = labelled_cells(labels_img, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
         n_cells = occ.shape[0] * occ.shape[1]
         keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order

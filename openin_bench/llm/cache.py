@@ -15,8 +15,7 @@ import json
 import time
 from pathlib import Path
 
-from openin_bench.fsutil import sqlite_connect, sqlite_create
-from openin_bench.fsutil import sqlite_file_problem as cache_file_problem  # factory.py checks with it too
+from openin_bench.fsutil import sqlite_connect, sqlite_create, sqlite_file_problem
 
 
 class ReplyCacheError(ValueError):
@@ -39,7 +38,7 @@ class ReplyCache:
 
     def __init__(self, path: str | Path, create: bool = True) -> None:
         self.path = Path(path).expanduser()
-        problem = cache_file_problem(self.path)
+        problem = sqlite_file_problem(self.path)
         if problem is not None:
             raise ReplyCacheError(problem)
         if not create:

@@ -15,7 +15,8 @@ from typing import Annotated, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
-from openin_bench.llm.cache import ReplyCache, ReplyCacheError, cache_file_problem
+from openin_bench.fsutil import sqlite_file_problem
+from openin_bench.llm.cache import ReplyCache, ReplyCacheError
 from openin_bench.llm.protocol import LanguageModel
 from openin_bench.validation import first_error
 
@@ -84,7 +85,7 @@ def check_config(config: dict | None) -> None:
     if isinstance(cfg, ReplayConfig):
         _cache(cfg.cache, create=False)  # a check only: creates and reads nothing
         return
-    problem = cache_file_problem(Path(cfg.cache).expanduser())
+    problem = sqlite_file_problem(Path(cfg.cache).expanduser())
     if problem is not None:
         raise LLMConfigError(f"llm config: cache: {problem}")
     if cfg.api_key_env and not os.environ.get(cfg.api_key_env):

@@ -69,7 +69,9 @@ def filtered_explored(
     obstacle) of less than ``min_unknown_area`` m^2 filled in."""
     box = _seen_box(occupancy, min_unknown_area, explored_dilation_m)
     full = occupancy.explored.copy()
-    full[box] = _filtered_explored(occupancy, box, min_unknown_area, explored_dilation_m)
+    full[box] = _filtered_explored(
+        occupancy, box, _crop(occupancy.obstacle, box), min_unknown_area, explored_dilation_m
+    )
     return full
 
 
@@ -90,12 +92,22 @@ def _seen_box(occupancy: OccupancyMap, min_unknown_area: float, explored_dilatio
     return slice(y0, y1), slice(x0, x1)
 
 
+def _crop(raster: np.ndarray, box: tuple[slice, slice]) -> np.ndarray:
+    """A contiguous copy of ``raster`` inside ``box`` (the kernels read it faster than a strided view)."""
+    return np.ascontiguousarray(raster[box])
+
+
 def _filtered_explored(
-    occupancy: OccupancyMap, box: tuple[slice, slice], min_unknown_area: float, explored_dilation_m: float
+    occupancy: OccupancyMap,
+    box: tuple[slice, slice],
+    obstacle: np.ndarray,
+    min_unknown_area: float,
+    explored_dilation_m: float,
 ) -> np.ndarray:
-    """``filtered_explored`` inside ``box`` (from ``_seen_box``). Outside a box smaller than the map
-    lies one unknown ring region, larger than ``min_unknown_area``: the box's unknown rim is part of it."""
-    explored, obstacle = np.ascontiguousarray(occupancy.explored[box]), np.ascontiguousarray(occupancy.obstacle[box])
+    """``filtered_explored`` inside ``box`` (from ``_seen_box``; ``obstacle``: the obstacle raster's ``_crop``
+    there). Outside a box smaller than the map lies one unknown ring region, larger than
+    ``min_unknown_area``: the box's unknown rim is part of it."""
+    explored = _crop(occupancy.explored, box)
     r = int(round(explored_dilation_m / occupancy.resolution))
     if r > 0:  # grown cell by cell around obstacles, so it never jumps a thin wall
         explored = dilate4(explored, ~obstacle, r)
@@ -110,10 +122,8 @@ def _frontier_crop(
 ) -> tuple[tuple[slice, slice], np.ndarray]:
     """The box holding every frontier cell and the frontier mask inside it."""
     box = _seen_box(occupancy, min_unknown_area, explored_dilation_m)
-    explored, obstacle = (
-        _filtered_explored(occupancy, box, min_unknown_area, explored_dilation_m),
-        np.ascontiguousarray(occupancy.obstacle[box]),
-    )
+    obstacle = _crop(occupancy.obstacle, box)
+    explored = _filtered_explored(occupancy, box, obstacle, min_unknown_area, explored_dilation_m)
     return box, frontier_cells(explored, obstacle)
 
 

@@ -26,11 +26,9 @@ from .pointcloud import as_pose, pixel_offsets
 
 
 class FramePixels(NamedTuple):
-    """``fusion_kernels.pixel_cells`` of one frame over a map, with the stride and range they were taken at:
-    the rows, columns, cells and float32 heights of its ``stride``-th pixels within ``max_range``."""
+    """``fusion_kernels.pixel_cells`` of one frame over a map: the rows, columns, cells and float32 heights of
+    its ``stride``-th pixels within ``max_range``."""
 
-    stride: int
-    max_range: float
     rows: np.ndarray
     cols: np.ndarray
     cell_y: np.ndarray
@@ -139,7 +137,7 @@ class OccupancyMap:
         """``fusion_kernels.pixel_cells`` of a frame taken at ``pose`` over this map."""
         geometry = pixel_geometry(self.camera, as_pose(pose), self.origin, self.resolution, (self._right, self._up))
         cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), geometry)
-        return FramePixels(int(stride), float(max_range), *cells)
+        return FramePixels(*cells)
 
     def _add_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
         """Mark obstacle cells (any, inside the map), keeping the cache as ``_mark_new_obstacles`` does."""

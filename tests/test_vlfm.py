@@ -22,10 +22,10 @@ from openin_bench.agents.vlfm import (
     VLFMAgent,
     choose_frontier,
     cone_confidence,
-    fuse,
     map_confidence,
     pool_frame_value,
 )
+from openin_bench.agents.vlfm_kernels import fuse_into
 from openin_bench.env.rollout import make_env, run_episode
 from openin_bench.llm import make_language_model
 from openin_bench.nav import follower as follower_module
@@ -52,6 +52,14 @@ def test_cone_confidence_is_one_on_axis_and_zero_at_the_fov_edge():
     assert map_confidence(0.0, HFOV) == pytest.approx(1.0)
     assert map_confidence(HFOV / 2, HFOV) == pytest.approx(MIN_CONFIDENCE)
     assert map_confidence(HFOV / 2 + 0.01, HFOV) == 0.0
+
+
+def fuse(value, confidence, new_value, new_confidence):
+    """``fuse_into`` on a one-row map of these cells: the fused (value, confidence) rows."""
+    value, confidence = (np.array([x], np.float32) for x in (value, confidence))
+    cells = np.zeros(value.shape[1], np.int64), np.arange(value.shape[1])
+    fuse_into(value, confidence, *cells, new_value, np.asarray(new_confidence, np.float64), DECISION_THRESHOLD)
+    return value[0], confidence[0]
 
 
 def test_fusion_is_the_confidence_weighted_average():

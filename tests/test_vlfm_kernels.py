@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from openin_bench.agents.vlfm import DECISION_THRESHOLD, MIN_CONFIDENCE, fuse, map_confidence
+from openin_bench.agents.vlfm import DECISION_THRESHOLD, map_confidence
 from openin_bench.agents.vlfm_kernels import (
     cone_cells,
-    fuse_cone,
+    fuse_into,
     label_areas,
     remainder32,
     segment_argmin,
@@ -19,7 +19,7 @@ from openin_bench.agents.vlfm_kernels import (
 
 
 def reference_fuse(value, confidence, new_value, new_confidence):
-    """``vlfm.fuse`` as it was written in numpy."""
+    """VLFM's fusion as it was written in numpy (float64 results)."""
     c1 = np.asarray(confidence, dtype=np.float64)
     c2 = np.array(new_confidence, dtype=np.float64)
     c2[(c2 < DECISION_THRESHOLD) & (c2 < c1)] = 0.0
@@ -44,16 +44,21 @@ def test_remainder32_is_numpys_float32_remainder():
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_fuse_matches_the_numpy_fusion(seed):
+def test_fuse_into_matches_the_numpy_fusion(seed):
+    """At cells in any order (not the raster's), the float32 maps get the numpy fusion's results rounded to float32;
+    the other cells keep their values."""
     rng = np.random.default_rng(seed)
-    n = 5000
-    value = rng.random(n).astype(np.float32)
-    conf = np.where(rng.random(n) < 0.3, 0.0, rng.random(n)).astype(np.float32)
+    shape, n = (50, 100), 3000
+    iy, ix = np.divmod(rng.permutation(shape[0] * shape[1])[:n], shape[1])
     new_conf = np.where(rng.random(n) < 0.3, 0.0, rng.uniform(0.25, 1.0, n))
     for new_value in (0.0, float(rng.random()), 1.0):
-        v, c = fuse(value, conf, new_value, new_conf)
-        rv, rc = reference_fuse(value, conf, new_value, new_conf)
-        assert v.dtype == rv.dtype and np.array_equal(v, rv) and np.array_equal(c, rc)
+        value = rng.random(shape).astype(np.float32)
+        conf = np.where(rng.random(shape) < 0.3, 0.0, rng.random(shape)).astype(np.float32)
+        want_v, want_c = value.copy(), conf.copy()
+        rv, rc = reference_fuse(value[iy, ix], conf[iy, ix], new_value, new_conf)
+        want_v[iy, ix], want_c[iy, ix] = rv, rc
+        fuse_into(value, conf, iy, ix, new_value, new_conf, DECISION_THRESHOLD)
+        assert np.array_equal(value, want_v) and np.array_equal(conf, want_c)
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -110,13 +115,13 @@ def reference_cone_fusion(value, confidence, iy, ix, th, dist, col_range, new_va
     col = np.clip((-np.tan(th) * focal + width / 2).astype(np.int64), 0, width - 1)
     keep = dist <= col_range[col] + res
     iy, ix, th = iy[keep], ix[keep], th[keep]
-    v, c = fuse(value[iy, ix], confidence[iy, ix], new_value, map_confidence(th, hfov))
+    v, c = reference_fuse(value[iy, ix], confidence[iy, ix], new_value, map_confidence(th, hfov))
     value[iy, ix] = v
     confidence[iy, ix] = c
 
 
 @pytest.mark.parametrize("seed", range(4))
-def test_visible_cells_and_fuse_cone_match_the_numpy_fusion(seed):
+def test_visible_cells_and_fuse_into_match_the_numpy_cone_fusion(seed):
     """Random cones (thetas up to the float32 half FOV, which may lie past the float64 one), depths and maps."""
     rng = np.random.default_rng(seed)
     shape, n, width = (60, 70), 3000, 320
@@ -133,10 +138,9 @@ def test_visible_cells_and_fuse_cone_match_the_numpy_fusion(seed):
     for new_value in (0.0, float(rng.random()), 1.0):
         want_v, want_c = value.copy(), confidence.copy()
         reference_cone_fusion(want_v, want_c, iy, ix, th, dist, col_range, new_value, hfov, focal, width, 0.05)
-        kept, arg = visible_cells(
-            th, np.tan(th), dist, col_range, np.float32(focal), np.float32(width / 2), width, 0.05, half
-        )
-        fuse_cone(value, confidence, iy, ix, th, kept, np.cos(arg), half, MIN_CONFIDENCE, new_value, DECISION_THRESHOLD)
+        kept = visible_cells(np.tan(th), dist, col_range, np.float32(focal), np.float32(width / 2), width, 0.05)
+        conf = map_confidence(th[kept], hfov)
+        fuse_into(value, confidence, iy[kept], ix[kept], new_value, conf, DECISION_THRESHOLD)
         assert 0 < kept.size < n
         assert np.array_equal(value, want_v) and np.array_equal(confidence, want_c)
 

@@ -98,7 +98,7 @@ from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
-from .vlfm_kernels import cone_cells, fuse_cells, fuse_cone, label_areas, segment_argmin, visible_cells
+from .vlfm_kernels import cone_cells, fuse_into, label_areas, segment_argmin, visible_cells
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -196,22 +196,6 @@ def map_confidence(theta, hfov: float) -> np.ndarray:
     theta = np.abs(np.asarray(theta, dtype=np.float64))
     c = MIN_CONFIDENCE + (1.0 - MIN_CONFIDENCE) * cone_confidence(theta, hfov)
     return np.where(theta <= hfov / 2, c, 0.0)
-
-
-def fuse(
-    value: np.ndarray, confidence: np.ndarray, new_value, new_confidence: np.ndarray
-) -> tuple[np.ndarray, np.ndarray]:
-    """VLFM's confidence-weighted fusion of a new observation into (value, confidence) maps.
-
-    New cells below ``DECISION_THRESHOLD`` and below the stored confidence are dropped; elsewhere
-    ``v = (c1 v1 + c2 v2) / (c1 + c2)``, ``c = (c1^2 + c2^2) / (c1 + c2)``; cells with both
-    confidences 0 stay as they are.
-    """
-    value, c1, c2 = np.broadcast_arrays(
-        np.asarray(value), np.asarray(confidence, dtype=np.float64), np.asarray(new_confidence, dtype=np.float64)
-    )
-    v, c = fuse_cells(value.ravel(), c1.ravel(), float(new_value), c2.ravel(), DECISION_THRESHOLD)
-    return v.reshape(value.shape), c.reshape(value.shape)
 
 
 class VLFMAgent:
@@ -371,12 +355,11 @@ class VLFMAgent:
             f32(pose.yaw - math.pi), f32(2 * math.pi), f32(math.pi), f32(half),
         )  # fmt: skip
         cam = self.camera
-        kept, arg = visible_cells(
-            th, np.tan(th), dist, col_range, f32(cam.focal_px), f32(cam.width / 2), cam.width, occ.resolution, half
+        kept = visible_cells(
+            np.tan(th), dist, col_range, f32(cam.focal_px), f32(cam.width / 2), cam.width, occ.resolution
         )
-        fuse_cone(
-            self.value, self.confidence, iy, ix, th, kept, np.cos(arg), half, MIN_CONFIDENCE, value, DECISION_THRESHOLD
-        )
+        confidence = map_confidence(th[kept], self.hfov)
+        fuse_into(self.value, self.confidence, iy[kept], ix[kept], value, confidence, DECISION_THRESHOLD)
 
     def value_near(self, x: float, y: float) -> float:
         """Max value-map value within FRONTIER_RADIUS_M of world (x, y)."""

@@ -61,50 +61,29 @@ def fuse_one(v1, c1, new_value, c2, threshold):
 
 
 @compiled
-def fuse_cells(value, confidence, new_value, new_confidence, threshold):
-    """``fuse_one`` over flat arrays (``vlfm.fuse``), float64 results."""
-    n = value.shape[0]
-    v_out, c_out = np.empty(n, np.float64), np.empty(n, np.float64)
-    for i in range(n):
-        v_out[i], c_out[i] = fuse_one(
-            np.float64(value[i]), np.float64(confidence[i]), new_value, np.float64(new_confidence[i]), threshold
-        )
-    return v_out, c_out
+def fuse_into(value, confidence, iy, ix, new_value, new_confidence, threshold) -> None:
+    """VLFM's fusion (``ValueMap._fuse_new_data``) of ``new_value`` at confidence ``new_confidence[j]`` into the
+    float32 ``value`` / ``confidence`` maps at the distinct cells ``(iy[j], ix[j])``, in place: ``fuse_one`` in
+    float64, the results rounded to float32."""
+    for j in range(iy.shape[0]):
+        y, x = iy[j], ix[j]
+        v, c = fuse_one(np.float64(value[y, x]), np.float64(confidence[y, x]), new_value, new_confidence[j], threshold)
+        value[y, x], confidence[y, x] = np.float32(v), np.float32(c)
 
 
 @compiled
-def visible_cells(theta, tan, dist, col_range, focal, centre, width, resolution, half):
-    """The cone cells (``cone_cells``' theta, float32 ``np.tan(theta)`` and distance) that lie within their
+def visible_cells(tan, dist, col_range, focal, centre, width, resolution):
+    """Indices of the cone cells (``cone_cells``' float32 ``np.tan(theta)`` and distance) that lie within their
     image column's depth ray: column ``clip(int(-tan * focal + centre), 0, width - 1)`` in float32 (``focal``,
-    ``centre`` float32), kept when ``float64(dist) <= col_range[column] + resolution``. Returns their indices
-    and ``min(|theta| / half, 1) * pi / 2`` in float64 (the argument of the confidence's cosine, ``half`` the
-    float64 half FOV)."""
-    n = theta.shape[0]
-    kept, arg = np.empty(n, np.int64), np.empty(n, np.float64)
+    ``centre`` float32), kept when ``float64(dist) <= col_range[column] + resolution``."""
+    kept = np.empty(tan.shape[0], np.int64)
     k = 0
-    for i in range(n):
+    for i in range(tan.shape[0]):
         col = min(max(np.int64(-tan[i] * focal + centre), 0), width - 1)
         if np.float64(dist[i]) <= col_range[col] + resolution:
             kept[k] = i
-            arg[k] = min(abs(np.float64(theta[i])) / half, 1.0) * (np.pi / 2)
             k += 1
-    return kept[:k], arg[:k]
-
-
-@compiled
-def fuse_cone(value, confidence, iy, ix, theta, kept, cos, half, min_confidence, new_value, threshold) -> None:
-    """Fuse ``new_value`` in place into the float32 ``value`` / ``confidence`` maps at the kept cone cells
-    (``visible_cells``; ``cos`` = ``np.cos`` of their argument): confidence ``min_confidence + (1 -
-    min_confidence) * cos^2`` where ``|theta| <= half`` (float64), else 0 (``vlfm.map_confidence``), then
-    ``fuse_one``; results rounded to float32."""
-    for j in range(kept.shape[0]):
-        i = kept[j]
-        y, x = iy[i], ix[i]
-        c2 = 0.0
-        if abs(np.float64(theta[i])) <= half:
-            c2 = min_confidence + (1.0 - min_confidence) * (cos[j] * cos[j])
-        v, c = fuse_one(np.float64(value[y, x]), np.float64(confidence[y, x]), new_value, c2, threshold)
-        value[y, x], confidence[y, x] = np.float32(v), np.float32(c)
+    return kept[:k]
 
 
 @compiled

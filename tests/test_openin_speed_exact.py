@@ -1,7 +1,7 @@
 """The openin agent's per-frame shortcuts give bit-for-bit what the code they replaced gave.
 
 Each test keeps the replaced code as a reference and compares on random inputs: the per-cell
-sums of ``largest_cluster`` (``np.add.at``), the KD-tree searches of ``overlap_fraction``
+means of ``largest_cluster`` (``np.add.at``), the KD-tree searches of ``overlap_fraction``
 (unpruned) and ``LiveCRSG._match_carrier``'s per-carrier loop.
 """
 
@@ -13,33 +13,8 @@ from scipy.spatial import cKDTree
 
 from openin_bench.maps.adaptation import AdaptParams, LiveCRSG
 from openin_bench.maps.crsg import CRSG
-from openin_bench.maps.instances import Instance, Observation, as_cloud, largest_cluster, overlap_fraction
+from openin_bench.maps.instances import Instance, Observation, cell_means, overlap_fraction
 from synthetic_frames import box_instance
-
-
-def _largest_cluster_add_at(points: np.ndarray, eps: float, min_points: int) -> np.ndarray:
-    """``largest_cluster`` as it was, with ``np.add.at`` for the cell sums."""
-    if len(points) < 5:
-        return points
-    cell = eps / 3
-    keys = np.floor(points / cell).astype(np.int64)
-    keys -= keys.min(axis=0)
-    dims = keys.max(axis=0) + 1
-    flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]
-    _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    centres = np.zeros((len(counts), 3))
-    np.add.at(centres, inverse, points)
-    centres /= counts[:, None]
-    labels = np.asarray(as_cloud(centres).cluster_dbscan(eps=eps, min_points=min_points))[inverse]
-    clustered = labels[labels >= 0]
-    if len(clustered) == 0:
-        return points
-    sizes = np.bincount(clustered)
-    best = int(np.argmax(sizes))
-    if sizes[best] < 5:
-        return points
-    return points[labels == best]
 
 
 def _blobs(rng: np.random.Generator) -> np.ndarray:
@@ -51,12 +26,18 @@ def _blobs(rng: np.random.Generator) -> np.ndarray:
     return np.concatenate(parts).astype(np.float32)
 
 
-def test_largest_cluster_equals_the_add_at_version_bit_for_bit():
+def test_cell_means_equal_the_add_at_sums_bit_for_bit():
+    """``largest_cluster``'s cell means: the ``np.add.at`` sums they replace, on blobs cut into its cells."""
     rng = np.random.default_rng(10)
     for _ in range(60):
         points = _blobs(rng)
-        eps = float(rng.choice([0.15, 0.25]))
-        got, want = largest_cluster(points, eps, 3), _largest_cluster_add_at(points, eps, 3)
+        keys = np.floor(points / float(rng.choice([0.05, 0.083]))).astype(np.int64)
+        _, cell, counts = np.unique(keys, axis=0, return_inverse=True, return_counts=True)
+        cell = cell.reshape(-1)
+        want = np.zeros((len(counts), 3))
+        np.add.at(want, cell, points)
+        want /= counts[:, None]
+        got = cell_means(points, cell, counts)
         assert got.dtype == want.dtype and np.array_equal(got, want)
 
 

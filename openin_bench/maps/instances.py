@@ -243,6 +243,13 @@ the neighbours within eps, ~300 per point for a 25 cm radius over 2.5 cm voxels,
 pooling; a cell's points share its cluster (the cell is far smaller than the radius)."""
 
 
+def cell_means(points: np.ndarray, cell: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """(len(counts), 3) float64 means of the points in each cell (``cell``: each point's cell, ``counts``: the
+    points per cell), summed in point order as ``np.add.at`` would (bincount is its fast equal)."""
+    sums = np.stack([np.bincount(cell, weights=points[:, k], minlength=len(counts)) for k in range(3)], axis=1)
+    return sums / counts[:, None]
+
+
 def largest_cluster(points: np.ndarray, eps: float, min_points: int) -> np.ndarray:
     """The largest DBSCAN cluster of ``points`` (ConceptGraphs' ``pcd_denoise_dbscan``).
 
@@ -258,10 +265,7 @@ def largest_cluster(points: np.ndarray, eps: float, min_points: int) -> np.ndarr
     dims = keys.max(axis=0) + 1
     flat = (keys[:, 0] * dims[1] + keys[:, 1]) * dims[2] + keys[:, 2]  # one int per cell: a fast 1-D unique
     _, inverse, counts = np.unique(flat, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
-    # per-cell sums in point order, as np.add.at would add them (bincount is its fast equal)
-    centres = np.stack([np.bincount(inverse, weights=points[:, k], minlength=len(counts)) for k in range(3)], axis=1)
-    centres /= counts[:, None]
+    centres = cell_means(points, inverse.reshape(-1), counts)
     labels = np.asarray(as_cloud(centres).cluster_dbscan(eps=eps, min_points=min_points))[inverse]
     clustered = labels[labels >= 0]
     if len(clustered) == 0:

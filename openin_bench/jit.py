@@ -17,20 +17,22 @@ import numba
 _warned = False
 
 
-def compiled(function_or_signature=None):
+def compiled(function_or_signature=None, *, inline: bool = False):
     """Decorator, bare (``@compiled``: compiled at the first call) or with a numba signature
     (``@compiled("void(int64[:])")``: compiled, or loaded from the cache, at import, so that no
-    step pays for it)."""
+    step pays for it). ``@compiled(inline=True)``: a small helper inlined into the kernels that call
+    it (numba's ``inline="always"``), so a loop calling it can still be vectorised."""
+    options = {"inline": "always"} if inline else {}
     if callable(function_or_signature):
-        return _compile(function_or_signature, ())
+        return _compile(function_or_signature, (), options)
     args = () if function_or_signature is None else (function_or_signature,)
-    return lambda function: _compile(function, args)
+    return lambda function: _compile(function, args, options)
 
 
-def _compile(function, args: tuple):
+def _compile(function, args: tuple, options: dict):
     global _warned
     try:
-        return numba.njit(*args, cache=True)(function)
+        return numba.njit(*args, cache=True, **options)(function)
     except RuntimeError as error:  # "cannot cache function ...: no locator available"
         if "no locator available" not in str(error):
             raise
@@ -42,4 +44,4 @@ def _compile(function, args: tuple):
                 stacklevel=3,
             )
             _warned = True
-        return numba.njit(*args)(function)
+        return numba.njit(*args, **options)(function)

@@ -50,7 +50,7 @@ def test_kernels_match_ndimage_on_random_rasters(seed):
         assert bounding_box(a, b) == tuple(int(v) for v in box)
         for eight, structure in ((True, EIGHT), (False, FOUR)):
             ref, n = ndimage.label(a, structure=structure)
-            iy, ix, starts = clusters(a, *neighbour_offsets(eight))
+            iy, ix, starts = clusters(a, eight)
             ry, rx = np.nonzero(ref)  # raster order; grouped by label number, stably
             order = np.argsort(ref[ry, rx], kind="stable")
             assert len(starts) == n + 1 and np.array_equal(iy, ry[order]) and np.array_equal(ix, rx[order])

@@ -139,7 +139,7 @@ def find_frontiers(
     same order, as on the whole map.
     """
     (rows, cols), mask = _frontier_crop(occupancy, min_unknown_area, explored_dilation_m)
-    iy, ix, starts = clusters(mask, *neighbour_offsets(eight=True))
+    iy, ix, starts = clusters(mask, True)
     n = len(starts) - 1
     if n == 0:
         return []

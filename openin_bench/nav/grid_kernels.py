@@ -33,26 +33,27 @@ def bounding_box(a: np.ndarray, b: np.ndarray) -> tuple[int, int, int, int]:
 @compiled
 def _word_bounding_box(a, b, wa, wb):
     """``bounding_box`` with ``wa``, ``wb`` the rows of ``a``, ``b`` in words of ``a.shape[1] // wa.shape[1]``
-    cells (a word is nonzero when one of its cells is set)."""
+    cells (a word is nonzero when one of its cells is set). A row's words are OR-ed without an early exit (a
+    loop the compiler vectorises); only rows with a cell set are searched for their first and last one."""
     h, w = a.shape
     n, cells = wa.shape[1], w // wa.shape[1]
     r0, r1, c0, c1 = -1, -1, w, -1
+    if n == 0:
+        return r0, r1, c0, c1
     for y in range(h):
-        first = -1
+        row_set = wa[y, 0] ^ wa[y, 0]  # zero, in the words' type
         for j in range(n):
-            if wa[y, j] or wb[y, j]:
-                first = j
-                break
-        if first < 0:
+            row_set |= wa[y, j] | wb[y, j]
+        if not row_set:
             continue
         if r0 < 0:
             r0 = y
         r1 = y
-        last = first
-        for j in range(n - 1, first - 1, -1):
-            if wa[y, j] or wb[y, j]:
-                last = j
-                break
+        first, last = 0, n - 1
+        while not (wa[y, first] or wb[y, first]):
+            first += 1
+        while not (wa[y, last] or wb[y, last]):
+            last -= 1
         for x in range(first * cells, first * cells + cells):
             if a[y, x] or b[y, x]:
                 c0 = min(c0, x)
@@ -86,26 +87,76 @@ def _flood(mask, out, y, x, value, dy, dx, queue_y, queue_x):
 
 
 @compiled
-def clusters(mask, dy, dx):
-    """Connected components of ``mask`` under the neighbour offsets, numbered as ``ndimage.label`` does (in the
-    raster order of each component's first cell): their cells (iy, ix), grouped by component and within one in
-    raster order, and the start of each component's run (``n + 1`` offsets, component k at
-    ``starts[k]:starts[k + 1]``)."""
+def _root(parent, i):
+    """The root of run ``i`` in the union-find forest ``parent``, halving the path on the way."""
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
+
+
+@compiled
+def label_runs(mask, reach):
+    """The runs of set cells of each row of ``mask``, in raster order: their row, first column and end (exclusive),
+    and each run's component given as the index of the component's first run. Runs of consecutive rows join
+    when they overlap (``reach`` 0: 4-connectivity) or touch diagonally too (``reach`` 1: 8-connectivity)."""
     h, w = mask.shape
-    seen = np.zeros((h, w), np.bool_)
-    iy, ix = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
-    starts = np.zeros(h * w + 1, np.int64)
-    n, total = 0, 0
+    cap = h * ((w + 1) // 2)
+    row, start, end = np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap, np.int64)
+    parent = np.empty(cap, np.int64)
+    n, above = 0, 0
     for y in range(h):
-        for x in range(w):
-            if mask[y, x] and not seen[y, x]:
-                size = _flood(mask, seen, y, x, True, dy, dx, iy[total:], ix[total:])
-                flat = np.sort(iy[total : total + size].astype(np.int64) * w + ix[total : total + size])
-                iy[total : total + size], ix[total : total + size] = flat // w, flat % w
-                total += size
-                n += 1
-                starts[n] = total
-    return iy[:total].astype(np.int64), ix[:total].astype(np.int64), starts[: n + 1].copy()
+        first = n
+        x = 0
+        while x < w:
+            if not mask[y, x]:
+                x += 1
+                continue
+            row[n], start[n], parent[n] = y, x, n
+            while x < w and mask[y, x]:
+                x += 1
+            end[n] = x
+            n += 1
+        i, j = above, first  # the row above's runs against this row's, both in column order
+        while i < first and j < n:
+            if start[i] < end[j] + reach and start[j] < end[i] + reach:
+                ri, rj = _root(parent, i), _root(parent, j)
+                parent[max(ri, rj)] = min(ri, rj)  # the root is always the component's first run
+            if end[i] < end[j]:
+                i += 1
+            else:
+                j += 1
+        above = first
+    for k in range(n):
+        parent[k] = _root(parent, k)
+    return row[:n], start[:n], end[:n], parent[:n]
+
+
+@compiled
+def clusters(mask, eight):
+    """Connected components of ``mask`` (8-connected if ``eight``, else 4-connected), numbered as ``ndimage.label``
+    does (in the raster order of each component's first cell): their cells (iy, ix), grouped by component and
+    within one in raster order, and the start of each component's run (``n + 1`` offsets, component k at
+    ``starts[k]:starts[k + 1]``). From ``label_runs``: a component's first run holds its first cell."""
+    row, start, end, first = label_runs(mask, 1 if eight else 0)
+    number = np.full(row.shape[0], -1, np.int64)
+    n = 0
+    for k in range(row.shape[0]):
+        if first[k] == k:
+            number[k] = n
+            n += 1
+    starts = np.zeros(n + 1, np.int64)
+    for k in range(row.shape[0]):
+        starts[number[first[k]] + 1] += end[k] - start[k]
+    starts = np.cumsum(starts)
+    at = starts[:-1].copy()
+    iy, ix = np.empty(starts[n], np.int64), np.empty(starts[n], np.int64)
+    for k in range(row.shape[0]):
+        c = number[first[k]]
+        for x in range(start[k], end[k]):
+            iy[at[c]], ix[at[c]] = row[k], x
+            at[c] += 1
+    return iy, ix, starts
 
 
 @compiled
@@ -119,107 +170,92 @@ def component_of(mask, y, x, dy, dx):
     return out
 
 
-@compiled
 def dilate4(grid, mask, iterations):
     """``ndimage.binary_dilation(grid, structure=4-connected cross, iterations=iterations, mask=mask)``:
-    per iteration a cell on ``mask`` becomes set when it or a 4-neighbour is set; others keep their value.
-    Breadth first: one scan finds the cells the first iteration sets, each later one looks only at the
-    neighbours of the cells the one before set."""
-    h, w = grid.shape
-    out = grid.copy()
+    per iteration a cell on ``mask`` becomes set when it or a 4-neighbour is set; others keep their value
+    (``_grow4`` once per iteration)."""
+    out = np.array(grid, dtype=bool, order="C")
     if iterations <= 0:
         return out
-    ly, lx = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
-    n = 0
-    for y in range(h):  # ``out`` is ``grid`` until the scan ends (a contiguous copy: faster to read)
-        for x in range(w):
-            if out[y, x] or not mask[y, x]:
-                continue
-            if (
-                (y > 0 and out[y - 1, x])
-                or (y < h - 1 and out[y + 1, x])
-                or (x > 0 and out[y, x - 1])
-                or (x < w - 1 and out[y, x + 1])
-            ):
-                ly[n], lx[n] = y, x
-                n += 1
-    for i in range(n):
-        out[ly[i], lx[i]] = True
-    start = 0
-    for _ in range(iterations - 1):
-        end = n
-        for i in range(start, end):
-            for k in range(4):
-                ny, nx = ly[i] + _FOUR_DY[k], lx[i] + _FOUR_DX[k]
-                if ny >= 0 and ny < h and nx >= 0 and nx < w and mask[ny, nx] and not out[ny, nx]:
-                    out[ny, nx] = True
-                    ly[n], lx[n] = ny, nx
-                    n += 1
-        start = end
+    on = np.ascontiguousarray(mask).view(np.uint8)
+    spare = np.empty_like(out)
+    for _ in range(iterations):
+        _grow4(out.view(np.uint8), on, spare.view(np.uint8))
+        out, spare = spare, out
     return out
+
+
+@compiled
+def _grow4(src, mask, out):
+    """One step of ``dilate4`` on 0 / 1 bytes: ``out = src | (mask & (a 4-neighbour of src set))``, neighbours
+    outside the raster unset. Branch-free over a row's inner columns; a missing row above or below is stood in
+    for by the row itself (``src | src = src``)."""
+    h, w = src.shape
+    for y in range(h):
+        up, down = max(y - 1, 0), min(y + 1, h - 1)
+        if w == 1:
+            out[y, 0] = src[y, 0] | (mask[y, 0] & (src[up, 0] | src[down, 0]))
+            continue
+        out[y, 0] = src[y, 0] | (mask[y, 0] & (src[up, 0] | src[down, 0] | src[y, 1]))
+        for x in range(1, w - 1):
+            out[y, x] = src[y, x] | (mask[y, x] & (src[up, x] | src[down, x] | src[y, x - 1] | src[y, x + 1]))
+        last = w - 1
+        out[y, last] = src[y, last] | (mask[y, last] & (src[up, last] | src[down, last] | src[y, last - 1]))
 
 
 @compiled
 def fill_small_unknown(explored, obstacle, cell_area, min_area, rim_is_open):
     """``explored`` with every 4-connected unknown region (neither explored nor obstacle) of area
     ``count * cell_area < min_area`` filled in; with ``rim_is_open`` the regions touching the raster's
-    rim are kept (they continue outside it). One raster scan: each unknown cell not yet seen starts a
-    flood of its region, whose cells (kept in visiting order) are filled when the region is small."""
+    rim are kept (they continue outside it). The regions are ``label_runs`` of the unknown cells."""
     h, w = explored.shape
+    row, start, end, first = label_runs(~explored & ~obstacle, 0)
+    count = np.zeros(row.shape[0], np.int64)
+    on_rim = np.zeros(row.shape[0], np.bool_)
+    for k in range(row.shape[0]):
+        count[first[k]] += end[k] - start[k]
+        if row[k] == 0 or row[k] == h - 1 or start[k] == 0 or end[k] == w:
+            on_rim[first[k]] = True
     out = explored.copy()
-    todo = ~explored & ~obstacle  # unknown cells not yet flooded
-    queue_y, queue_x = np.empty(h * w, np.int32), np.empty(h * w, np.int32)
-    for y in range(h):
-        for x in range(w):
-            if not todo[y, x]:
-                continue
-            todo[y, x] = False
-            queue_y[0], queue_x[0] = y, x
-            head, tail, on_rim = 0, 1, False
-            while head < tail:
-                cy, cx = queue_y[head], queue_x[head]
-                head += 1
-                if cy == 0 or cy == h - 1 or cx == 0 or cx == w - 1:
-                    on_rim = True
-                if cy > 0 and todo[cy - 1, cx]:
-                    todo[cy - 1, cx] = False
-                    queue_y[tail], queue_x[tail] = cy - 1, cx
-                    tail += 1
-                if cx > 0 and todo[cy, cx - 1]:
-                    todo[cy, cx - 1] = False
-                    queue_y[tail], queue_x[tail] = cy, cx - 1
-                    tail += 1
-                if cx < w - 1 and todo[cy, cx + 1]:
-                    todo[cy, cx + 1] = False
-                    queue_y[tail], queue_x[tail] = cy, cx + 1
-                    tail += 1
-                if cy < h - 1 and todo[cy + 1, cx]:
-                    todo[cy + 1, cx] = False
-                    queue_y[tail], queue_x[tail] = cy + 1, cx
-                    tail += 1
-            if tail * cell_area < min_area and not (rim_is_open and on_rim):
-                for i in range(tail):
-                    out[queue_y[i], queue_x[i]] = True
+    for k in range(row.shape[0]):
+        region = first[k]
+        if count[region] * cell_area < min_area and not (rim_is_open and on_rim[region]):
+            out[row[k], start[k] : end[k]] = True
+    return out
+
+
+def frontier_cells(explored, obstacle):
+    """Explored non-obstacle cells with a 4-neighbour (inside the raster) that is unknown."""
+    out = np.empty(explored.shape, dtype=bool)
+    _frontier_bytes(np.ascontiguousarray(explored).view(np.uint8), np.ascontiguousarray(obstacle).view(np.uint8),
+                    out.view(np.uint8))  # fmt: skip
     return out
 
 
 @compiled
-def frontier_cells(explored, obstacle):
-    """Explored non-obstacle cells with a 4-neighbour (inside the raster) that is unknown."""
+def _frontier_bytes(explored, obstacle, out):
+    """``frontier_cells`` on 0 / 1 bytes, branch-free over a row's inner columns. A neighbour outside the raster
+    is stood in for by the cell itself: where it matters the cell is explored, so not unknown."""
     h, w = explored.shape
-    out = np.zeros((h, w), np.bool_)
     for y in range(h):
-        for x in range(w):
-            if not explored[y, x] or obstacle[y, x]:
-                continue
-            if (
-                (y > 0 and not explored[y - 1, x] and not obstacle[y - 1, x])
-                or (y < h - 1 and not explored[y + 1, x] and not obstacle[y + 1, x])
-                or (x > 0 and not explored[y, x - 1] and not obstacle[y, x - 1])
-                or (x < w - 1 and not explored[y, x + 1] and not obstacle[y, x + 1])
-            ):
-                out[y, x] = True
-    return out
+        up, down = max(y - 1, 0), min(y + 1, h - 1)
+        for x in range(1, w - 1):
+            out[y, x] = _frontier_byte(explored, obstacle, y, x, up, down, x - 1, x + 1)
+        for x in range(0, w, max(w - 1, 1)):  # the first and last column
+            out[y, x] = _frontier_byte(explored, obstacle, y, x, up, down, max(x - 1, 0), min(x + 1, w - 1))
+
+
+@compiled(inline=True)
+def _frontier_byte(explored, obstacle, y, x, up, down, left, right):
+    """1 if cell (y, x) is explored, no obstacle, and one of the cells at (up | down, x), (y, left | right) is
+    neither, else 0 (0 / 1 bytes)."""
+    known = (
+        (explored[up, x] | obstacle[up, x])
+        & (explored[down, x] | obstacle[down, x])
+        & (explored[y, left] | obstacle[y, left])
+        & (explored[y, right] | obstacle[y, right])
+    )
+    return explored[y, x] & (obstacle[y, x] ^ 1) & (known ^ 1)
 
 
 @compiled

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.nav.fusion_kernels import labelled_cells, obstacle_cells, pixel_cells, pixel_geometry
+from openin_bench.nav.fusion_kernels import frame_obstacles, labelled_cells, pixel_cells, pixel_geometry
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import as_pose, backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -145,7 +145,7 @@ def test_update_matches_numpy_on_rendered_frames(env):
 
 
 @pytest.mark.parametrize("seed", range(3))
-def test_obstacle_cells_match_backprojected_points(seed):
+def test_frame_obstacles_match_backprojected_points(seed):
     """Dense points on cell boundaries (axis-aligned views of walls at multiples of the cell size, as in the
     rendered homes): the float32 rounding of the points and of their cell arithmetic decides their cells."""
     rng = np.random.default_rng(seed)
@@ -164,12 +164,16 @@ def test_obstacle_cells_match_backprojected_points(seed):
         new_expected = expected & ~occ.obstacle
         geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
         band = (np.float32(v) for v in occ.obstacle_band)
-        _, _, cell_y, cell_x, heights = pixel_cells(depth, 1, np.float32(occ.max_range), geometry)
-        got_y, got_x = obstacle_cells(occ.obstacle, cell_y, cell_x, heights, *band)
+        got_y, got_x = frame_obstacles(occ.obstacle, depth, 1, np.float32(occ.max_range), geometry, *band)
         assert np.array_equal(occ.obstacle, expected)
         got = np.zeros_like(expected)
         got[got_y, got_x] = True
-        assert np.array_equal(got, new_expected)
+        assert np.array_equal(got, new_expected) and len(got_y) == new_expected.sum()  # each new cell once
+        _, _, cell_y, cell_x, heights = pixel_cells(depth, 1, np.float32(occ.max_range), geometry)
+        ref_y, ref_x = occ.world_to_cell(pts[:, 0], pts[:, 1])
+        in_band = (heights >= occ.obstacle_band[0]) & (heights <= occ.obstacle_band[1])
+        assert np.array_equal(cell_y[in_band], ref_y) and np.array_equal(cell_x[in_band], ref_x)
+        assert np.array_equal(heights[in_band], pts[:, 2])
 
 
 @pytest.mark.parametrize("seed", range(3))
@@ -197,21 +201,18 @@ def test_labelled_cells_match_backprojected_masks(seed):
             assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1]) and ref[0].size > 0
 
 
-def test_update_returns_the_frames_pixel_cells():
-    """``update`` hands back the pixel cells it mapped (what ``frame_pixels`` computes for that frame, stride and
-    range); ``frame_pixels`` back-projects every frame afresh."""
+def test_frame_pixels_back_projects_every_frame_afresh():
+    """``frame_pixels`` is ``pixel_cells`` of the frame, stride and range it is given, whatever came before."""
     rng = np.random.default_rng(3)
     camera = CameraConfig(width=64, height=48)
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
     depth, pose = random_depth(rng, camera), Pose2D(0.3, -0.2, 0.7)
-    pixels = occ.update(depth, pose)
+    occ.update(depth, pose)
 
     def fresh(d, p, stride, max_range):
         geometry = pixel_geometry(camera, p, occ.origin, occ.resolution)
         return pixel_cells(d, stride, np.float32(max_range), geometry)
 
-    ref = fresh(depth, pose, occ.stride, occ.max_range)
-    assert len(pixels) == len(ref) and all(np.array_equal(g, r) for g, r in zip(pixels, ref))
     for d, p, stride, max_range in (
         (depth, pose, occ.stride, occ.max_range),
         (depth.copy() * 0.5, pose, occ.stride, occ.max_range),

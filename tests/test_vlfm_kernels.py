@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from openin_bench.agents.vlfm import DECISION_THRESHOLD, map_confidence
+from openin_bench.agents.vlfm import DECISION_THRESHOLD, MIN_CONFIDENCE, map_confidence
 from openin_bench.agents.vlfm_kernels import (
     cone_cells,
     fuse_into,
@@ -108,6 +108,22 @@ def test_label_areas_is_the_bincount_of_the_detections_labels():
         assert np.array_equal(
             label_areas(image[::2, 1:], n), np.bincount(image[::2, 1:].ravel() + 1, minlength=n + 1)[1:][:n]
         )
+
+
+def test_map_confidence_is_the_numpy_remap_of_the_cosine_squared():
+    """``map_confidence`` (``remapped_confidences`` of numpy's cosines) against the numpy expressions it replaced,
+    on bearings around and past the half FOV, float32 ones included."""
+    rng = np.random.default_rng(5)
+    for hfov in (math.radians(79.0), math.radians(float(rng.uniform(60, 100)))):
+        half = hfov / 2
+        theta = np.concatenate([rng.uniform(-1.2 * half, 1.2 * half, 2000), [half, -half, 0.0, np.nextafter(half, 9)]])
+        for th in (theta, theta.astype(np.float32)):
+            t = np.abs(np.asarray(th, dtype=np.float64))
+            cone = np.where(t <= half, np.cos(np.minimum(t / half, 1.0) * (math.pi / 2)) ** 2, 0.0)
+            want = np.where(t <= half, MIN_CONFIDENCE + (1.0 - MIN_CONFIDENCE) * cone, 0.0)
+            assert np.array_equal(map_confidence(th, hfov), want)
+    scalar = MIN_CONFIDENCE + (1.0 - MIN_CONFIDENCE) * math.cos(0.1 / (hfov / 2) * math.pi / 2) ** 2
+    assert map_confidence(0.1, hfov).shape == () and float(map_confidence(0.1, hfov)) == pytest.approx(scalar)
 
 
 def reference_cone_fusion(value, confidence, iy, ix, th, dist, col_range, new_value, hfov, focal, width, res):

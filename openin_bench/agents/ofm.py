@@ -74,7 +74,7 @@ from .base import EpisodeStart
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M
 SEMANTIC_RANGE_M = 6.0  # detections' pixels farther than this are not mapped
-SEMANTIC_STRIDE = 2  # every 2nd pixel; the occupancy map is built at this stride and range too (one back-projection)
+SEMANTIC_STRIDE = 2  # every 2nd pixel; the occupancy map is built at this stride and range too
 SPIN_TURNS = 12  # 12 x 30 deg: one full look-around at each goal's start
 FRONTIER_MIN_CELLS = 5  # main.py remove_small_points: props.area > threshold_point (4)
 FRONTIER_MIN_M, FRONTIER_MAX_M = 0.5, 5.0  # remove_small_points: dist > 50 and dist < 500 (cm)
@@ -172,7 +172,8 @@ class OFMAgent:
             self.occ = OccupancyMap(self.camera, pose, stride=SEMANTIC_STRIDE, max_range=SEMANTIC_RANGE_M)
             self.follower = PathFollower(self.occ)
         self.steps += 1
-        pixels = self.occ.update(observation["depth"], pose)
+        self.occ.update(observation["depth"], pose)
+        pixels = self.occ.frame_pixels(observation["depth"], pose, SEMANTIC_STRIDE, SEMANTIC_RANGE_M)
         self.integrate(observation, pose, pixels)
         if int(observation["goal_index"]) != self.goal_index:
             self._begin_goal(int(observation["goal_index"]), observation["instruction"])
@@ -191,8 +192,8 @@ class OFMAgent:
 
     def integrate(self, observation: dict, pose, pixels: FramePixels) -> int:
         """Write this frame's detections with confidence >= threshold into their label's channel;
-        returns how many detections entered. ``pixels``: the frame's pixel cells, as the map's ``update``
-        returns them (the map is built at ``SEMANTIC_STRIDE`` and ``SEMANTIC_RANGE_M``)."""
+        returns how many detections entered. ``pixels``: the frame's pixel cells at ``SEMANTIC_STRIDE`` and
+        ``SEMANTIC_RANGE_M`` (the map's ``frame_pixels``)."""
         occ, pose = self.occ, as_pose(pose)
         labels_img, depth, detections = observation["detection_labels"], observation["depth"], observation["detections"]
         accepted = [k for k, det in enumerate(detections) if float(det["confidence"]) >= self.threshold]

@@ -98,7 +98,7 @@ from ..nav.grid_kernels import disk_max
 from ..nav.mapping import OccupancyMap
 from ..nav.pointcloud import as_pose, backproject, pixel_offsets
 from ..vocab import STOP, TURN_LEFT
-from .vlfm_kernels import cone_cells, fuse_into, label_areas, segment_argmin, visible_cells
+from .vlfm_kernels import cone_cells, fuse_into, label_areas, remapped_confidences, segment_argmin, visible_cells
 
 MIN_CONFIDENCE = 0.25  # VLFM ValueMap._min_confidence: the cone's edge confidence after the remap
 DECISION_THRESHOLD = 0.35  # VLFM ValueMap._decision_threshold: weaker new cells are ignored
@@ -183,19 +183,24 @@ def choose_frontier(
     return chosen
 
 
+def cone_angle(theta, hfov: float) -> np.ndarray:
+    """The argument of VLFM's cos^2 confidence: ``|theta| / (hfov / 2)``, at most 1, times pi / 2 (float64)."""
+    return np.minimum(np.abs(np.asarray(theta, dtype=np.float64)) / (hfov / 2), 1.0) * (math.pi / 2)
+
+
 def cone_confidence(theta, hfov: float) -> np.ndarray:
     """VLFM's cos^2 confidence across the field of view: 1 on the optical axis, 0 at +-hfov/2
     (radians), 0 outside."""
     theta = np.abs(np.asarray(theta, dtype=np.float64))
-    c = np.cos(np.minimum(theta / (hfov / 2), 1.0) * (math.pi / 2)) ** 2
-    return np.where(theta <= hfov / 2, c, 0.0)
+    return np.where(theta <= hfov / 2, np.cos(cone_angle(theta, hfov)) ** 2, 0.0)
 
 
 def map_confidence(theta, hfov: float) -> np.ndarray:
-    """``cone_confidence`` remapped to ``[MIN_CONFIDENCE, 1]`` inside the FOV (VLFM), 0 outside."""
+    """``cone_confidence`` remapped to ``[MIN_CONFIDENCE, 1]`` inside the FOV (VLFM), 0 outside
+    (``vlfm_kernels.remapped_confidences`` of the cosines)."""
     theta = np.abs(np.asarray(theta, dtype=np.float64))
-    c = MIN_CONFIDENCE + (1.0 - MIN_CONFIDENCE) * cone_confidence(theta, hfov)
-    return np.where(theta <= hfov / 2, c, 0.0)
+    return remapped_confidences(np.atleast_1d(theta), np.atleast_1d(np.cos(cone_angle(theta, hfov))), hfov / 2,
+                                MIN_CONFIDENCE).reshape(theta.shape)  # fmt: skip
 
 
 class VLFMAgent:

@@ -40,8 +40,10 @@ def cone_cells(phi, dist, r, cy, cx, y0, y1, x0, x1, explored, yaw_shift, period
     k = 0
     for y in range(y0, y1):
         for x in range(x0, x1):
+            if not explored[y, x]:
+                continue
             t = remainder32(np.float32(phi[y - cy + r, x - cx + r] - yaw_shift), period) - pi
-            if abs(t) <= half and explored[y, x]:
+            if abs(t) <= half:
                 iy[k], ix[k], theta[k], gap[k] = y, x, t, dist[y - cy + r, x - cx + r]
                 k += 1
     return iy[:k], ix[:k], theta[:k], gap[:k]
@@ -69,6 +71,18 @@ def fuse_into(value, confidence, iy, ix, new_value, new_confidence, threshold) -
         y, x = iy[j], ix[j]
         v, c = fuse_one(np.float64(value[y, x]), np.float64(confidence[y, x]), new_value, new_confidence[j], threshold)
         value[y, x], confidence[y, x] = np.float32(v), np.float32(c)
+
+
+@compiled
+def remapped_confidences(theta, cos_angle, half, min_confidence):
+    """VLFM's remapped cone confidence of cells at bearings ``|theta|`` (float64) given ``cos_angle``, the cosines of
+    their ``vlfm.cone_angle``: ``min_confidence + (1 - min_confidence) cos^2`` within ``half`` (the half FOV),
+    0 beyond, as numpy's ``where`` / ``** 2`` / remap had it (a square is ``c * c`` there too)."""
+    out = np.zeros(theta.shape[0], np.float64)
+    for i in range(theta.shape[0]):
+        if theta[i] <= half:
+            out[i] = min_confidence + (1.0 - min_confidence) * (cos_angle[i] * cos_angle[i])
+    return out
 
 
 @compiled

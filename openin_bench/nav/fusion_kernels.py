@@ -84,61 +84,87 @@ def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origi
 
 def pixel_geometry(camera, pose, origin: tuple[float, float], resolution: float, offsets=None) -> tuple:
     """The pixel kernels' ``geometry`` argument for a level (pitch 0) camera at ``pose`` over a map with
-    ``origin`` and ``resolution``: the pixel offsets (``pointcloud.pixel_offsets``, or ``offsets``), pitch
-    cos and sin, mount height, x, y, yaw cos and sin in float64, the map's origin and cell size in float32."""
+    ``origin`` and ``resolution``: the pixel offsets (``pointcloud.pixel_offsets``, or ``offsets``), mount
+    height, x, y, yaw cos and sin in float64, the map's origin and cell size in float32."""
     right, up = pixel_offsets(camera) if offsets is None else offsets
     f32 = np.float32
     return (
-        right, up, 1.0, 0.0, float(camera.mount_height), float(pose.x), float(pose.y), math.cos(pose.yaw),
-        math.sin(pose.yaw), f32(origin[0]), f32(origin[1]), f32(resolution),
+        right, up, float(camera.mount_height), float(pose.x), float(pose.y), math.cos(pose.yaw), math.sin(pose.yaw),
+        f32(origin[0]), f32(origin[1]), f32(resolution),
     )  # fmt: skip
+
+
+@compiled(inline=True)
+def _point_cell(d32, right_of_col, x, y, yaw_cos, yaw_sin, ox, oy, res):
+    """The map cell (iy, ix) of a pixel at depth ``d32`` whose column's right offset is ``right_of_col``:
+    ``pointcloud.backproject``'s arithmetic at pitch 0 (its forward distance ``cos(0) d - sin(0) up`` is ``d``
+    exactly), the point rounded to float32, the cell taken in float32 arithmetic (``OccupancyMap.world_to_cell``
+    on float32 points). A pixel's cell thus depends on its column and depth only: the kernels below keep each
+    column's last depth and cell, so a pixel at the depth of the one above it (a wall: most pixels of a frame)
+    is not computed again."""
+    d = np.float64(d32)
+    right = right_of_col * d
+    px = np.float32(x + yaw_cos * d + yaw_sin * right)
+    py = np.float32(y + yaw_sin * d - yaw_cos * right)
+    return floor_index((py - oy) / res), floor_index((px - ox) / res)
 
 
 @compiled
 def pixel_cells(depth, stride, max_range, geometry):
-    """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares) back-projected by
-    ``pointcloud.backproject``'s arithmetic, the point rounded to float32, and its cell taken in float32
-    arithmetic (``OccupancyMap.world_to_cell`` on float32 points): rows, columns, cell rows, cell columns
-    and float32 heights of those pixels, in raster order."""
-    right_of_col, up_of_row, pitch_cos, pitch_sin, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
-    size = ((depth.shape[0] + stride - 1) // stride) * ((depth.shape[1] + stride - 1) // stride)
+    """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares): rows, columns, cell rows,
+    cell columns (``_point_cell``) and float32 heights (backproject's ``sin(0) d + cos(0) up + mount``, which is
+    ``up + mount`` exactly) of those pixels, in raster order."""
+    right_of_col, up_of_row, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
+    h, w = depth.shape
+    size = ((h + stride - 1) // stride) * ((w + stride - 1) // stride)
     rows, cols = np.empty(size, np.int64), np.empty(size, np.int64)
     cell_y, cell_x = np.empty(size, np.int64), np.empty(size, np.int64)
     heights = np.empty(size, np.float32)
+    memo_depth, memo_y, memo_x = np.zeros(w, np.float32), np.zeros(w, np.int64), np.zeros(w, np.int64)
+    n = 0
+    for v in range(0, h, stride):
+        for u in range(0, w, stride):
+            d32 = depth[v, u]
+            if not (d32 > 0 and d32 <= max_range):
+                continue
+            if d32 != memo_depth[u]:
+                memo_depth[u] = d32
+                memo_y[u], memo_x[u] = _point_cell(d32, right_of_col[u], x, y, yaw_cos, yaw_sin, ox, oy, res)
+            rows[n], cols[n] = v, u
+            cell_y[n], cell_x[n] = memo_y[u], memo_x[u]
+            heights[n] = np.float32(up_of_row[v] * np.float64(d32) + mount_height)
+            n += 1
+    return rows[:n], cols[:n], cell_y[:n], cell_x[:n], heights[:n]
+
+
+@compiled
+def frame_obstacles(obstacle, depth, stride, max_range, geometry, band_lo, band_hi):
+    """Mark obstacle the cells of a frame's ``pixel_cells`` points with a height in the band [band_lo, band_hi]
+    (float32) that lie inside the map; the cell of a point out of the band is not computed. Returns the (iy, ix)
+    of the cells newly marked, each once, in the raster order of the first pixel marking it."""
+    right_of_col, up_of_row, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
+    h, w = obstacle.shape
+    memo_depth = np.zeros(depth.shape[1], np.float32)
+    memo_y, memo_x = np.zeros(depth.shape[1], np.int64), np.zeros(depth.shape[1], np.int64)
+    new_y, new_x = np.empty(depth.size, np.int64), np.empty(depth.size, np.int64)
     n = 0
     for v in range(0, depth.shape[0], stride):
         for u in range(0, depth.shape[1], stride):
             d32 = depth[v, u]
             if not (d32 > 0 and d32 <= max_range):
                 continue
-            d = np.float64(d32)
-            right = right_of_col[u] * d
-            up = up_of_row[v] * d
-            forward_h = pitch_cos * d - pitch_sin * up
-            px = np.float32(x + yaw_cos * forward_h + yaw_sin * right)
-            py = np.float32(y + yaw_sin * forward_h - yaw_cos * right)
-            rows[n], cols[n] = v, u
-            cell_y[n], cell_x[n] = floor_index((py - oy) / res), floor_index((px - ox) / res)
-            heights[n] = np.float32(pitch_sin * d + pitch_cos * up + mount_height)
-            n += 1
-    return rows[:n], cols[:n], cell_y[:n], cell_x[:n], heights[:n]
-
-
-@compiled
-def obstacle_cells(obstacle, cell_y, cell_x, heights, band_lo, band_hi):
-    """Mark obstacle the cells of a frame's ``pixel_cells`` points in the height band [band_lo, band_hi]
-    (float32). Returns the (iy, ix) of the cells that were not obstacle before (a cell hit twice appears twice)."""
-    h, w = obstacle.shape
-    keep = np.zeros(heights.shape[0], np.bool_)
-    for i in range(heights.shape[0]):
-        cy, cx = cell_y[i], cell_x[i]
-        keep[i] = (
-            heights[i] >= band_lo and heights[i] <= band_hi and 0 <= cy < h and 0 <= cx < w and not obstacle[cy, cx]
-        )
-    cell_y, cell_x = cell_y[keep], cell_x[keep]
-    for i in range(cell_y.shape[0]):
-        obstacle[cell_y[i], cell_x[i]] = True
-    return cell_y, cell_x
+            height = np.float32(up_of_row[v] * np.float64(d32) + mount_height)
+            if not (height >= band_lo and height <= band_hi):
+                continue
+            if d32 != memo_depth[u]:
+                memo_depth[u] = d32
+                memo_y[u], memo_x[u] = _point_cell(d32, right_of_col[u], x, y, yaw_cos, yaw_sin, ox, oy, res)
+            cy, cx = memo_y[u], memo_x[u]
+            if 0 <= cy < h and 0 <= cx < w and not obstacle[cy, cx]:
+                obstacle[cy, cx] = True
+                new_y[n], new_x[n] = cy, cx
+                n += 1
+    return new_y[:n].copy(), new_x[:n].copy()
 
 
 @compiled

@@ -21,7 +21,7 @@ import numpy as np
 from scipy import ndimage
 
 from ..types import CameraConfig, Pose2D
-from .fusion_kernels import cast_rays, column_rays, obstacle_cells, pixel_cells, pixel_geometry, stamp
+from .fusion_kernels import cast_rays, column_rays, frame_obstacles, pixel_cells, pixel_geometry, stamp
 from .pointcloud import as_pose, pixel_offsets
 
 
@@ -116,28 +116,30 @@ class OccupancyMap:
         r = self._disk_radius
         self._explored_changed(int(cy) - r, int(cy) + r + 1, int(cx) - r, int(cx) + r + 1)
 
-    def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> FramePixels:
+    def update(self, depth: np.ndarray, pose: Pose2D | np.ndarray) -> None:
         """Fuse one level (pitch 0) depth frame (float32, the camera's shape) taken at ``pose``: the points
         of every ``stride``-th pixel in the obstacle band (``pointcloud.backproject``'s arithmetic) mark
-        obstacles, then the columns' rays explore. Returns the frame's pixel cells (``frame_pixels``), for a
-        caller mapping more of the same frame."""
+        obstacles, then the columns' rays explore."""
         pose = as_pose(pose)
         if depth.dtype != np.float32 or depth.shape != (self.camera.height, self.camera.width):
             raise ValueError(f"depth must be float32 of the camera's shape, got {depth.dtype} {depth.shape}")
         depth = np.ascontiguousarray(depth)
-        pixels = self.frame_pixels(depth, pose, self.stride, self.max_range)
         lo, hi = (np.float32(v) for v in self.obstacle_band)
-        iy, ix = obstacle_cells(self.obstacle, pixels.cell_y, pixels.cell_x, pixels.heights, lo, hi)
+        iy, ix = frame_obstacles(
+            self.obstacle, depth, self.stride, np.float32(self.max_range), self._geometry(pose), lo, hi
+        )
         self._mark_new_obstacles(iy, ix)
         self._cast_columns(depth, pose)
         self.mark_footprint(pose)
-        return pixels
 
     def frame_pixels(self, depth: np.ndarray, pose: Pose2D, stride: int, max_range: float) -> FramePixels:
         """``fusion_kernels.pixel_cells`` of a frame taken at ``pose`` over this map."""
-        geometry = pixel_geometry(self.camera, as_pose(pose), self.origin, self.resolution, (self._right, self._up))
-        cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), geometry)
+        cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), self._geometry(pose))
         return FramePixels(*cells)
+
+    def _geometry(self, pose: Pose2D | np.ndarray) -> tuple:
+        """``fusion_kernels.pixel_geometry`` of a frame taken at ``pose`` over this map."""
+        return pixel_geometry(self.camera, as_pose(pose), self.origin, self.resolution, (self._right, self._up))
 
     def _add_obstacles(self, iy: np.ndarray, ix: np.ndarray) -> None:
         """Mark obstacle cells (any, inside the map), keeping the cache as ``_mark_new_obstacles`` does."""

@@ -82,6 +82,18 @@ def test_backproject_mask_stride_and_range():
 # ---- occupancy map on hand-made depth -----------------------------------------------------------
 
 
+def test_world_to_cell_of_one_point_is_that_of_the_array_path():
+    """The scalar path (Python and numpy float64) gives the array path's cells, on cell boundaries too."""
+    occ = OccupancyMap(CameraConfig(width=64, height=48), Pose2D(0.123, -4.56, 0.0))
+    rng = np.random.default_rng(0)
+    xs = np.concatenate([rng.uniform(-20, 20, 3000), rng.integers(-400, 400, 3000) * occ.resolution])
+    ys = np.concatenate([rng.uniform(-20, 20, 3000), rng.integers(-400, 400, 3000) * occ.resolution + 0.025])
+    iy, ix = occ.world_to_cell(xs, ys)
+    for x, y, want in zip(xs.tolist(), ys.tolist(), zip(iy.tolist(), ix.tolist())):
+        got = occ.world_to_cell(x, y)
+        assert got == want and isinstance(got[0], np.int64) and occ.world_to_cell(np.float64(x), np.float64(y)) == want
+
+
 def test_map_of_a_wall_ahead_marks_the_wall_and_the_floor_before_it():
     cam = CameraConfig(width=64, height=48)
     occ = OccupancyMap(cam, Pose2D(0.0, 0.0, 0.0), size=10.0, stride=1)

@@ -348,7 +348,7 @@ class VLFMAgent:
         xs = [pose.x] + [pose.x + reach * math.cos(a) for a in angles]
         ys = [pose.y] + [pose.y + reach * math.sin(a) for a in angles]
         cy, cx = occ.world_to_cell(pose.x, pose.y)
-        (ly, hy), (lx, hx) = occ.world_to_cell(np.array([min(xs), max(xs)]), np.array([min(ys), max(ys)]))
+        (ly, lx), (hy, hx) = occ.world_to_cell(min(xs), min(ys)), occ.world_to_cell(max(xs), max(ys))
         h, w = occ.shape
         y0, y1 = max(ly, cy - r, 0), min(hy + 1, cy + r + 1, h)
         x0, x1 = max(lx, cx - r, 0), min(hx + 1, cx + r + 1, w)

@@ -86,7 +86,13 @@ class OccupancyMap:
     # ---- coordinates -------------------------------------------------------------------------
 
     def world_to_cell(self, x, y):
-        """(iy, ix) of the cell containing world (x, y); works on arrays; may lie outside the map."""
+        """(iy, ix) of the cell containing world (x, y); works on arrays; may lie outside the map. One point in
+        float64 takes the same arithmetic in ``math`` (a step asks for a few dozen of them)."""
+        if isinstance(x, float) and isinstance(y, float):
+            return (
+                np.int64(math.floor((y - self.origin[1]) / self.resolution)),
+                np.int64(math.floor((x - self.origin[0]) / self.resolution)),
+            )
         ix = np.floor((np.asarray(x) - self.origin[0]) / self.resolution).astype(np.int64)
         iy = np.floor((np.asarray(y) - self.origin[1]) / self.resolution).astype(np.int64)
         return iy, ix

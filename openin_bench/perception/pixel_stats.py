@@ -14,18 +14,30 @@ import numpy as np
 from ..jit import compiled
 
 
+@compiled(inline=True)
+def _run_end(instance: np.ndarray, y: int, x: int) -> int:
+    """The end (exclusive) of the run of ``instance[y, x]``'s value that starts at column x of row y."""
+    k, end = instance[y, x], x + 1
+    while end < instance.shape[1] and instance[y, end] == k:
+        end += 1
+    return end
+
+
 @compiled
 def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
     """Pixels per index + 1 (int64, length n + 1; [0] the background), as
-    ``np.bincount(instance.ravel() + 1, minlength=n + 1)``; a value outside -1 .. n-1 raises."""
+    ``np.bincount(instance.ravel() + 1, minlength=n + 1)``; a value outside -1 .. n-1 raises.
+    Counted a run of equal values at a time (instances cover long runs of a row)."""
     counts = np.zeros(n + 1, np.int64)
     height, width = instance.shape
     for y in range(height):
-        for x in range(width):
-            k = instance[y, x]
+        x = 0
+        while x < width:
+            k, end = instance[y, x], _run_end(instance, y, x)
             if k < -1 or k >= n:
                 raise ValueError("instance value outside -1 .. n-1")
-            counts[k + 1] += 1
+            counts[k + 1] += end - x
+            x = end
     return counts
 
 
@@ -34,7 +46,7 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
     """Per index in ``index`` (each with ``counts[k + 1]`` > 0 pixels): its box (x0, y0, x1, y1),
     x1 / y1 exclusive, and the two middle order statistics of its pixels' depths (low, high:
     positions (c - 1) // 2 and c // 2 of c sorted depths). ``counts`` must be the map's pixel
-    counts per index + 1 (``pixel_counts``); a mismatch raises."""
+    counts per index + 1 (``pixel_counts``); a mismatch raises. The map is read a run of equal values at a time."""
     n = len(counts) - 1
     height, width = instance.shape
     slot = np.empty(n, np.int64)
@@ -48,17 +60,18 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
     values = np.empty(start[-1], depth.dtype)  # each chosen instance's depths, grouped by slot
     fill = start[:-1].copy()
     for y in range(height):
-        for x in range(width):
-            k = instance[y, x]
-            if k < 0 or k >= n or slot[k] < 0:
-                continue
-            s = slot[k]
-            if fill[s] == start[s + 1]:
-                raise ValueError("counts do not match the instance map")
-            values[fill[s]] = depth[y, x]
-            fill[s] += 1
-            box[s, 0], box[s, 1] = min(box[s, 0], x), min(box[s, 1], y)
-            box[s, 2], box[s, 3] = max(box[s, 2], x + 1), max(box[s, 3], y + 1)
+        x = 0
+        while x < width:
+            k, end = instance[y, x], _run_end(instance, y, x)
+            if k >= 0 and k < n and slot[k] >= 0:
+                s = slot[k]
+                if fill[s] + end - x > start[s + 1]:
+                    raise ValueError("counts do not match the instance map")
+                values[fill[s] : fill[s] + end - x] = depth[y, x:end]
+                fill[s] += end - x
+                box[s, 0], box[s, 1] = min(box[s, 0], x), min(box[s, 1], y)
+                box[s, 2], box[s, 3] = max(box[s, 2], end), max(box[s, 3], y + 1)
+            x = end
     low, high = np.empty(len(index), depth.dtype), np.empty(len(index), depth.dtype)
     for s in range(len(index)):
         size = start[s + 1] - start[s]
@@ -103,14 +116,17 @@ def _select(values: np.ndarray, k: int):
 
 @compiled
 def relabel(instance: np.ndarray, lut: np.ndarray) -> np.ndarray:
-    """``np.take(lut, instance)``: -1 reads the last entry; a value outside -1 .. len(lut) - 2 raises."""
+    """``np.take(lut, instance)``: -1 reads the last entry; a value outside -1 .. len(lut) - 2 raises.
+    Written a run of equal values at a time."""
     height, width = instance.shape
     out = np.empty((height, width), lut.dtype)
     top = len(lut) - 1
     for y in range(height):
-        for x in range(width):
-            k = instance[y, x]
+        x = 0
+        while x < width:
+            k, end = instance[y, x], _run_end(instance, y, x)
             if k < -1 or k >= top:
                 raise ValueError("instance value outside the lookup")
-            out[y, x] = lut[k]
+            out[y, x:end] = lut[k]
+            x = end
     return out

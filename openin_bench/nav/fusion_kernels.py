@@ -64,10 +64,12 @@ def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origi
     """March each 2D ray from (x, y) along (cos_b, sin_b) at the sample distances ``s`` (increasing)
     up to its ``length``: every sample's cell inside the map is explored, until the first obstacle
     cell; samples outside the map are skipped. Returns the box (row0, row1, col0, col1, inclusive) of
-    the cells it marked (row0 > row1 when none)."""
+    the cells it marked (row0 > row1 when none). Along a straight ray the cells' rows and columns are
+    monotone, so a ray's marked cells span the box of its first and last one."""
     h, w = explored.shape
     y0, y1, x0, x1 = h, -1, w, -1
     for i in range(length.shape[0]):
+        first_y = first_x = last_y = last_x = -1
         for k in range(s.shape[0]):
             if s[k] > length[i]:
                 break
@@ -78,7 +80,12 @@ def cast_rays(explored, obstacle, x, y, cos_b, sin_b, length, s, origin_x, origi
             if obstacle[cy, cx]:
                 break
             explored[cy, cx] = True
-            y0, y1, x0, x1 = min(y0, cy), max(y1, cy), min(x0, cx), max(x1, cx)
+            if first_y < 0:
+                first_y, first_x = cy, cx
+            last_y, last_x = cy, cx
+        if first_y >= 0:
+            y0, y1 = min(y0, first_y, last_y), max(y1, first_y, last_y)
+            x0, x1 = min(x0, first_x, last_x), max(x1, first_x, last_x)
     return y0, y1, x0, x1
 
 

@@ -15,7 +15,7 @@ from ..jit import compiled
 
 
 @compiled(inline=True)
-def _run_end(instance: np.ndarray, y: int, x: int) -> int:
+def run_end(instance: np.ndarray, y: int, x: int) -> int:
     """The end (exclusive) of the run of ``instance[y, x]``'s value that starts at column x of row y."""
     k, end = instance[y, x], x + 1
     while end < instance.shape[1] and instance[y, end] == k:
@@ -33,7 +33,7 @@ def pixel_counts(instance: np.ndarray, n: int) -> np.ndarray:
     for y in range(height):
         x = 0
         while x < width:
-            k, end = instance[y, x], _run_end(instance, y, x)
+            k, end = instance[y, x], run_end(instance, y, x)
             if k < -1 or k >= n:
                 raise ValueError("instance value outside -1 .. n-1")
             counts[k + 1] += end - x
@@ -62,7 +62,7 @@ def boxes_and_middle_depths(instance: np.ndarray, depth: np.ndarray, counts: np.
     for y in range(height):
         x = 0
         while x < width:
-            k, end = instance[y, x], _run_end(instance, y, x)
+            k, end = instance[y, x], run_end(instance, y, x)
             if k >= 0 and k < n and slot[k] >= 0:
                 s = slot[k]
                 if fill[s] + end - x > start[s + 1]:
@@ -124,7 +124,7 @@ def relabel(instance: np.ndarray, lut: np.ndarray) -> np.ndarray:
     for y in range(height):
         x = 0
         while x < width:
-            k, end = instance[y, x], _run_end(instance, y, x)
+            k, end = instance[y, x], run_end(instance, y, x)
             if k < -1 or k >= top:
                 raise ValueError("instance value outside the lookup")
             out[y, x:end] = lut[k]

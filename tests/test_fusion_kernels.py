@@ -172,9 +172,25 @@ def test_obstacle_cells_match_backprojected_points(seed):
         assert np.array_equal(got, new_expected)
 
 
+def labelled_cells_numpy(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x):
+    """``labelled_cells`` as ofm.integrate had it in numpy: the labelled points inside the map, then
+    ``np.unique`` of slot * cells + cell, split by slot with ``searchsorted``."""
+    lab = labels[rows, cols].astype(np.int64)
+    ok = (lab >= 0) & (lab < len(slot_of_label)) & (cell_y >= 0) & (cell_y < shape[0]) & (cell_x >= 0)
+    ok &= cell_x < shape[1]
+    slots = np.full(len(rows), -1)
+    slots[ok] = slot_of_label[lab[ok]]
+    keep = (slots >= 0) & (slots < n_slots)
+    n_cells = shape[0] * shape[1]
+    keys, hits = np.unique(slots[keep] * n_cells + cell_y[keep] * shape[1] + cell_x[keep], return_counts=True)
+    slot_of_key, cells = np.divmod(keys, n_cells)
+    return np.searchsorted(slot_of_key, np.arange(n_slots + 1)), cells, hits
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_labelled_cells_match_backprojected_masks(seed):
-    """Per accepted detection, the cells (and hit counts) of its strided mask's points, as ofm.integrate had them."""
+    """Per accepted detection, the cells (ascending) and hit counts of its strided mask's points, as
+    ofm.integrate had them: the masks back-projected one by one, and the numpy pass over all of them."""
     rng = np.random.default_rng(seed)
     camera = CameraConfig(width=160, height=120)
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
@@ -186,15 +202,34 @@ def test_labelled_cells_match_backprojected_masks(seed):
         slot_of_label = np.full(6, -1)
         slot_of_label[accepted] = np.arange(3)
         geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
-        rows, cols, cell_y, cell_x, _ = pixel_cells(depth, 2, np.float32(6.0), geometry)
-        slots, cells = labelled_cells(labels, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
+        pixels = pixel_cells(depth, 2, np.float32(6.0), geometry)[:4]
+        bounds, cells, hits = labelled_cells(labels, slot_of_label, 3, occ.shape, *pixels)
+        ref = labelled_cells_numpy(labels, slot_of_label, 3, occ.shape, *pixels)
+        assert all(np.array_equal(g, r) for g, r in zip((bounds, cells, hits), ref))
         for slot, k in enumerate(accepted):
             pts = backproject(depth, pose, camera, mask=labels == k, stride=2, max_range=6.0)
             iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])
             ok = occ.inside(iy, ix)
             ref = np.unique(iy[ok] * occ.shape[1] + ix[ok], return_counts=True)
-            got = np.unique(cells[slots == slot], return_counts=True)
-            assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1]) and ref[0].size > 0
+            a, b = bounds[slot], bounds[slot + 1]
+            assert np.array_equal(cells[a:b], ref[0]) and np.array_equal(hits[a:b], ref[1]) and ref[0].size > 0
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_labelled_cells_counting_matches_numpy_on_random_points(seed):
+    """Random points (some outside the map, unlabelled, or with a label whose slot is -1 or beyond
+    ``n_slots``; slots left empty, repeated cells) give the numpy pass's bounds, cells and hits."""
+    rng = np.random.default_rng(seed)
+    shape = tuple(int(v) for v in rng.integers(1, 30, 2))
+    n, n_labels = int(rng.integers(0, 400)), int(rng.integers(1, 8))
+    labels = rng.integers(-1, n_labels, (12, 16)).astype(np.int16)
+    rows, cols = rng.integers(0, 12, n), rng.integers(0, 16, n)
+    cell_y, cell_x = rng.integers(-2, shape[0] + 2, n), rng.integers(-2, shape[1] + 2, n)
+    slot_of_label = rng.integers(-1, n_labels + 1, n_labels)
+    n_slots = int(rng.integers(0, n_labels + 1))
+    got = labelled_cells(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x)
+    ref = labelled_cells_numpy(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x)
+    assert all(np.array_equal(g, r) for g, r in zip(got, ref))
 
 
 def test_update_returns_the_frames_pixel_cells():

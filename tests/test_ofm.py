@@ -187,11 +187,11 @@ def grid_agent(occ: OccupancyMap, llm, instruction: str = "Find a book.") -> OFM
     return agent
 
 
-def put(agent: OFMAgent, label: str, cells, step: int = 1, color: str | None = None, times: int = 1) -> None:
+def put(agent: OFMAgent, label: str, cells, color: str | None = None, times: int = 1) -> None:
     """``times`` detections of ``label`` (caption colour ``color``) hitting the (iy, ix) ``cells``."""
     flat = np.array([iy * agent.occ.shape[1] + ix for iy, ix in cells])
     for _ in range(times):
-        agent.semantic.setdefault(label, _Channel()).add(flat, np.ones(len(flat), int), step, color)
+        agent.semantic.setdefault(label, _Channel()).add(flat, np.ones(len(flat), int), color)
 
 
 def corridor(agent_llm) -> tuple[OFMAgent, OccupancyMap]:
@@ -280,8 +280,8 @@ def test_llm_is_asked_again_every_25_steps():
 def test_goal_is_the_largest_target_component_not_the_first_mapped(llm):
     occ = box_map((250, 350), (250, 350))
     agent = grid_agent(occ, CountingLLM(), "Find a book.")
-    put(agent, "book", [(260 + i, 260 + j) for i in range(3) for j in range(3)], step=1)  # 9 cells, first
-    put(agent, "book", [(320 + i, 330 + j) for i in range(6) for j in range(6)], step=40)  # 36 cells, later
+    put(agent, "book", [(260 + i, 260 + j) for i in range(3) for j in range(3)])  # 9 cells, first
+    put(agent, "book", [(320 + i, 330 + j) for i in range(6) for j in range(6)])  # 36 cells, later
     first, second = agent.goal_clusters()
     assert first == pytest.approx(occ.cell_to_world(322.5, 332.5), abs=0.01)
     assert second == pytest.approx(occ.cell_to_world(261, 261), abs=0.01)
@@ -295,10 +295,10 @@ def test_goal_colour_is_the_majority_of_the_clusters_captions():
     occ = box_map((250, 350), (250, 350))
     agent = grid_agent(occ, RedCup(), "Find the red cup.")
     distractor = [(260 + i, 260 + j) for i in range(6) for j in range(6)]
-    put(agent, "cup", distractor, step=1, color="blue", times=5)
-    put(agent, "cup", distractor[:10], step=2, color="red")  # one confused caption
+    put(agent, "cup", distractor, color="blue", times=5)
+    put(agent, "cup", distractor[:10], color="red")  # one confused caption
     assert agent.goal_clusters() == []  # a blue cup, though once called red
     target = [(320 + i, 330 + j) for i in range(3) for j in range(3)]
-    put(agent, "cup", target, step=30, color="red", times=2)
-    put(agent, "cup", target, step=31, color="orange")
+    put(agent, "cup", target, color="red", times=2)
+    put(agent, "cup", target, color="orange")
     assert agent.goal_clusters() == [pytest.approx(occ.cell_to_world(321, 331), abs=0.01)]

@@ -16,7 +16,7 @@ default). Citations are to github.com/yxKryptonite/OpenFMNav (files and function
   so one confused caption cannot make a distractor the target for good). The named carrier
   ("on the sofa") is ignored, as OpenFMNav's category-level search does.
 - **Semantic map**: an agent-side ``OccupancyMap`` plus, per detection label, a sparse channel
-  (cell -> count, the detections that hit it) at the map's 5 cm cells (OpenFMNav:
+  (its cells in the order first hit, their hit counts, the detections that hit them) at the map's 5 cm cells (OpenFMNav:
   ``arguments.py`` ``--map_resolution 5``). A detection enters only if its confidence >=
   ``threshold`` (tau: 0.4, 0.55 official = OpenFMNav's ``--text_threshold`` default in
   ``arguments.py``, passed to ``GSAM`` in ``agents/sem_exp.py`` and applied to the phrase
@@ -70,6 +70,7 @@ from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
 from ..vocab import STOP, TURN_LEFT
 from .base import EpisodeStart
+from .ofm_kernels import add_cells
 
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M
@@ -90,27 +91,47 @@ _FOUR = ndimage.generate_binary_structure(2, 1)
 
 
 class _Channel:
-    """One label's cells: flat cell index -> hit count, first step seen, ids of the detections
-    that hit it; per detection id its caption's colour (None: no colour word)."""
+    """One label's mapped cells: their flat indices in the order they were first hit (``cells``) and hit
+    counts (``counts``: the detection pixels that fell in each), and per detection (its id: its index in
+    ``colors``, its caption's colour or None) the positions of the cells it hit (``hit``). Kept in buffers
+    that double when full, with the cells ascending beside them (the index ``add`` looks cells up in)."""
 
-    __slots__ = ("counts", "first", "dets", "colors")
+    __slots__ = ("n", "_cells", "_counts", "_ascending", "_position", "hit", "colors")
 
     def __init__(self) -> None:
-        self.counts: dict[int, int] = {}
-        self.first: dict[int, int] = {}
-        self.dets: dict[int, list[int]] = {}
+        self.n = 0
+        self._cells, self._counts, self._ascending, self._position = (np.empty(0, np.int64) for _ in range(4))
+        self.hit: list[np.ndarray] = []
         self.colors: list[str | None] = []
 
-    def add(self, cells: np.ndarray, hits: np.ndarray, step: int, color: str | None) -> None:
-        det = len(self.colors)
+    @property
+    def cells(self) -> np.ndarray:
+        return self._cells[: self.n]
+
+    @property
+    def counts(self) -> np.ndarray:
+        return self._counts[: self.n]
+
+    def add(self, cells: np.ndarray, hits: np.ndarray, color: str | None) -> None:
+        """One detection hitting the distinct ascending flat ``cells`` ``hits`` times each."""
+        cells, hits = np.asarray(cells, np.int64), np.asarray(hits, np.int64)
+        if self.n + len(cells) > len(self._cells):
+            size = max(self.n + len(cells), 2 * len(self._cells))
+            self._cells, self._counts, self._ascending, self._position = (
+                np.concatenate([b[: self.n], np.empty(size - self.n, np.int64)])
+                for b in (self._cells, self._counts, self._ascending, self._position)
+            )
+        self.n, position = add_cells(self._ascending, self._position, self._cells, self._counts, self.n, cells, hits)
+        self.hit.append(position)
         self.colors.append(color)
-        counts, first, dets = self.counts, self.first, self.dets  # the three share their keys
-        for c, n in zip(cells.tolist(), hits.tolist()):
-            if c in counts:
-                counts[c] += n
-                dets[c].append(det)
-            else:
-                counts[c], first[c], dets[c] = n, step, [det]
+
+    def detections_hitting(self, inside: np.ndarray) -> np.ndarray:
+        """Ids of the detections that hit a cell whose position is True in ``inside``."""
+        if not self.hit:
+            return np.empty(0, np.int64)
+        lengths = [len(p) for p in self.hit]
+        det = np.repeat(np.arange(len(self.hit)), lengths)
+        return np.unique(det[inside[np.concatenate(self.hit)]])
 
 
 def majority_color_is(votes: Counter, color: str) -> bool:
@@ -205,11 +226,9 @@ class OFMAgent:
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
         rows, cols, cell_y, cell_x, _ = pixels
-        slots, cells = labelled_cells(labels_img, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
-        n_cells = occ.shape[0] * occ.shape[1]
-        keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order
-        slot_of_key, cells = np.divmod(keys, n_cells)
-        bounds = np.searchsorted(slot_of_key, np.arange(len(accepted) + 1))
+        bounds, cells, hits = labelled_cells(
+            labels_img, slot_of_label, len(accepted), occ.shape, rows, cols, cell_y, cell_x
+        )
         entered = 0
         for slot, k in enumerate(accepted):
             a, b = bounds[slot], bounds[slot + 1]
@@ -218,7 +237,7 @@ class OFMAgent:
             det = detections[k]
             colors = color_words(str(det["caption"]))
             self.semantic.setdefault(str(det["label"]), _Channel()).add(
-                cells[a:b], hits[a:b], self.steps, colors[0] if colors else None
+                cells[a:b], hits[a:b], colors[0] if colors else None
             )
             entered += 1
         return entered
@@ -227,13 +246,13 @@ class OFMAgent:
         """Dense bool grid (the map's shape) of the cells mapped for ``label``."""
         grid = np.zeros(self.occ.shape, dtype=bool)
         ch = self.semantic.get(label)
-        if ch is not None and ch.counts:
-            grid.flat[np.fromiter(ch.counts, dtype=np.int64)] = True
+        if ch is not None:
+            grid.flat[ch.cells] = True
         return grid
 
     def mapped_cells(self) -> int:
         """Cells mapped over all labels (a cell counted once per label)."""
-        return sum(len(ch.counts) for ch in self.semantic.values())
+        return sum(len(ch.cells) for ch in self.semantic.values())
 
     # ---------------------------------------------------------------- goals
 
@@ -263,18 +282,12 @@ class OFMAgent:
         """World centroids of the target's mapped clusters, largest first (ties: lowest cell
         index); for a colour goal only the clusters whose captions' majority colour it is."""
         occ = self.occ
-        cells, weight, owner = [], [], []
-        for label in self.targets:
-            ch = self.semantic.get(label)
-            if ch is None:
-                continue
-            for c, n in ch.counts.items():
-                cells.append(c)
-                weight.append(n)
-                owner.append(label)
-        if not cells:
+        channels = [self.semantic[label] for label in self.targets if label in self.semantic]
+        if not any(len(ch.cells) for ch in channels):
             return []
-        cells, weight = np.array(cells), np.array(weight, float)
+        cells = np.concatenate([ch.cells for ch in channels])  # target by target, each in its insertion order
+        weight = np.concatenate([ch.counts for ch in channels]).astype(float)
+        starts = np.cumsum([0] + [len(ch.cells) for ch in channels])
         iy, ix = np.divmod(cells, occ.shape[1])
         y0, x0 = iy.min() - 2, ix.min() - 2
         box = np.zeros((iy.max() - y0 + 3, ix.max() - x0 + 3), dtype=bool)
@@ -288,22 +301,23 @@ class OFMAgent:
             sel = np.flatnonzero(which == j)
             if sel.size == 0:
                 continue
-            if self.color is not None and not majority_color_is(self._cluster_votes(cells, owner, sel), self.color):
+            if self.color is not None and not majority_color_is(self._cluster_votes(channels, starts, sel), self.color):
                 continue
             w = weight[sel]
             x, y = occ.cell_to_world((iy[sel] * w).sum() / w.sum(), (ix[sel] * w).sum() / w.sum())
             clusters.append(((-len(sel), int(cells[sel].min())), (float(x), float(y))))
         return [p for _, p in sorted(clusters)]
 
-    def _cluster_votes(self, cells: np.ndarray, owner: list[str], sel: np.ndarray) -> Counter:
-        """Caption colours of the distinct detections that mapped the cells ``sel``."""
-        seen: dict[str, set[int]] = {}
-        for k in sel.tolist():
-            seen.setdefault(owner[k], set()).update(self.semantic[owner[k]].dets[int(cells[k])])
+    def _cluster_votes(self, channels: list[_Channel], starts: np.ndarray, sel: np.ndarray) -> Counter:
+        """Caption colours of the distinct detections that mapped the cells ``sel`` of ``goal_clusters``'
+        concatenation of ``channels`` (channel i's cells at ``starts[i]:starts[i + 1]``)."""
+        inside = {}  # per distinct channel (a label named twice is one channel), its cells in the cluster
+        for ch, a, b in zip(channels, starts[:-1], starts[1:]):
+            mask = inside.setdefault(id(ch), (ch, np.zeros(len(ch.cells), bool)))[1]
+            mask[sel[(sel >= a) & (sel < b)] - a] = True
         votes: Counter = Counter()
-        for label, dets in seen.items():
-            colors = self.semantic[label].colors
-            votes.update(colors[d] for d in dets if colors[d] is not None)
+        for ch, mask in inside.values():
+            votes.update(ch.colors[d] for d in ch.detections_hitting(mask).tolist() if ch.colors[d] is not None)
         return votes
 
     def _pick_goal(self) -> tuple[float, float] | None:
@@ -403,9 +417,7 @@ class OFMAgent:
         w = occ.shape[1]
         out = set()
         for label, ch in self.semantic.items():
-            if not ch.counts:
-                continue
-            iy, ix = np.divmod(np.fromiter(ch.counts, dtype=np.int64, count=len(ch.counts)), w)
+            iy, ix = np.divmod(ch.cells, w)
             if ((np.abs(iy - cy) <= pad) & (np.abs(ix - cx) <= pad)).any():
                 out.add(label)
         return out

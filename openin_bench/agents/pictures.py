@@ -239,19 +239,19 @@ def draw_ofm(agent, observation: dict) -> np.ndarray | None:
     draw_occupancy(ax, occ, bounds)
     sy, sx, extent = _window(occ, bounds)
     rgba = np.zeros(occ.obstacle[sy, sx].shape + (4,), np.float32)
-    order = sorted(agent.semantic, key=lambda lab: (lab in targets, len(agent.semantic[lab].counts), lab))
+    order = sorted(agent.semantic, key=lambda lab: (lab in targets, len(agent.semantic[lab].cells), lab))
     h0, w0 = sy.start, sx.start
     legend = []
     for label in order:  # the targets last, on top
         ch = agent.semantic[label]
-        if not ch.counts:
+        if not len(ch.cells):
             continue
-        iy, ix = np.divmod(np.fromiter(ch.counts, dtype=np.int64), occ.shape[1])
+        iy, ix = np.divmod(ch.cells, occ.shape[1])
         iy, ix = iy - h0, ix - w0
         ok = (iy >= 0) & (iy < rgba.shape[0]) & (ix >= 0) & (ix < rgba.shape[1])
         color = TARGET_RGB if label in targets else label_color(label)
         rgba[iy[ok], ix[ok]] = (*color, 1.0 if label in targets else 0.8)
-        legend.append((label, color, len(ch.counts)))
+        legend.append((label, color, len(ch.cells)))
     if rgba.size:
         ax.imshow(rgba, origin="lower", extent=extent, interpolation="nearest", zorder=3)
     shown = sorted(legend, key=lambda t: (t[0] not in targets, -t[2], t[0]))[:10]

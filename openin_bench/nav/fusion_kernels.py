@@ -142,18 +142,47 @@ def obstacle_cells(obstacle, cell_y, cell_x, heights, band_lo, band_hi):
 
 
 @compiled
-def labelled_cells(labels, slot_of_label, shape, rows, cols, cell_y, cell_x):
+def labelled_cells(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x):
     """A frame's ``pixel_cells`` points whose pixel's label l (``labels``, -1: none) has a slot
-    ``slot_of_label[l] >= 0`` and whose cell lies inside a map of ``shape``: their slots and flat cell
-    indices ``iy * shape[1] + ix``."""
+    ``0 <= slot_of_label[l] < n_slots`` and whose cell lies inside a map of ``shape``, counted per slot and
+    flat cell index ``iy * shape[1] + ix``: (bounds, cells, hits), slot s's distinct cells ascending in
+    ``cells[bounds[s]:bounds[s + 1]]`` and their point counts in ``hits``, i.e. ``np.unique(slot * h * w + cell,
+    return_counts=True)`` of those points split by slot. Counted in a grid over each slot's bounding box of
+    cells, read in raster order (ascending flat index): no sort."""
     h, w = shape
-    slots = np.full(rows.shape[0], -1, np.int64)
-    for i in range(rows.shape[0]):
+    n = rows.shape[0]
+    slots, ys, xs = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
+    y0, y1 = np.full(n_slots, h, np.int64), np.full(n_slots, -1, np.int64)
+    x0, x1 = np.full(n_slots, w, np.int64), np.full(n_slots, -1, np.int64)
+    m = 0  # the points kept so far
+    for i in range(n):
         lab = labels[rows[i], cols[i]]
         if 0 <= lab < slot_of_label.shape[0] and 0 <= cell_y[i] < h and 0 <= cell_x[i] < w:
-            slots[i] = slot_of_label[lab]
-    keep = slots >= 0
-    return slots[keep], cell_y[keep] * w + cell_x[keep]
+            s = slot_of_label[lab]
+            if 0 <= s < n_slots:
+                slots[m], ys[m], xs[m] = s, cell_y[i], cell_x[i]
+                y0[s], y1[s] = min(y0[s], ys[m]), max(y1[s], ys[m])
+                x0[s], x1[s] = min(x0[s], xs[m]), max(x1[s], xs[m])
+                m += 1
+    box_w = np.maximum(x1 - x0 + 1, 0)
+    start = np.zeros(n_slots + 1, np.int64)  # each slot's box in one count buffer
+    for s in range(n_slots):
+        start[s + 1] = start[s] + max(y1[s] - y0[s] + 1, 0) * box_w[s]
+    count = np.zeros(start[n_slots], np.int64)
+    for i in range(m):
+        s = slots[i]
+        count[start[s] + (ys[i] - y0[s]) * box_w[s] + xs[i] - x0[s]] += 1
+    bounds = np.zeros(n_slots + 1, np.int64)
+    cells, hits = np.empty(m, np.int64), np.empty(m, np.int64)
+    k = 0
+    for s in range(n_slots):
+        for j in range(start[s], start[s + 1]):
+            if count[j] > 0:
+                r, c = divmod(j - start[s], box_w[s])
+                cells[k], hits[k] = (y0[s] + r) * w + x0[s] + c, count[j]
+                k += 1
+        bounds[s + 1] = k
+    return bounds, cells[:k], hits[:k]
 
 
 @compiled

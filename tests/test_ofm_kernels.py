@@ -5,7 +5,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from scipy import ndimage
+
 from openin_bench.agents.ofm import _Channel
+from openin_bench.agents.ofm_kernels import close_square
 
 
 class DictChannel:
@@ -30,9 +33,8 @@ class DictChannel:
 def same(channel: _Channel, ref: DictChannel) -> bool:
     """Same cells in the same order, same counts, same detections per cell, same colours."""
     dets: dict[int, list[int]] = {}
-    for det, positions in enumerate(channel.hit):
-        for p in positions.tolist():
-            dets.setdefault(int(channel.cells[p]), []).append(det)
+    for p, det in zip(channel._hit[: channel._hits].tolist(), channel._hit_by[: channel._hits].tolist()):
+        dets.setdefault(int(channel.cells[p]), []).append(det)
     return (
         channel.cells.tolist() == list(ref.counts)
         and channel.counts.tolist() == list(ref.counts.values())
@@ -75,3 +77,13 @@ def test_detections_hitting_a_set_of_cells():
     inside[channel.cells.tolist().index(1)] = True
     assert channel.detections_hitting(inside).tolist() == [0, 1]
     assert channel.detections_hitting(np.zeros(channel.n, bool)).tolist() == []
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_close_square_matches_binary_closing(seed):
+    rng = np.random.default_rng(seed)
+    h, w = (int(v) for v in rng.integers(1, 40, 2))
+    grid = rng.random((h, w)) < rng.choice([0.0, 0.02, 0.1, 0.3, 0.7, 1.0])
+    for r in (1, 2, 3):
+        ref = ndimage.binary_closing(grid, structure=np.ones((3, 3)), iterations=r)
+        assert np.array_equal(close_square(grid, r), ref), r

@@ -70,7 +70,7 @@ from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
 from ..vocab import STOP, TURN_LEFT
 from .base import EpisodeStart
-from .ofm_kernels import add_cells
+from .ofm_kernels import add_cells, close_square
 
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M
@@ -90,18 +90,27 @@ VISITED_M = 0.5  # a frontier whose approach point lies this close to a visited 
 _FOUR = ndimage.generate_binary_structure(2, 1)
 
 
+def _room(buffers: tuple[np.ndarray, ...], used: int, need: int) -> tuple[np.ndarray, ...]:
+    """``buffers`` (int64, equal lengths, the first ``used`` entries kept) with room for ``need``: doubled when full."""
+    if need <= len(buffers[0]):
+        return buffers
+    size = max(need, 2 * len(buffers[0]))
+    return tuple(np.concatenate([b[:used], np.empty(size - used, np.int64)]) for b in buffers)
+
+
 class _Channel:
     """One label's mapped cells: their flat indices in the order they were first hit (``cells``) and hit
     counts (``counts``: the detection pixels that fell in each), and per detection (its id: its index in
-    ``colors``, its caption's colour or None) the positions of the cells it hit (``hit``). Kept in buffers
-    that double when full, with the cells ascending beside them (the index ``add`` looks cells up in)."""
+    ``colors``, its caption's colour or None) the positions of the cells it hit. Kept in buffers that
+    double when full, with the cells ascending beside them (the index ``add`` looks cells up in)."""
 
-    __slots__ = ("n", "_cells", "_counts", "_ascending", "_position", "hit", "colors")
+    __slots__ = ("n", "_cells", "_counts", "_ascending", "_position", "_hits", "_hit", "_hit_by", "colors")
 
     def __init__(self) -> None:
-        self.n = 0
+        self.n = 0  # cells
         self._cells, self._counts, self._ascending, self._position = (np.empty(0, np.int64) for _ in range(4))
-        self.hit: list[np.ndarray] = []
+        self._hits = 0  # (detection, cell) pairs
+        self._hit, self._hit_by = np.empty(0, np.int64), np.empty(0, np.int64)  # cell positions, detection ids
         self.colors: list[str | None] = []
 
     @property
@@ -115,23 +124,20 @@ class _Channel:
     def add(self, cells: np.ndarray, hits: np.ndarray, color: str | None) -> None:
         """One detection hitting the distinct ascending flat ``cells`` ``hits`` times each."""
         cells, hits = np.asarray(cells, np.int64), np.asarray(hits, np.int64)
-        if self.n + len(cells) > len(self._cells):
-            size = max(self.n + len(cells), 2 * len(self._cells))
-            self._cells, self._counts, self._ascending, self._position = (
-                np.concatenate([b[: self.n], np.empty(size - self.n, np.int64)])
-                for b in (self._cells, self._counts, self._ascending, self._position)
-            )
+        k = len(cells)
+        buffers = (self._cells, self._counts, self._ascending, self._position)
+        self._cells, self._counts, self._ascending, self._position = _room(buffers, self.n, self.n + k)
         self.n, position = add_cells(self._ascending, self._position, self._cells, self._counts, self.n, cells, hits)
-        self.hit.append(position)
+        self._hit, self._hit_by = _room((self._hit, self._hit_by), self._hits, self._hits + k)
+        self._hit[self._hits : self._hits + k] = position
+        self._hit_by[self._hits : self._hits + k] = len(self.colors)
+        self._hits += k
         self.colors.append(color)
 
     def detections_hitting(self, inside: np.ndarray) -> np.ndarray:
-        """Ids of the detections that hit a cell whose position is True in ``inside``."""
-        if not self.hit:
-            return np.empty(0, np.int64)
-        lengths = [len(p) for p in self.hit]
-        det = np.repeat(np.arange(len(self.hit)), lengths)
-        return np.unique(det[inside[np.concatenate(self.hit)]])
+        """Ids (ascending) of the detections that hit a cell whose position is True in ``inside``."""
+        ids = self._hit_by[: self._hits][inside[self._hit[: self._hits]]]  # ascending: pairs are kept by detection
+        return ids[np.flatnonzero(np.diff(ids, prepend=-1))]
 
 
 def majority_color_is(votes: Counter, color: str) -> bool:
@@ -292,9 +298,7 @@ class OFMAgent:
         y0, x0 = iy.min() - 2, ix.min() - 2
         box = np.zeros((iy.max() - y0 + 3, ix.max() - x0 + 3), dtype=bool)
         box[iy - y0, ix - x0] = True
-        labels, n = ndimage.label(
-            ndimage.binary_closing(box, structure=np.ones((3, 3)), iterations=2) | box, structure=np.ones((3, 3))
-        )
+        labels, n = ndimage.label(close_square(box, 2) | box, structure=np.ones((3, 3)))
         which = labels[iy - y0, ix - x0]
         clusters = []
         for j in range(1, n + 1):

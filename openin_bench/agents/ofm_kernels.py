@@ -46,3 +46,38 @@ def add_cells(ascending, position, cells, counts, n, new_cells, new_hits):
             j -= 1
             out -= 1
     return n + fresh, at
+
+
+@compiled
+def close_square(grid, r):
+    """``ndimage.binary_closing(grid, structure=np.ones((3, 3)), iterations=r)``: ``r`` 3 x 3 dilations are one
+    dilation by the (2r + 1)-cell square (every cell it reaches inside the grid is reached by steps inside
+    it), ``r`` erosions with the border off one erosion by that square with the outside off; each square is a
+    pass along rows, then one along columns."""
+    h, w = grid.shape
+    rows, grown = np.zeros((h, w), np.bool_), np.zeros((h, w), np.bool_)
+    for y in range(h):  # dilation: any within r along the row, then along the column
+        for x in range(w):
+            if grid[y, x]:
+                for c in range(max(x - r, 0), min(x + r + 1, w)):
+                    rows[y, c] = True
+    for x in range(w):
+        for y in range(h):
+            if rows[y, x]:
+                for k in range(max(y - r, 0), min(y + r + 1, h)):
+                    grown[k, x] = True
+    for y in range(h):  # erosion: all within r along the row, then along the column (outside: off)
+        run = 0
+        for x in range(w):
+            run = run + 1 if grown[y, x] else 0
+            rows[y, x] = False
+            if x >= 2 * r and run > 2 * r:
+                rows[y, x - r] = True
+    out = np.zeros((h, w), np.bool_)
+    for x in range(w):
+        run = 0
+        for y in range(h):
+            run = run + 1 if rows[y, x] else 0
+            if y >= 2 * r and run > 2 * r:
+                out[y - r, x] = True
+    return out

@@ -36,6 +36,7 @@ from .grid_kernels import (
     frontier_cells,
     neighbour_offsets,
 )
+from .disk_cover import disk_cover, disk_half_widths, squared_reach
 from .mapping import OccupancyMap
 
 
@@ -171,14 +172,17 @@ def approach_point(
     occupancy: OccupancyMap, frontier: Frontier, reachable: np.ndarray, max_distance: float = 1.0
 ) -> tuple[float, float] | None:
     """The ``reachable`` cell nearest the frontier's centroid among those within ``max_distance``
-    of one of its cells (world centre), or None."""
+    of one of its cells (world centre), or None. Within: ``distance_transform_edt`` of the frontier
+    times the resolution at most ``max_distance``, tested without the transform (``disk_cover``)."""
     pad = int(np.ceil(max_distance / occupancy.resolution)) + 1
     h, w = occupancy.shape
     y0, x0 = np.maximum(frontier.cells.min(axis=0) - pad, 0)
     y1, x1 = np.minimum(frontier.cells.max(axis=0) + pad + 1, (h, w))
-    target = np.ones((y1 - y0, x1 - x0), dtype=bool)
-    target[frontier.cells[:, 0] - y0, frontier.cells[:, 1] - x0] = False
-    near = ndimage.distance_transform_edt(target) * occupancy.resolution <= max_distance
+    reach = squared_reach(max_distance, occupancy.resolution)
+    if reach < 0:
+        return None
+    fy, fx = frontier.cells[:, 0] - y0, frontier.cells[:, 1] - x0
+    near = disk_cover(int(y1 - y0), int(x1 - x0), fy, fx, disk_half_widths(reach))
     cy, cx = np.nonzero(reachable[y0:y1, x0:x1] & near)
     if cy.size == 0:
         return None

@@ -65,7 +65,7 @@ from ..llm.appearance import color_words
 from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import FramePixels, OccupancyMap
-from ..nav.pathdist import grid_distances
+from ..nav.pathdist import distances_at
 from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
 from ..vocab import STOP, TURN_LEFT
@@ -145,9 +145,12 @@ def majority_color_is(votes: Counter, color: str) -> bool:
     return votes.get(color, 0) > 0 and votes[color] >= max(votes.values())
 
 
-def geodesic_from(passable: np.ndarray, start: tuple[int, int], max_cells: float) -> np.ndarray:
-    """8-connected geodesic distance in cells from ``start`` over ``passable`` (inf beyond
-    ``max_cells`` or where unreachable), computed in the window that distance can reach."""
+def geodesic_at(
+    passable: np.ndarray, start: tuple[int, int], cells: np.ndarray, max_cells: float, scale: float, bound: float
+) -> np.ndarray:
+    """8-connected geodesic distance in cells from ``start`` over ``passable`` to each (iy, ix) of ``cells``:
+    inf beyond ``max_cells``, where unreachable, or where ``distance * scale >= bound``; searched in the
+    window ``max_cells`` can reach (``pathdist.distances_at``)."""
     h, w = passable.shape
     r = int(math.ceil(max_cells)) + 1
     y0, x0 = max(start[0] - r, 0), max(start[1] - r, 0)
@@ -155,9 +158,7 @@ def geodesic_from(passable: np.ndarray, start: tuple[int, int], max_cells: float
     win = passable[y0:y1, x0:x1].copy()
     sy, sx = start[0] - y0, start[1] - x0
     win[sy, sx] = True
-    out = np.full(passable.shape, np.inf)
-    out[y0:y1, x0:x1] = grid_distances(win, (sy, sx), 1.0, limit=float(max_cells))
-    return out
+    return distances_at(win, (sy, sx), np.asarray(cells) - [y0, x0], scale, bound, limit=float(max_cells))
 
 
 class OFMAgent:
@@ -383,18 +384,30 @@ class OFMAgent:
         pose = as_pose(pose)
         occ = self.occ
         reachable = reachable_area(occ, (pose.x, pose.y))
-        ry, rx = occ.world_to_cell(pose.x, pose.y)
-        ry, rx = int(np.clip(ry, 0, occ.shape[0] - 1)), int(np.clip(rx, 0, occ.shape[1] - 1))
-        field = geodesic_from(
-            occ.navigable(optimistic=True) | reachable, (ry, rx), (FRONTIER_MAX_M + 1.0) / occ.resolution
-        )
-        inside, outside = [], []
+        found = []
         for f in find_frontiers(occ, min_size=FRONTIER_MIN_CELLS):
             point = approach_point(occ, f, reachable)
             if point is None or any(math.hypot(point[0] - q[0], point[1] - q[1]) <= VISITED_M for q in self._visited):
                 continue
-            py, px = occ.world_to_cell(*point)
-            dist = float(field[py, px]) * occ.resolution
+            found.append((f, point))
+        if not found:
+            return []
+        ry, rx = occ.world_to_cell(pose.x, pose.y)
+        ry, rx = int(np.clip(ry, 0, occ.shape[0] - 1)), int(np.clip(rx, 0, occ.shape[1] - 1))
+        cells = np.array([occ.world_to_cell(*point) for _, point in found], np.int64)
+        # the band and the bonus only ask whether dist < FRONTIER_MAX_M (and NEAR_BONUS_M < FRONTIER_MAX_M):
+        # farther points may stay inf
+        field = geodesic_at(
+            occ.navigable(optimistic=True) | reachable,
+            (ry, rx),
+            cells,
+            (FRONTIER_MAX_M + 1.0) / occ.resolution,
+            occ.resolution,
+            FRONTIER_MAX_M,
+        )
+        inside, outside = [], []
+        for (f, point), d in zip(found, field.tolist()):
+            dist = d * occ.resolution
             cost = f.size + (NEAR_BONUS_CELLS if dist < NEAR_BONUS_M else 0)
             item = ((-cost, int(f.cells[0, 0]), int(f.cells[0, 1])), f, point)
             (inside if FRONTIER_MIN_M < dist < FRONTIER_MAX_M else outside).append(item)

@@ -31,24 +31,52 @@ def grid_distances(
     value any label-setting order gives, so this equals scipy's ``csgraph.dijkstra`` on the same grid
     (``tests/test_grid_kernels.py`` pins it)."""
     costs = np.array([m[2] * cell for m in _MOVES])
-    return _grid_dijkstra(np.ascontiguousarray(passable), int(start[0]), int(start[1]), costs, float(limit))
+    start, none = (int(start[0]), int(start[1])), np.zeros((0, 2), np.int64)
+    return _grid_dijkstra(np.ascontiguousarray(passable), *start, costs, float(limit), none, 1.0, np.inf)[0]
+
+
+def distances_at(
+    passable: np.ndarray, start: tuple[int, int], cells: np.ndarray, scale: float, bound: float, limit: float = np.inf
+) -> np.ndarray:
+    """``grid_distances(passable, start, 1.0, limit)`` at the (k, 2) ``cells`` (iy, ix), inf where that
+    distance d has ``d * scale >= bound``: the search stops once every listed cell is settled or the next
+    distance reaches the bound (a label-setting search settles cells in order of distance, each at its
+    final value)."""
+    costs = np.array([m[2] for m in _MOVES])
+    cells = np.ascontiguousarray(cells, np.int64).reshape(-1, 2)
+    start = (int(start[0]), int(start[1]))
+    return _grid_dijkstra(np.ascontiguousarray(passable), *start, costs, float(limit), cells, scale, bound)[1]
 
 
 @compiled
-def _grid_dijkstra(passable, sy, sx, move_costs, limit):
+def _grid_dijkstra(passable, sy, sx, move_costs, limit, cells, scale, bound):
     """``grid_distances`` with a binary heap (stale entries skipped); ``move_costs`` per ``_MOVES`` entry, each
-    move taken both ways."""
+    move taken both ways. Returns the distances and their values at ``cells`` (``distances_at``); with cells
+    listed, the search ends once all are settled or the next distance d has ``d * scale >= bound`` (the
+    distances of cells not settled then are not final)."""
     h, w = passable.shape
     dist = np.full((h, w), np.inf)
     done = np.zeros((h, w), np.bool_)
+    listed = cells.shape[0] > 0
+    wanted = np.zeros((h, w) if listed else (1, 1), np.int64)  # listed cells not settled yet, with multiplicity
+    left = 0
+    for k in range(cells.shape[0]):
+        if 0 <= cells[k, 0] < h and 0 <= cells[k, 1] < w:
+            wanted[cells[k, 0], cells[k, 1]] += 1
+            left += 1
+    at = np.full(cells.shape[0], np.inf)
     dist[sy, sx] = 0.0
     heap = [(0.0, sy * w + sx)]
-    while heap:
+    while heap and (not listed or left > 0):
         d, node = heapq.heappop(heap)
         y, x = node // w, node % w
         if done[y, x]:
             continue
+        if listed and d * scale >= bound:
+            break
         done[y, x] = True
+        if listed:
+            left -= wanted[y, x]
         if not passable[y, x]:
             continue
         for m in range(4):
@@ -59,7 +87,11 @@ def _grid_dijkstra(passable, sy, sx, move_costs, limit):
                     if nd < dist[ny, nx] and nd <= limit:
                         dist[ny, nx] = nd
                         heapq.heappush(heap, (nd, ny * w + nx))
-    return dist
+    for k in range(cells.shape[0]):
+        y, x = cells[k, 0], cells[k, 1]
+        if 0 <= y < h and 0 <= x < w and done[y, x]:
+            at[k] = dist[y, x]
+    return dist, at
 
 
 class DistanceField:

@@ -42,9 +42,10 @@ def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float
 def _move_is_free(
     x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float
 ) -> bool:
-    """Whether every sample (x, y) + (mx, my) * t lies inside the grid on a navigable cell."""
+    """Whether every sample (x, y) + (mx, my) * t lies inside the grid on a navigable cell (tested from the
+    move's end back: a blocked move is mostly blocked at its end, and the answer is the same in any order)."""
     h, w = navigable.shape
-    for j in range(t.shape[0]):
+    for j in range(t.shape[0] - 1, -1, -1):
         iy, ix, inside = _cell(x + mx * t[j], y + my * t[j], resolution, h, w)
         if not (inside and navigable[iy, ix]):
             return False

@@ -302,3 +302,35 @@ def test_goal_colour_is_the_majority_of_the_clusters_captions():
     put(agent, "cup", target, color="red", times=2)
     put(agent, "cup", target, color="orange")
     assert agent.goal_clusters() == [pytest.approx(occ.cell_to_world(321, 331), abs=0.01)]
+
+
+def test_goal_clusters_are_kept_until_a_target_gains_a_detection():
+    """The cached answer equals a fresh one after every kind of change: a target's detection, another label's,
+    a new target channel, a colour, an episode reset."""
+    occ = box_map((250, 350), (250, 350))
+    agent = grid_agent(occ, CountingLLM(), "Find a book.")
+
+    def fresh():
+        return agent._clusters_of([agent.semantic[t] for t in agent.targets if t in agent.semantic])
+
+    assert agent.goal_clusters() == [] == fresh()
+    put(agent, "book", [(260 + i, 260 + j) for i in range(3) for j in range(3)])
+    first = agent.goal_clusters()
+    assert first == fresh() and len(first) == 1
+    put(agent, "cup", [(300, 300)])  # not a target: the answer stays
+    assert agent.goal_clusters() == first == fresh()
+    put(agent, "book", [(320 + i, 330 + j) for i in range(6) for j in range(6)])
+    assert agent.goal_clusters() == fresh() and len(agent.goal_clusters()) == 2
+    agent.targets = ("book", "magazine")
+    put(agent, "magazine", [(280, 280)])
+    assert agent.goal_clusters() == fresh() and len(agent.goal_clusters()) == 3
+    agent.color = "red"  # no caption colour: no cluster qualifies
+    assert agent.goal_clusters() == [] == fresh()
+    agent = grid_agent(occ, CountingLLM(), "Find a book.")
+    put(agent, "book", [(260, 260)])
+    first = agent.goal_clusters()
+    agent.reset(start(occ.camera))  # a new episode: the same target and number of detections, another cell
+    agent.occ = occ
+    agent._begin_goal(0, "Find a book.")
+    put(agent, "book", [(300, 300)])
+    assert agent.goal_clusters() == fresh() != first

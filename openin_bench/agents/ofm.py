@@ -191,6 +191,7 @@ class OFMAgent:
         self.occ: OccupancyMap | None = None
         self.follower: PathFollower | None = None
         self.semantic: dict[str, _Channel] = {}
+        self._clusters: tuple[tuple, list[tuple[float, float]]] | None = None  # goal_clusters' last (key, answer)
         self.steps = 0
         self.goal_index = -1
 
@@ -287,9 +288,17 @@ class OFMAgent:
 
     def goal_clusters(self) -> list[tuple[float, float]]:
         """World centroids of the target's mapped clusters, largest first (ties: lowest cell
-        index); for a colour goal only the clusters whose captions' majority colour it is."""
-        occ = self.occ
+        index); for a colour goal only the clusters whose captions' majority colour it is. Kept until a
+        target's channel gains a detection (or the targets change)."""
         channels = [self.semantic[label] for label in self.targets if label in self.semantic]
+        key = (self.targets, self.color, tuple(len(ch.colors) for ch in channels))
+        if self._clusters is None or self._clusters[0] != key:
+            self._clusters = key, self._clusters_of(channels)
+        return list(self._clusters[1])
+
+    def _clusters_of(self, channels: list[_Channel]) -> list[tuple[float, float]]:
+        """``goal_clusters`` worked out from the targets' ``channels`` (a label named twice, twice)."""
+        occ = self.occ
         if not any(len(ch.cells) for ch in channels):
             return []
         cells = np.concatenate([ch.cells for ch in channels])  # target by target, each in its insertion order

@@ -149,7 +149,7 @@ def test_ofm_picture_shows_its_semantic_grid():
     obs = observation()
     blank = agent.state_picture(obs)
     ch = _Channel()
-    ch.add(np.array([r * 200 + c for r in range(95, 105) for c in range(95, 105)]), np.ones(100, int), 1, None)
+    ch.add(np.array([r * 200 + c for r in range(95, 105) for c in range(95, 105)]), np.ones(100, int), None)
     agent.semantic["mug"] = ch
     mapped = agent.state_picture(obs)
     red = lambda f: ((f[..., 0] > 200) & (f[..., 1] < 60) & (f[..., 2] < 110)).sum()  # noqa: E731

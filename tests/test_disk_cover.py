@@ -75,20 +75,26 @@ def approach_point_edt(occupancy, frontier, reachable, max_distance=1.0):
     return float(x[best]), float(y[best])
 
 
-def test_approach_points_on_rendered_maps_match_the_distance_transform(env):
-    """Every frontier's approach point on maps from rendered frames (the robot turning, then driving), at
-    1 m and at a few other distances."""
+def rendered_maps(env, moves: int):
+    """Every third map of one rendered episode start (the robot turning, driving ``moves`` steps, turning),
+    with the observation it was updated with."""
     obs, _ = env.reset(seed=0, options={"episode": "scene_1/00"})
     occ = OccupancyMap(env.unwrapped.camera, obs["pose"])
-    compared = 0
-    for k, action in enumerate([TURN_LEFT] * 12 + [MOVE_FORWARD] * 4 + [TURN_LEFT] * 3):
+    for k, action in enumerate([TURN_LEFT] * 12 + [MOVE_FORWARD] * moves + [TURN_LEFT] * 3):
         occ.update(obs["depth"], obs["pose"])
         if k % 3 == 2:
-            reachable = frontiers.reachable_area(occ, tuple(obs["pose"][:2]))
-            for f in frontiers.find_frontiers(occ, min_size=1):
-                for d in (1.0, 0.4, 2.5):
-                    expected = approach_point_edt(occ, f, reachable, d)
-                    assert frontiers.approach_point(occ, f, reachable, d) == expected
-                    compared += expected is not None
+            yield occ, obs
         obs, *_ = env.step(action)
+
+
+def test_approach_points_on_rendered_maps_match_the_distance_transform(env):
+    """Every frontier's approach point on maps from rendered frames, at 1 m and at a few other distances."""
+    compared = 0
+    for occ, obs in rendered_maps(env, 4):
+        reachable = frontiers.reachable_area(occ, tuple(obs["pose"][:2]))
+        for f in frontiers.find_frontiers(occ, min_size=1):
+            for d in (1.0, 0.4, 2.5):
+                expected = approach_point_edt(occ, f, reachable, d)
+                assert frontiers.approach_point(occ, f, reachable, d) == expected
+                compared += expected is not None
     assert compared > 20

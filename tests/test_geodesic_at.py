@@ -9,9 +9,8 @@ import pytest
 
 from openin_bench.agents.ofm import geodesic_at
 from openin_bench.nav import frontiers
-from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pathdist import distances_at, grid_distances
-from openin_bench.vocab import MOVE_FORWARD, TURN_LEFT
+from test_disk_cover import rendered_maps
 
 
 def masked(full: np.ndarray, cells: np.ndarray, scale: float, bound: float) -> np.ndarray:
@@ -73,20 +72,15 @@ def test_geodesic_at_matches_the_old_window_field(seed):
 
 def test_geodesic_at_on_rendered_maps_matches_the_old_field(env):
     """The optimistic navigable map of rendered frames, to every frontier's approach point, at ofm's settings."""
-    obs, _ = env.reset(seed=0, options={"episode": "scene_1/00"})
-    occ = OccupancyMap(env.unwrapped.camera, obs["pose"])
     compared = 0
-    for k, action in enumerate([TURN_LEFT] * 12 + [MOVE_FORWARD] * 6 + [TURN_LEFT] * 3):
-        occ.update(obs["depth"], obs["pose"])
-        if k % 3 == 2:
-            reachable = frontiers.reachable_area(occ, tuple(obs["pose"][:2]))
-            points = [frontiers.approach_point(occ, f, reachable) for f in frontiers.find_frontiers(occ)]
-            cells = np.array([occ.world_to_cell(*p) for p in points if p is not None], np.int64).reshape(-1, 2)
-            start = tuple(int(v) for v in occ.world_to_cell(*obs["pose"][:2]))
-            passable = occ.navigable(optimistic=True) | reachable
-            full = geodesic_from(passable, start, 6.0 / occ.resolution)
-            got = geodesic_at(passable, start, cells, 6.0 / occ.resolution, occ.resolution, 5.0)
-            assert np.array_equal(got, masked(full, cells, occ.resolution, 5.0))
-            compared += int(np.isfinite(got).sum())
-        obs, *_ = env.step(action)
+    for occ, obs in rendered_maps(env, 6):
+        reachable = frontiers.reachable_area(occ, tuple(obs["pose"][:2]))
+        points = [frontiers.approach_point(occ, f, reachable) for f in frontiers.find_frontiers(occ)]
+        cells = np.array([occ.world_to_cell(*p) for p in points if p is not None], np.int64).reshape(-1, 2)
+        start = tuple(int(v) for v in occ.world_to_cell(*obs["pose"][:2]))
+        passable = occ.navigable(optimistic=True) | reachable
+        full = geodesic_from(passable, start, 6.0 / occ.resolution)
+        got = geodesic_at(passable, start, cells, 6.0 / occ.resolution, occ.resolution, 5.0)
+        assert np.array_equal(got, masked(full, cells, occ.resolution, 5.0))
+        compared += int(np.isfinite(got).sum())
     assert compared > 5

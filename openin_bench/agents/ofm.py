@@ -16,7 +16,7 @@ default). Citations are to github.com/yxKryptonite/OpenFMNav (files and function
   so one confused caption cannot make a distractor the target for good). The named carrier
   ("on the sofa") is ignored, as OpenFMNav's category-level search does.
 - **Semantic map**: an agent-side ``OccupancyMap`` plus, per detection label, a sparse channel
-  (cell -> count, the detections that hit it) at the map's 5 cm cells (OpenFMNav:
+  (its cells in the order first hit, their hit counts, the detections that hit them) at the map's 5 cm cells (OpenFMNav:
   ``arguments.py`` ``--map_resolution 5``). A detection enters only if its confidence >=
   ``threshold`` (tau: 0.4, 0.55 official = OpenFMNav's ``--text_threshold`` default in
   ``arguments.py``, passed to ``GSAM`` in ``agents/sem_exp.py`` and applied to the phrase
@@ -65,11 +65,12 @@ from ..llm.appearance import color_words
 from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
 from ..nav.mapping import FramePixels, OccupancyMap
-from ..nav.pathdist import grid_distances
+from ..nav.pathdist import distances_at
 from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
 from ..vocab import STOP, TURN_LEFT
 from .base import EpisodeStart
+from .ofm_kernels import add_cells, close_square
 
 GOAL_RADIUS_M = 0.8  # stop this close to the goal point (the success region reaches 1.0 m)
 GOAL_RADIUS_RETRY_M = 0.95  # a second try when no navigable cell lies within GOAL_RADIUS_M
@@ -89,28 +90,54 @@ VISITED_M = 0.5  # a frontier whose approach point lies this close to a visited 
 _FOUR = ndimage.generate_binary_structure(2, 1)
 
 
-class _Channel:
-    """One label's cells: flat cell index -> hit count, first step seen, ids of the detections
-    that hit it; per detection id its caption's colour (None: no colour word)."""
+def _room(buffers: tuple[np.ndarray, ...], used: int, need: int) -> tuple[np.ndarray, ...]:
+    """``buffers`` (int64, equal lengths, the first ``used`` entries kept) with room for ``need``: doubled when full."""
+    if need <= len(buffers[0]):
+        return buffers
+    size = max(need, 2 * len(buffers[0]))
+    return tuple(np.concatenate([b[:used], np.empty(size - used, np.int64)]) for b in buffers)
 
-    __slots__ = ("counts", "first", "dets", "colors")
+
+class _Channel:
+    """One label's mapped cells: their flat indices in the order they were first hit (``cells``) and hit
+    counts (``counts``: the detection pixels that fell in each), and per detection (its id: its index in
+    ``colors``, its caption's colour or None) the positions of the cells it hit. Kept in buffers that
+    double when full, with the cells ascending beside them (the index ``add`` looks cells up in)."""
+
+    __slots__ = ("n", "_cells", "_counts", "_ascending", "_position", "_hits", "_hit", "_hit_by", "colors")
 
     def __init__(self) -> None:
-        self.counts: dict[int, int] = {}
-        self.first: dict[int, int] = {}
-        self.dets: dict[int, list[int]] = {}
+        self.n = 0  # cells
+        self._cells, self._counts, self._ascending, self._position = (np.empty(0, np.int64) for _ in range(4))
+        self._hits = 0  # (detection, cell) pairs
+        self._hit, self._hit_by = np.empty(0, np.int64), np.empty(0, np.int64)  # cell positions, detection ids
         self.colors: list[str | None] = []
 
-    def add(self, cells: np.ndarray, hits: np.ndarray, step: int, color: str | None) -> None:
-        det = len(self.colors)
+    @property
+    def cells(self) -> np.ndarray:
+        return self._cells[: self.n]
+
+    @property
+    def counts(self) -> np.ndarray:
+        return self._counts[: self.n]
+
+    def add(self, cells: np.ndarray, hits: np.ndarray, color: str | None) -> None:
+        """One detection hitting the distinct ascending flat ``cells`` ``hits`` times each."""
+        cells, hits = np.asarray(cells, np.int64), np.asarray(hits, np.int64)
+        k = len(cells)
+        buffers = (self._cells, self._counts, self._ascending, self._position)
+        self._cells, self._counts, self._ascending, self._position = _room(buffers, self.n, self.n + k)
+        self.n, position = add_cells(self._ascending, self._position, self._cells, self._counts, self.n, cells, hits)
+        self._hit, self._hit_by = _room((self._hit, self._hit_by), self._hits, self._hits + k)
+        self._hit[self._hits : self._hits + k] = position
+        self._hit_by[self._hits : self._hits + k] = len(self.colors)
+        self._hits += k
         self.colors.append(color)
-        counts, first, dets = self.counts, self.first, self.dets  # the three share their keys
-        for c, n in zip(cells.tolist(), hits.tolist()):
-            if c in counts:
-                counts[c] += n
-                dets[c].append(det)
-            else:
-                counts[c], first[c], dets[c] = n, step, [det]
+
+    def detections_hitting(self, inside: np.ndarray) -> np.ndarray:
+        """Ids (ascending) of the detections that hit a cell whose position is True in ``inside``."""
+        ids = self._hit_by[: self._hits][inside[self._hit[: self._hits]]]  # ascending: pairs are kept by detection
+        return ids[np.flatnonzero(np.diff(ids, prepend=-1))]
 
 
 def majority_color_is(votes: Counter, color: str) -> bool:
@@ -118,9 +145,12 @@ def majority_color_is(votes: Counter, color: str) -> bool:
     return votes.get(color, 0) > 0 and votes[color] >= max(votes.values())
 
 
-def geodesic_from(passable: np.ndarray, start: tuple[int, int], max_cells: float) -> np.ndarray:
-    """8-connected geodesic distance in cells from ``start`` over ``passable`` (inf beyond
-    ``max_cells`` or where unreachable), computed in the window that distance can reach."""
+def geodesic_at(
+    passable: np.ndarray, start: tuple[int, int], cells: np.ndarray, max_cells: float, scale: float, bound: float
+) -> np.ndarray:
+    """8-connected geodesic distance in cells from ``start`` over ``passable`` to each (iy, ix) of ``cells``:
+    inf beyond ``max_cells``, where unreachable, or where ``distance * scale >= bound``; searched in the
+    window ``max_cells`` can reach (``pathdist.distances_at``)."""
     h, w = passable.shape
     r = int(math.ceil(max_cells)) + 1
     y0, x0 = max(start[0] - r, 0), max(start[1] - r, 0)
@@ -128,9 +158,7 @@ def geodesic_from(passable: np.ndarray, start: tuple[int, int], max_cells: float
     win = passable[y0:y1, x0:x1].copy()
     sy, sx = start[0] - y0, start[1] - x0
     win[sy, sx] = True
-    out = np.full(passable.shape, np.inf)
-    out[y0:y1, x0:x1] = grid_distances(win, (sy, sx), 1.0, limit=float(max_cells))
-    return out
+    return distances_at(win, (sy, sx), np.asarray(cells) - [y0, x0], scale, bound, limit=float(max_cells))
 
 
 class OFMAgent:
@@ -163,6 +191,7 @@ class OFMAgent:
         self.occ: OccupancyMap | None = None
         self.follower: PathFollower | None = None
         self.semantic: dict[str, _Channel] = {}
+        self._clusters: tuple[tuple, list[tuple[float, float]]] | None = None  # goal_clusters' last (key, answer)
         self.steps = 0
         self.goal_index = -1
 
@@ -206,11 +235,9 @@ class OFMAgent:
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
         rows, cols, cell_y, cell_x, _ = pixels
-        slots, cells = labelled_cells(labels_img, slot_of_label, occ.shape, rows, cols, cell_y, cell_x)
-        n_cells = occ.shape[0] * occ.shape[1]
-        keys, hits = np.unique(slots * n_cells + cells, return_counts=True)  # per slot, its cells in order
-        slot_of_key, cells = np.divmod(keys, n_cells)
-        bounds = np.searchsorted(slot_of_key, np.arange(len(accepted) + 1))
+        bounds, cells, hits = labelled_cells(
+            labels_img, slot_of_label, len(accepted), occ.shape, rows, cols, cell_y, cell_x
+        )
         entered = 0
         for slot, k in enumerate(accepted):
             a, b = bounds[slot], bounds[slot + 1]
@@ -219,7 +246,7 @@ class OFMAgent:
             det = detections[k]
             colors = color_words(str(det["caption"]))
             self.semantic.setdefault(str(det["label"]), _Channel()).add(
-                cells[a:b], hits[a:b], self.steps, colors[0] if colors else None
+                cells[a:b], hits[a:b], colors[0] if colors else None
             )
             entered += 1
         return entered
@@ -228,13 +255,13 @@ class OFMAgent:
         """Dense bool grid (the map's shape) of the cells mapped for ``label``."""
         grid = np.zeros(self.occ.shape, dtype=bool)
         ch = self.semantic.get(label)
-        if ch is not None and ch.counts:
-            grid.flat[np.fromiter(ch.counts, dtype=np.int64)] = True
+        if ch is not None:
+            grid.flat[ch.cells] = True
         return grid
 
     def mapped_cells(self) -> int:
         """Cells mapped over all labels (a cell counted once per label)."""
-        return sum(len(ch.counts) for ch in self.semantic.values())
+        return sum(len(ch.cells) for ch in self.semantic.values())
 
     # ---------------------------------------------------------------- goals
 
@@ -262,49 +289,50 @@ class OFMAgent:
 
     def goal_clusters(self) -> list[tuple[float, float]]:
         """World centroids of the target's mapped clusters, largest first (ties: lowest cell
-        index); for a colour goal only the clusters whose captions' majority colour it is."""
+        index); for a colour goal only the clusters whose captions' majority colour it is. Kept until a
+        target's channel gains a detection (or the targets change)."""
+        channels = [self.semantic[label] for label in self.targets if label in self.semantic]
+        key = (self.targets, self.color, tuple(len(ch.colors) for ch in channels))
+        if self._clusters is None or self._clusters[0] != key:
+            self._clusters = key, self._clusters_of(channels)
+        return list(self._clusters[1])
+
+    def _clusters_of(self, channels: list[_Channel]) -> list[tuple[float, float]]:
+        """``goal_clusters`` worked out from the targets' ``channels`` (a label named twice, twice)."""
         occ = self.occ
-        cells, weight, owner = [], [], []
-        for label in self.targets:
-            ch = self.semantic.get(label)
-            if ch is None:
-                continue
-            for c, n in ch.counts.items():
-                cells.append(c)
-                weight.append(n)
-                owner.append(label)
-        if not cells:
+        if not any(len(ch.cells) for ch in channels):
             return []
-        cells, weight = np.array(cells), np.array(weight, float)
+        cells = np.concatenate([ch.cells for ch in channels])  # target by target, each in its insertion order
+        weight = np.concatenate([ch.counts for ch in channels]).astype(float)
+        starts = np.cumsum([0] + [len(ch.cells) for ch in channels])
         iy, ix = np.divmod(cells, occ.shape[1])
         y0, x0 = iy.min() - 2, ix.min() - 2
         box = np.zeros((iy.max() - y0 + 3, ix.max() - x0 + 3), dtype=bool)
         box[iy - y0, ix - x0] = True
-        labels, n = ndimage.label(
-            ndimage.binary_closing(box, structure=np.ones((3, 3)), iterations=2) | box, structure=np.ones((3, 3))
-        )
+        labels, n = ndimage.label(close_square(box, 2) | box, structure=np.ones((3, 3)))
         which = labels[iy - y0, ix - x0]
         clusters = []
         for j in range(1, n + 1):
             sel = np.flatnonzero(which == j)
             if sel.size == 0:
                 continue
-            if self.color is not None and not majority_color_is(self._cluster_votes(cells, owner, sel), self.color):
+            if self.color is not None and not majority_color_is(self._cluster_votes(channels, starts, sel), self.color):
                 continue
             w = weight[sel]
             x, y = occ.cell_to_world((iy[sel] * w).sum() / w.sum(), (ix[sel] * w).sum() / w.sum())
             clusters.append(((-len(sel), int(cells[sel].min())), (float(x), float(y))))
         return [p for _, p in sorted(clusters)]
 
-    def _cluster_votes(self, cells: np.ndarray, owner: list[str], sel: np.ndarray) -> Counter:
-        """Caption colours of the distinct detections that mapped the cells ``sel``."""
-        seen: dict[str, set[int]] = {}
-        for k in sel.tolist():
-            seen.setdefault(owner[k], set()).update(self.semantic[owner[k]].dets[int(cells[k])])
+    def _cluster_votes(self, channels: list[_Channel], starts: np.ndarray, sel: np.ndarray) -> Counter:
+        """Caption colours of the distinct detections that mapped the cells ``sel`` of ``goal_clusters``'
+        concatenation of ``channels`` (channel i's cells at ``starts[i]:starts[i + 1]``)."""
+        inside = {}  # per distinct channel (a label named twice is one channel), its cells in the cluster
+        for ch, a, b in zip(channels, starts[:-1], starts[1:]):
+            mask = inside.setdefault(id(ch), (ch, np.zeros(len(ch.cells), bool)))[1]
+            mask[sel[(sel >= a) & (sel < b)] - a] = True
         votes: Counter = Counter()
-        for label, dets in seen.items():
-            colors = self.semantic[label].colors
-            votes.update(colors[d] for d in dets if colors[d] is not None)
+        for ch, mask in inside.values():
+            votes.update(ch.colors[d] for d in ch.detections_hitting(mask).tolist() if ch.colors[d] is not None)
         return votes
 
     def _pick_goal(self) -> tuple[float, float] | None:
@@ -366,18 +394,30 @@ class OFMAgent:
         pose = as_pose(pose)
         occ = self.occ
         reachable = reachable_area(occ, (pose.x, pose.y))
-        ry, rx = occ.world_to_cell(pose.x, pose.y)
-        ry, rx = int(np.clip(ry, 0, occ.shape[0] - 1)), int(np.clip(rx, 0, occ.shape[1] - 1))
-        field = geodesic_from(
-            occ.navigable(optimistic=True) | reachable, (ry, rx), (FRONTIER_MAX_M + 1.0) / occ.resolution
-        )
-        inside, outside = [], []
+        found = []
         for f in find_frontiers(occ, min_size=FRONTIER_MIN_CELLS):
             point = approach_point(occ, f, reachable)
             if point is None or any(math.hypot(point[0] - q[0], point[1] - q[1]) <= VISITED_M for q in self._visited):
                 continue
-            py, px = occ.world_to_cell(*point)
-            dist = float(field[py, px]) * occ.resolution
+            found.append((f, point))
+        if not found:
+            return []
+        ry, rx = occ.world_to_cell(pose.x, pose.y)
+        ry, rx = int(np.clip(ry, 0, occ.shape[0] - 1)), int(np.clip(rx, 0, occ.shape[1] - 1))
+        cells = np.array([occ.world_to_cell(*point) for _, point in found], np.int64)
+        # the band and the bonus only ask whether dist < FRONTIER_MAX_M (and NEAR_BONUS_M < FRONTIER_MAX_M):
+        # farther points may stay inf
+        field = geodesic_at(
+            occ.navigable(optimistic=True) | reachable,
+            (ry, rx),
+            cells,
+            (FRONTIER_MAX_M + 1.0) / occ.resolution,
+            occ.resolution,
+            FRONTIER_MAX_M,
+        )
+        inside, outside = [], []
+        for (f, point), d in zip(found, field.tolist()):
+            dist = d * occ.resolution
             cost = f.size + (NEAR_BONUS_CELLS if dist < NEAR_BONUS_M else 0)
             item = ((-cost, int(f.cells[0, 0]), int(f.cells[0, 1])), f, point)
             (inside if FRONTIER_MIN_M < dist < FRONTIER_MAX_M else outside).append(item)
@@ -404,9 +444,7 @@ class OFMAgent:
         w = occ.shape[1]
         out = set()
         for label, ch in self.semantic.items():
-            if not ch.counts:
-                continue
-            iy, ix = np.divmod(np.fromiter(ch.counts, dtype=np.int64, count=len(ch.counts)), w)
+            iy, ix = np.divmod(ch.cells, w)
             if ((np.abs(iy - cy) <= pad) & (np.abs(ix - cx) <= pad)).any():
                 out.add(label)
         return out

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from openin_bench.nav.fusion_kernels import frame_obstacles, labelled_cells, pixel_cells, pixel_geometry
+from openin_bench.nav.fusion_kernels import frame_obstacles, labelled_cells, pixel_geometry, slot_cell_counts
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import as_pose, backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
@@ -169,32 +169,20 @@ def test_frame_obstacles_match_backprojected_points(seed):
         got = np.zeros_like(expected)
         got[got_y, got_x] = True
         assert np.array_equal(got, new_expected) and len(got_y) == new_expected.sum()  # each new cell once
-        _, _, cell_y, cell_x, heights = pixel_cells(depth, 1, np.float32(occ.max_range), geometry)
-        ref_y, ref_x = occ.world_to_cell(pts[:, 0], pts[:, 1])
-        in_band = (heights >= occ.obstacle_band[0]) & (heights <= occ.obstacle_band[1])
-        assert np.array_equal(cell_y[in_band], ref_y) and np.array_equal(cell_x[in_band], ref_x)
-        assert np.array_equal(heights[in_band], pts[:, 2])
 
 
-def labelled_cells_numpy(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x):
-    """``labelled_cells`` as ofm.integrate had it in numpy: the labelled points inside the map, then
-    ``np.unique`` of slot * cells + cell, split by slot with ``searchsorted``."""
-    lab = labels[rows, cols].astype(np.int64)
-    ok = (lab >= 0) & (lab < len(slot_of_label)) & (cell_y >= 0) & (cell_y < shape[0]) & (cell_x >= 0)
-    ok &= cell_x < shape[1]
-    slots = np.full(len(rows), -1)
-    slots[ok] = slot_of_label[lab[ok]]
-    keep = (slots >= 0) & (slots < n_slots)
-    n_cells = shape[0] * shape[1]
-    keys, hits = np.unique(slots[keep] * n_cells + cell_y[keep] * shape[1] + cell_x[keep], return_counts=True)
+def counts_numpy(slots, cells, n_slots, n_cells):
+    """``slot_cell_counts`` as ofm.integrate had it in numpy: ``np.unique`` of slot * cells + cell, split by slot
+    with ``searchsorted``."""
+    keys, hits = np.unique(slots * n_cells + cells, return_counts=True)
     slot_of_key, cells = np.divmod(keys, n_cells)
     return np.searchsorted(slot_of_key, np.arange(n_slots + 1)), cells, hits
 
 
 @pytest.mark.parametrize("seed", range(3))
 def test_labelled_cells_match_backprojected_masks(seed):
-    """Per accepted detection, the cells (ascending) and hit counts of its strided mask's points, as
-    ofm.integrate had them: the masks back-projected one by one, and the numpy pass over all of them."""
+    """Per accepted detection, the cells (ascending) and hit counts of its strided mask's points within range, as
+    ofm.integrate had them: the masks back-projected one by one (``backproject``, ``world_to_cell``)."""
     rng = np.random.default_rng(seed)
     camera = CameraConfig(width=160, height=120)
     occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
@@ -206,10 +194,7 @@ def test_labelled_cells_match_backprojected_masks(seed):
         slot_of_label = np.full(6, -1)
         slot_of_label[accepted] = np.arange(3)
         geometry = pixel_geometry(camera, pose, occ.origin, occ.resolution)
-        pixels = pixel_cells(depth, 2, np.float32(6.0), geometry)[:4]
-        bounds, cells, hits = labelled_cells(labels, slot_of_label, 3, occ.shape, *pixels)
-        ref = labelled_cells_numpy(labels, slot_of_label, 3, occ.shape, *pixels)
-        assert all(np.array_equal(g, r) for g, r in zip((bounds, cells, hits), ref))
+        bounds, cells, hits = labelled_cells(labels, slot_of_label, 3, occ.shape, depth, 2, np.float32(6.0), geometry)
         for slot, k in enumerate(accepted):
             pts = backproject(depth, pose, camera, mask=labels == k, stride=2, max_range=6.0)
             iy, ix = occ.world_to_cell(pts[:, 0], pts[:, 1])
@@ -220,40 +205,13 @@ def test_labelled_cells_match_backprojected_masks(seed):
 
 
 @pytest.mark.parametrize("seed", range(20))
-def test_labelled_cells_counting_matches_numpy_on_random_points(seed):
-    """Random points (some outside the map, unlabelled, or with a label whose slot is -1 or beyond
-    ``n_slots``; slots left empty, repeated cells) give the numpy pass's bounds, cells and hits."""
+def test_slot_cell_counts_match_numpy_on_random_points(seed):
+    """Random points (slots left empty, repeated cells) give the numpy pass's bounds, cells and hits."""
     rng = np.random.default_rng(seed)
     shape = tuple(int(v) for v in rng.integers(1, 30, 2))
-    n, n_labels = int(rng.integers(0, 400)), int(rng.integers(1, 8))
-    labels = rng.integers(-1, n_labels, (12, 16)).astype(np.int16)
-    rows, cols = rng.integers(0, 12, n), rng.integers(0, 16, n)
-    cell_y, cell_x = rng.integers(-2, shape[0] + 2, n), rng.integers(-2, shape[1] + 2, n)
-    slot_of_label = rng.integers(-1, n_labels + 1, n_labels)
-    n_slots = int(rng.integers(0, n_labels + 1))
-    got = labelled_cells(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x)
-    ref = labelled_cells_numpy(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x)
+    n, n_slots = int(rng.integers(0, 400)), int(rng.integers(1, 8))
+    slots = np.sort(rng.integers(0, n_slots, n)) if seed % 2 else rng.integers(0, n_slots, n)
+    ys, xs = rng.integers(0, shape[0], n), rng.integers(0, shape[1], n)
+    got = slot_cell_counts(slots, ys, xs, n_slots, shape)
+    ref = counts_numpy(slots, ys * shape[1] + xs, n_slots, shape[0] * shape[1])
     assert all(np.array_equal(g, r) for g, r in zip(got, ref))
-
-
-def test_frame_pixels_back_projects_every_frame_afresh():
-    """``frame_pixels`` is ``pixel_cells`` of the frame, stride and range it is given, whatever came before."""
-    rng = np.random.default_rng(3)
-    camera = CameraConfig(width=64, height=48)
-    occ = OccupancyMap(camera, Pose2D(0.0, 0.0, 0.0), size=8.0)
-    depth, pose = random_depth(rng, camera), Pose2D(0.3, -0.2, 0.7)
-    occ.update(depth, pose)
-
-    def fresh(d, p, stride, max_range):
-        geometry = pixel_geometry(camera, p, occ.origin, occ.resolution)
-        return pixel_cells(d, stride, np.float32(max_range), geometry)
-
-    for d, p, stride, max_range in (
-        (depth, pose, occ.stride, occ.max_range),
-        (depth.copy() * 0.5, pose, occ.stride, occ.max_range),
-        (depth, Pose2D(0.3, -0.2, 0.8), occ.stride, occ.max_range),
-        (depth, pose, 1, occ.max_range),
-        (depth, pose, occ.stride, 3.0),
-    ):
-        got, ref = occ.frame_pixels(d, p, stride, max_range), fresh(d, p, stride, max_range)
-        assert len(got) == len(ref) and all(np.array_equal(g, r) for g, r in zip(got, ref))

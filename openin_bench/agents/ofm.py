@@ -64,7 +64,7 @@ from scipy import ndimage
 from ..llm.appearance import color_words
 from ..nav.follower import MOVING, REACHED, PathFollower
 from ..nav.frontiers import Frontier, approach_point, find_frontiers, reachable_area
-from ..nav.mapping import FramePixels, OccupancyMap
+from ..nav.mapping import OccupancyMap
 from ..nav.pathdist import distances_at
 from ..nav.fusion_kernels import labelled_cells
 from ..nav.pointcloud import as_pose
@@ -202,8 +202,7 @@ class OFMAgent:
             self.follower = PathFollower(self.occ)
         self.steps += 1
         self.occ.update(observation["depth"], pose)
-        pixels = self.occ.frame_pixels(observation["depth"], pose, SEMANTIC_STRIDE, SEMANTIC_RANGE_M)
-        self.integrate(observation, pose, pixels)
+        self.integrate(observation, pose)
         if int(observation["goal_index"]) != self.goal_index:
             self._begin_goal(int(observation["goal_index"]), observation["instruction"])
         if self._spin_left > 0:
@@ -219,10 +218,10 @@ class OFMAgent:
 
     # ---------------------------------------------------------------- semantic map
 
-    def integrate(self, observation: dict, pose, pixels: FramePixels) -> int:
-        """Write this frame's detections with confidence >= threshold into their label's channel;
-        returns how many detections entered. ``pixels``: the frame's pixel cells at ``SEMANTIC_STRIDE`` and
-        ``SEMANTIC_RANGE_M`` (the map's ``frame_pixels``)."""
+    def integrate(self, observation: dict, pose) -> int:
+        """Write this frame's detections with confidence >= threshold into their label's channel (the cells of
+        their every ``SEMANTIC_STRIDE``-th pixel within ``SEMANTIC_RANGE_M``); returns how many detections
+        entered."""
         occ, pose = self.occ, as_pose(pose)
         labels_img, depth, detections = observation["detection_labels"], observation["depth"], observation["detections"]
         accepted = [k for k, det in enumerate(detections) if float(det["confidence"]) >= self.threshold]
@@ -234,10 +233,10 @@ class OFMAgent:
             )
         slot_of_label = np.full(len(detections), -1, np.int64)
         slot_of_label[accepted] = np.arange(len(accepted))
-        rows, cols, cell_y, cell_x, _ = pixels
         bounds, cells, hits = labelled_cells(
-            labels_img, slot_of_label, len(accepted), occ.shape, rows, cols, cell_y, cell_x
-        )
+            labels_img, slot_of_label, len(accepted), occ.shape, np.ascontiguousarray(depth), SEMANTIC_STRIDE,
+            np.float32(SEMANTIC_RANGE_M), occ.geometry(pose),
+        )  # fmt: skip
         entered = 0
         for slot, k in enumerate(accepted):
             a, b = bounds[slot], bounds[slot + 1]

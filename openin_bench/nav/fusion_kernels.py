@@ -117,37 +117,11 @@ def _point_cell(d32, right_of_col, x, y, yaw_cos, yaw_sin, ox, oy, res):
 
 
 @compiled
-def pixel_cells(depth, stride, max_range, geometry):
-    """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares): rows, columns, cell rows,
-    cell columns (``_point_cell``) and float32 heights (backproject's ``sin(0) d + cos(0) up + mount``, which is
-    ``up + mount`` exactly) of those pixels, in raster order."""
-    right_of_col, up_of_row, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
-    h, w = depth.shape
-    size = ((h + stride - 1) // stride) * ((w + stride - 1) // stride)
-    rows, cols = np.empty(size, np.int64), np.empty(size, np.int64)
-    cell_y, cell_x = np.empty(size, np.int64), np.empty(size, np.int64)
-    heights = np.empty(size, np.float32)
-    memo_depth, memo_y, memo_x = np.zeros(w, np.float32), np.zeros(w, np.int64), np.zeros(w, np.int64)
-    n = 0
-    for v in range(0, h, stride):
-        for u in range(0, w, stride):
-            d32 = depth[v, u]
-            if not (d32 > 0 and d32 <= max_range):
-                continue
-            if d32 != memo_depth[u]:
-                memo_depth[u] = d32
-                memo_y[u], memo_x[u] = _point_cell(d32, right_of_col[u], x, y, yaw_cos, yaw_sin, ox, oy, res)
-            rows[n], cols[n] = v, u
-            cell_y[n], cell_x[n] = memo_y[u], memo_x[u]
-            heights[n] = np.float32(up_of_row[v] * np.float64(d32) + mount_height)
-            n += 1
-    return rows[:n], cols[:n], cell_y[:n], cell_x[:n], heights[:n]
-
-
-@compiled
 def frame_obstacles(obstacle, depth, stride, max_range, geometry, band_lo, band_hi):
-    """Mark obstacle the cells of a frame's ``pixel_cells`` points with a height in the band [band_lo, band_hi]
-    (float32) that lie inside the map; the cell of a point out of the band is not computed. Returns the (iy, ix)
+    """Mark obstacle the cells (``_point_cell``) of a frame's every ``stride``-th pixel with a depth in
+    (0, ``max_range``] (float32 compares) and a float32 height (backproject's ``sin(0) d + cos(0) up + mount``,
+    which is ``up + mount`` exactly) in the band [band_lo, band_hi] that lie inside the map; the cell of a point
+    out of the band is not computed. Returns the (iy, ix)
     of the cells newly marked, each once, in the raster order of the first pixel marking it."""
     right_of_col, up_of_row, mount_height, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
     h, w = obstacle.shape
@@ -174,29 +148,53 @@ def frame_obstacles(obstacle, depth, stride, max_range, geometry, band_lo, band_
     return new_y[:n].copy(), new_x[:n].copy()
 
 
+def labelled_cells(labels, slot_of_label, n_slots, shape, depth, stride, max_range, geometry):
+    """The cells of a frame's labelled points (``labelled_points``) counted per slot (``slot_cell_counts``)."""
+    return slot_cell_counts(*labelled_points(labels, slot_of_label, n_slots, shape, depth, stride, max_range,
+                                             geometry), n_slots, shape)  # fmt: skip
+
+
 @compiled
-def labelled_cells(labels, slot_of_label, n_slots, shape, rows, cols, cell_y, cell_x):
-    """A frame's ``pixel_cells`` points whose pixel's label l (``labels``, -1: none) has a slot
-    ``0 <= slot_of_label[l] < n_slots`` and whose cell lies inside a map of ``shape``, counted per slot and
-    flat cell index ``iy * shape[1] + ix``: (bounds, cells, hits), slot s's distinct cells ascending in
-    ``cells[bounds[s]:bounds[s + 1]]`` and their point counts in ``hits``, i.e. ``np.unique(slot * h * w + cell,
-    return_counts=True)`` of those points split by slot. Counted in a grid over each slot's bounding box of
-    cells, read in raster order (ascending flat index): no sort."""
+def labelled_points(labels, slot_of_label, n_slots, shape, depth, stride, max_range, geometry):
+    """Every ``stride``-th pixel with a depth in (0, ``max_range``] (float32 compares) whose label l (``labels``,
+    -1: none) has a slot ``0 <= slot_of_label[l] < n_slots`` and whose cell (``_point_cell``) lies inside a map
+    of ``shape``: their slots, cell rows and cell columns, in raster order. Only a labelled pixel's cell is
+    computed (a detection covers a small part of a frame)."""
+    right_of_col, _, _, x, y, yaw_cos, yaw_sin, ox, oy, res = geometry
     h, w = shape
-    n = rows.shape[0]
+    n = ((depth.shape[0] + stride - 1) // stride) * ((depth.shape[1] + stride - 1) // stride)
     slots, ys, xs = np.empty(n, np.int64), np.empty(n, np.int64), np.empty(n, np.int64)
+    m = 0
+    for v in range(0, depth.shape[0], stride):
+        for u in range(0, depth.shape[1], stride):
+            lab = labels[v, u]
+            if not (0 <= lab < slot_of_label.shape[0]) or not (0 <= slot_of_label[lab] < n_slots):
+                continue
+            d32 = depth[v, u]
+            if not (d32 > 0 and d32 <= max_range):
+                continue
+            cy, cx = _point_cell(d32, right_of_col[u], x, y, yaw_cos, yaw_sin, ox, oy, res)
+            if 0 <= cy < h and 0 <= cx < w:
+                slots[m], ys[m], xs[m] = slot_of_label[lab], cy, cx
+                m += 1
+    return slots[:m], ys[:m], xs[:m]
+
+
+@compiled
+def slot_cell_counts(slots, ys, xs, n_slots, shape):
+    """Points (slot, cell row, cell column; slots in 0 .. n_slots - 1, cells inside a map of ``shape``) counted
+    per slot and flat cell index ``iy * shape[1] + ix``: (bounds, cells, hits), slot s's distinct cells ascending
+    in ``cells[bounds[s]:bounds[s + 1]]`` and their point counts in ``hits``, i.e. ``np.unique(slot * h * w +
+    cell, return_counts=True)`` split by slot. Counted in a grid over each slot's bounding box of cells, read in
+    raster order (ascending flat index): no sort."""
+    h, w = shape
+    m = slots.shape[0]
     y0, y1 = np.full(n_slots, h, np.int64), np.full(n_slots, -1, np.int64)
     x0, x1 = np.full(n_slots, w, np.int64), np.full(n_slots, -1, np.int64)
-    m = 0  # the points kept so far
-    for i in range(n):
-        lab = labels[rows[i], cols[i]]
-        if 0 <= lab < slot_of_label.shape[0] and 0 <= cell_y[i] < h and 0 <= cell_x[i] < w:
-            s = slot_of_label[lab]
-            if 0 <= s < n_slots:
-                slots[m], ys[m], xs[m] = s, cell_y[i], cell_x[i]
-                y0[s], y1[s] = min(y0[s], ys[m]), max(y1[s], ys[m])
-                x0[s], x1[s] = min(x0[s], xs[m]), max(x1[s], xs[m])
-                m += 1
+    for i in range(m):
+        s = slots[i]
+        y0[s], y1[s] = min(y0[s], ys[i]), max(y1[s], ys[i])
+        x0[s], x1[s] = min(x0[s], xs[i]), max(x1[s], xs[i])
     box_w = np.maximum(x1 - x0 + 1, 0)
     start = np.zeros(n_slots + 1, np.int64)  # each slot's box in one count buffer
     for s in range(n_slots):

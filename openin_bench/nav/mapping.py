@@ -15,25 +15,12 @@ Layout as in ``NavGrid``: arrays ``[iy, ix]``, cell ``(iy, ix)`` centred at
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
-
 import numpy as np
 from scipy import ndimage
 
 from ..types import CameraConfig, Pose2D
-from .fusion_kernels import cast_rays, column_rays, frame_obstacles, pixel_cells, pixel_geometry, stamp
+from .fusion_kernels import cast_rays, column_rays, frame_obstacles, pixel_geometry, stamp
 from .pointcloud import as_pose, pixel_offsets
-
-
-class FramePixels(NamedTuple):
-    """``fusion_kernels.pixel_cells`` of one frame over a map: the rows, columns, cells and float32 heights of
-    its ``stride``-th pixels within ``max_range``."""
-
-    rows: np.ndarray
-    cols: np.ndarray
-    cell_y: np.ndarray
-    cell_x: np.ndarray
-    heights: np.ndarray
 
 
 class OccupancyMap:
@@ -132,18 +119,13 @@ class OccupancyMap:
         depth = np.ascontiguousarray(depth)
         lo, hi = (np.float32(v) for v in self.obstacle_band)
         iy, ix = frame_obstacles(
-            self.obstacle, depth, self.stride, np.float32(self.max_range), self._geometry(pose), lo, hi
+            self.obstacle, depth, self.stride, np.float32(self.max_range), self.geometry(pose), lo, hi
         )
         self._mark_new_obstacles(iy, ix)
         self._cast_columns(depth, pose)
         self.mark_footprint(pose)
 
-    def frame_pixels(self, depth: np.ndarray, pose: Pose2D, stride: int, max_range: float) -> FramePixels:
-        """``fusion_kernels.pixel_cells`` of a frame taken at ``pose`` over this map."""
-        cells = pixel_cells(np.ascontiguousarray(depth), int(stride), np.float32(max_range), self._geometry(pose))
-        return FramePixels(*cells)
-
-    def _geometry(self, pose: Pose2D | np.ndarray) -> tuple:
+    def geometry(self, pose: Pose2D | np.ndarray) -> tuple:
         """``fusion_kernels.pixel_geometry`` of a frame taken at ``pose`` over this map."""
         return pixel_geometry(self.camera, as_pose(pose), self.origin, self.resolution, (self._right, self._up))
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from scipy import ndimage
@@ -60,21 +62,6 @@ def test_disk_cover_matches_on_a_real_frontier_box():
         assert np.array_equal(covered(cells, shape, 1.0, 0.05), edt_within(cells, shape, 1.0, 0.05))
 
 
-def approach_point_edt(occupancy, frontier, reachable, max_distance=1.0):
-    """``frontiers.approach_point`` as it was, with the distance transform."""
-    pad = int(np.ceil(max_distance / occupancy.resolution)) + 1
-    h, w = occupancy.shape
-    y0, x0 = np.maximum(frontier.cells.min(axis=0) - pad, 0)
-    y1, x1 = np.minimum(frontier.cells.max(axis=0) + pad + 1, (h, w))
-    near = edt_within(frontier.cells - [y0, x0], (y1 - y0, x1 - x0), max_distance, occupancy.resolution)
-    cy, cx = np.nonzero(reachable[y0:y1, x0:x1] & near)
-    if cy.size == 0:
-        return None
-    x, y = occupancy.cell_to_world(cy + y0, cx + x0)
-    best = np.argmin(np.hypot(x - frontier.centroid[0], y - frontier.centroid[1]))
-    return float(x[best]), float(y[best])
-
-
 def rendered_maps(env, moves: int):
     """Every third map of one rendered episode start (the robot turning, driving ``moves`` steps, turning),
     with the observation it was updated with."""
@@ -87,14 +74,20 @@ def rendered_maps(env, moves: int):
         obs, *_ = env.step(action)
 
 
-def test_approach_points_on_rendered_maps_match_the_distance_transform(env):
-    """Every frontier's approach point on maps from rendered frames, at 1 m and at a few other distances."""
+def test_cells_near_frontiers_on_rendered_maps_match_the_distance_transform(env):
+    """Every frontier's cells within 1 m and a few other distances (``near_frontier``, which ``approach_point``
+    picks from) on maps from rendered frames: those of the distance transform in the same window."""
     compared = 0
     for occ, obs in rendered_maps(env, 4):
         reachable = frontiers.reachable_area(occ, tuple(obs["pose"][:2]))
         for f in frontiers.find_frontiers(occ, min_size=1):
             for d in (1.0, 0.4, 2.5):
-                expected = approach_point_edt(occ, f, reachable, d)
-                assert frontiers.approach_point(occ, f, reachable, d) == expected
-                compared += expected is not None
+                (y0, x0), near = frontiers.near_frontier(occ, f, d)
+                assert y0 == max(f.cells[:, 0].min() - math.ceil(d / occ.resolution) - 1, 0)
+                assert np.array_equal(near, edt_within(f.cells - [y0, x0], near.shape, d, occ.resolution))
+                point = frontiers.approach_point(occ, f, reachable, d)
+                assert (point is None) == (
+                    not (reachable[y0 : y0 + near.shape[0], x0 : x0 + near.shape[1]] & near).any()
+                )
+                compared += point is not None
     assert compared > 20

@@ -172,20 +172,32 @@ def approach_point(
     occupancy: OccupancyMap, frontier: Frontier, reachable: np.ndarray, max_distance: float = 1.0
 ) -> tuple[float, float] | None:
     """The ``reachable`` cell nearest the frontier's centroid among those within ``max_distance``
-    of one of its cells (world centre), or None. Within: ``distance_transform_edt`` of the frontier
-    times the resolution at most ``max_distance``, tested without the transform (``disk_cover``)."""
-    pad = int(np.ceil(max_distance / occupancy.resolution)) + 1
-    h, w = occupancy.shape
-    y0, x0 = np.maximum(frontier.cells.min(axis=0) - pad, 0)
-    y1, x1 = np.minimum(frontier.cells.max(axis=0) + pad + 1, (h, w))
-    reach = squared_reach(max_distance, occupancy.resolution)
-    if reach < 0:
+    of one of its cells (world centre; ``near_frontier``), or None."""
+    near = near_frontier(occupancy, frontier, max_distance)
+    if near is None:
         return None
-    fy, fx = frontier.cells[:, 0] - y0, frontier.cells[:, 1] - x0
-    near = disk_cover(int(y1 - y0), int(x1 - x0), fy, fx, disk_half_widths(reach))
-    cy, cx = np.nonzero(reachable[y0:y1, x0:x1] & near)
+    (y0, x0), mask = near
+    cy, cx = np.nonzero(reachable[y0 : y0 + mask.shape[0], x0 : x0 + mask.shape[1]] & mask)
     if cy.size == 0:
         return None
     x, y = occupancy.cell_to_world(cy + y0, cx + x0)
     best = np.argmin(np.hypot(x - frontier.centroid[0], y - frontier.centroid[1]))
     return float(x[best]), float(y[best])
+
+
+def near_frontier(
+    occupancy: OccupancyMap, frontier: Frontier, max_distance: float
+) -> tuple[tuple[int, int], np.ndarray] | None:
+    """The cells within ``max_distance`` of one of the frontier's cells, in the window around it that holds them
+    all: (window's first row and column, mask), None when not even the frontier's own cells are. Within:
+    ``distance_transform_edt`` of the frontier times the resolution at most ``max_distance``, tested without the
+    transform (``disk_cover``)."""
+    reach = squared_reach(max_distance, occupancy.resolution)
+    if reach < 0:
+        return None
+    pad = int(np.ceil(max_distance / occupancy.resolution)) + 1
+    h, w = occupancy.shape
+    y0, x0 = np.maximum(frontier.cells.min(axis=0) - pad, 0)
+    y1, x1 = np.minimum(frontier.cells.max(axis=0) + pad + 1, (h, w))
+    fy, fx = frontier.cells[:, 0] - y0, frontier.cells[:, 1] - x0
+    return (int(y0), int(x0)), disk_cover(int(y1 - y0), int(x1 - x0), fy, fx, disk_half_widths(reach))

@@ -326,6 +326,7 @@ def test_instance_stats_match_a_per_instance_reference():
     """Index, area, median depth (mean of the two middle values) and box of every instance with
     enough pixels, against plain per-instance numpy; the counts as ``detect`` passes them."""
     from openin_bench.perception.detector import _instance_stats
+    from openin_bench.perception.pixel_stats import row_runs
 
     rng = np.random.default_rng(3)
     instance = rng.integers(-1, 6, (30, 40)).astype(np.int32)
@@ -334,7 +335,7 @@ def test_instance_stats_match_a_per_instance_reference():
     instance[0, 0] = 2
     depth = rng.uniform(0.5, 6.0, instance.shape).astype(np.float32)
     counts = np.bincount(instance.ravel() + 1, minlength=8)
-    stats = _instance_stats(instance, depth, 20, counts)
+    stats = _instance_stats(row_runs(instance), depth, 20, counts)
     expected = [k for k in range(7) if (instance == k).sum() >= 20]
     assert stats["index"].tolist() == expected and 2 not in expected
     for j, k in enumerate(expected):

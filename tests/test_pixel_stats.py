@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from openin_bench.perception.pixel_stats import _select, boxes_and_middle_depths, pixel_counts, relabel
+from openin_bench.perception.pixel_stats import _select, boxes_and_middle_depths, pixel_counts, relabel, row_runs
 from openin_bench.vocab import TURN_LEFT
 
 
@@ -22,18 +22,30 @@ def _reference(instance: np.ndarray, depth: np.ndarray, index: np.ndarray):
     return np.array(box, np.int64).reshape(-1, 4), np.array(low, depth.dtype), np.array(high, depth.dtype)
 
 
+def _reference_runs(image: np.ndarray) -> np.ndarray:
+    """(y, x0, x1, value) of every run of equal values, row by row, from numpy's value changes."""
+    runs = []
+    for y, row in enumerate(image):
+        ends = np.flatnonzero(np.append(row[1:] != row[:-1], True)) + 1
+        starts = np.concatenate([[0], ends[:-1]])
+        runs += [(y, x0, x1, row[x0]) for x0, x1 in zip(starts, ends)]
+    return np.array(runs, np.int32).reshape(-1, 4)
+
+
 def _check(instance: np.ndarray, depth: np.ndarray, n: int, min_area: int) -> None:
-    counts = pixel_counts(instance, n)
+    runs = row_runs(instance)
+    assert runs.dtype == np.int32 and np.array_equal(runs, _reference_runs(instance))
+    counts = pixel_counts(runs, n)
     assert counts.dtype == np.int64
     assert np.array_equal(counts, np.bincount(instance.ravel() + 1, minlength=n + 1))
     index = np.flatnonzero(counts[1:] >= max(min_area, 1))
-    box, low, high = boxes_and_middle_depths(instance, depth, counts, index)
+    box, low, high = boxes_and_middle_depths(runs, depth, counts, index)
     ref_box, ref_low, ref_high = _reference(instance, depth, index)
     assert np.array_equal(box, ref_box)
     assert low.dtype == high.dtype == depth.dtype
     assert np.array_equal(low, ref_low) and np.array_equal(high, ref_high)
     lut = np.random.default_rng(n).integers(-1, 50, n + 1).astype(np.int16)
-    labels = relabel(instance, lut)
+    labels = relabel(runs, lut, *instance.shape)
     assert labels.dtype == np.int16 and np.array_equal(labels, np.take(lut, instance))
 
 
@@ -92,15 +104,16 @@ def test_kernels_equal_numpy_on_rendered_frames(env):
 def test_bad_input_raises():
     instance = np.array([[0, 1], [2, -1]], np.int32)
     depth = np.ones((2, 2), np.float32)
+    runs = row_runs(instance)
     with pytest.raises(ValueError):
-        pixel_counts(instance, 2)  # value 2 outside 0 .. n-1
+        pixel_counts(runs, 2)  # value 2 outside 0 .. n-1
     with pytest.raises(ValueError):
-        relabel(instance, np.zeros(3, np.int16))  # value 2 has no entry before the background's
-    counts = pixel_counts(instance, 3)
+        relabel(runs, np.zeros(3, np.int16), 2, 2)  # value 2 has no entry before the background's
+    counts = pixel_counts(runs, 3)
     with pytest.raises(ValueError):  # one pixel too few counted
-        boxes_and_middle_depths(instance, depth, counts - np.array([0, 1, 0, 0]), np.array([0]))
+        boxes_and_middle_depths(runs, depth, counts - np.array([0, 1, 0, 0]), np.array([0]))
     with pytest.raises(ValueError):  # one pixel too many counted
-        boxes_and_middle_depths(instance, depth, counts + np.array([0, 1, 0, 0]), np.array([0]))
+        boxes_and_middle_depths(runs, depth, counts + np.array([0, 1, 0, 0]), np.array([0]))
 
 
 NO_WRITABLE_CACHE = """
@@ -111,8 +124,9 @@ tempfile.TemporaryFile = refuse  # numba's write probe of every cache directory 
 import numpy as np
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
-    from openin_bench.perception.pixel_stats import pixel_counts
-print(pixel_counts(np.array([[0, -1], [1, 1]], np.int32), 2).tolist(), sum("NUMBA_CACHE_DIR" in str(w.message) for w in caught))
+    from openin_bench.perception.pixel_stats import pixel_counts, row_runs
+runs = row_runs(np.array([[0, -1], [1, 1]], np.int32))
+print(pixel_counts(runs, 2).tolist(), sum("NUMBA_CACHE_DIR" in str(w.message) for w in caught))
 """
 
 
@@ -122,4 +136,4 @@ def test_kernels_compile_uncached_where_no_cache_directory_is_writable():
     import sys
 
     out = subprocess.run([sys.executable, "-c", NO_WRITABLE_CACHE], capture_output=True, text=True, check=True)
-    assert out.stdout.split("\n")[0] == "[1, 1, 2] 1"  # four kernels, one warning
+    assert out.stdout.split("\n")[0] == "[1, 1, 2] 1"  # the module's kernels, one warning

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import compiled
-from ..perception.pixel_stats import run_end
+from ..perception.pixel_stats import row_runs
 
 
 @compiled
@@ -104,16 +104,14 @@ def visible_cells(tan, dist, col_range, focal, centre, width, resolution):
 @compiled
 def label_areas(label_image, n):
     """Pixels of each label 0 .. n - 1 in ``label_image`` (other values, -1 for none, are not counted):
-    ``np.bincount(label_image.ravel() + 1, minlength=n + 1)[1 : n + 1]`` without the int64 copy, counted a run
-    of equal labels at a time."""
+    ``np.bincount(label_image.ravel() + 1, minlength=n + 1)[1 : n + 1]`` without the int64 copy, from the
+    image's runs of equal labels (``pixel_stats.row_runs``)."""
     areas = np.zeros(n, np.int64)
-    for v in range(label_image.shape[0]):
-        u = 0
-        while u < label_image.shape[1]:
-            k, end = label_image[v, u], run_end(label_image, v, u)
-            if 0 <= k < n:
-                areas[k] += end - u
-            u = end
+    runs = row_runs(label_image)
+    for r in range(runs.shape[0]):
+        k = runs[r, 3]
+        if 0 <= k < n:
+            areas[k] += runs[r, 2] - runs[r, 1]
     return areas
 
 

@@ -48,15 +48,16 @@ class GoalState:
     def distance(self, pose: Pose2D) -> float:
         return self.grid.geodesic_distance(pose.x, pose.y, self.field)
 
-    def observe(self, frame) -> None:
-        """Note whether a target is in view (for the never-seen failure cause)."""
+    def observe(self, ids: tuple[str, ...], runs: np.ndarray) -> None:
+        """Note whether a target is in a view (for the never-seen failure cause): the view's scene
+        ``ids`` and its instance map's ``pixel_stats.row_runs``."""
         if self.seen:
             return
-        if self._targets_in[0] is not frame.ids:
-            self._targets_in = (frame.ids, [i for i, sid in enumerate(frame.ids) if sid in self.spec.target_ids])
+        if self._targets_in[0] is not ids:
+            self._targets_in = (ids, [i for i, sid in enumerate(ids) if sid in self.spec.target_ids])
         indices = self._targets_in[1]
         if indices:
-            counts = pixel_counts(frame.instance, len(frame.ids))
+            counts = pixel_counts(runs, len(ids))
             self.seen = bool(counts[np.array(indices) + 1].max() >= MIN_SEEN_PIXELS)
 
     def finish(self, pose: Pose2D, stop_called: bool) -> GoalRecord:

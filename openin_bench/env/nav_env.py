@@ -28,6 +28,7 @@ from gymnasium.error import InvalidAction, ResetNeeded
 from ..vocab import ACTIONS, FORWARD_STEP_M, MAX_GOALS, MOVE_FORWARD, STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..nav.lattice import plan_moves
 from ..perception.detector import Detections, DetectorNoise, FrontEnd, detect
+from ..perception.pixel_stats import row_runs
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
 from .episodes import load_episodes, scene_by_id
 from .goal_state import GoalState, start_goal
@@ -79,7 +80,7 @@ class OpenINNavEnv(gym.Env):
         self.pose: Pose2D | None = None
         self.records: list = []
         self.goal: GoalState | None = None
-        self._front = self._noise_rng = self._frame = self._goal_image = None
+        self._front = self._noise_rng = self._frame = self._runs = self._goal_image = None
         self._distance = math.inf  # distance_to_goal after the last step (the reward's "before")
         self.times = StepTimes()
         self._detect_s = 0.0  # the last _observe's detection time
@@ -144,7 +145,7 @@ class OpenINNavEnv(gym.Env):
         self._noise_rng = np.random.default_rng(np.random.SeedSequence([noise_seed, zlib.crc32(episode.id.encode())]))
         self.pose = episode.start
         self.records = []
-        self._frame = self.w.renderer.render(self.pose)
+        self._see(self.w.renderer.render(self.pose))
         self._begin_goal(0)
         return self._observe(), self._info(collided=False, ended=False, success=False)
 
@@ -171,8 +172,9 @@ class OpenINNavEnv(gym.Env):
         goal.steps += 1
         stop = action == STOP
         t_render = time.perf_counter()
-        self._frame = self.w.renderer.render(self.pose)
+        frame = self.w.renderer.render(self.pose)
         render_s = time.perf_counter() - t_render
+        self._see(frame)
         ended = stop or goal.steps >= self.suite.max_steps_per_goal
         info = self._info(collided=collided, ended=ended, success=False, stop=stop)
         success = False
@@ -182,7 +184,7 @@ class OpenINNavEnv(gym.Env):
             info["goal_success"] = success = record.success
         reward = self._reward(info["distance_to_goal"], success)
         if not ended:
-            goal.observe(self._frame)
+            goal.observe(self._frame.ids, self._runs)
         elif len(self.records) < len(self.episode.goals):
             self._begin_goal(len(self.records))
         terminated = len(self.records) == len(self.episode.goals)
@@ -202,12 +204,16 @@ class OpenINNavEnv(gym.Env):
 
     # ---------------------------------------------------------------- harness-side state
 
+    def _see(self, frame: Frame) -> None:
+        """The view now: the frame and its instance runs, read once for the goal's bookkeeping and the detector."""
+        self._frame, self._runs = frame, row_runs(frame.instance)
+
     def _begin_goal(self, index: int) -> None:
         spec = self.episode.goals[index]
         self.goal: GoalState = start_goal(
             spec, self.episode.objects, self.w.grid, self.pose, self.suite.success_distance
         )
-        self.goal.observe(self._frame)
+        self.goal.observe(self._frame.ids, self._runs)
         self._distance = self.goal.distance(self.pose)
         self._goal_image: tuple[Frame, Detections] | None = None
         if spec.image_target_id:
@@ -245,7 +251,7 @@ class OpenINNavEnv(gym.Env):
     def _observe(self) -> dict:
         frame: Frame = self._frame
         t_detect = time.perf_counter()
-        detections = detect(frame, self._front, self._noise_rng, self.noise)
+        detections = detect(frame, self._front, self._noise_rng, self.noise, self._runs)
         self._detect_s = time.perf_counter() - t_detect
         spec = self.goal.spec
         goal_frame, goal_dets = self._goal_image or (None, self._no_goal_detections)

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import replace
-from types import SimpleNamespace
 
 import numpy as np
 import sapien
@@ -47,6 +46,7 @@ from ..env.goal_state import GoalState, start_goal
 from ..env.nav_env import MAX_GOALS
 from ..env.suite import SuiteConfig, load_suite
 from ..nav.navgrid import NavGrid
+from ..perception.pixel_stats import row_runs
 from ..sim.shaders import minimal_shader_dir
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
 from .scene_builder import ROBOT_Z, OpenINSceneBuilder
@@ -203,7 +203,7 @@ class OpenINNavMSEnv(BaseEnv):
         seg = data.get(CAMERA_UID, {}).get("segmentation")
         if seg is not None and not self.done:  # the never-seen failure cause needs the view's instances
             instance = self.scene_builder.instance_image(seg[0, ..., 0].cpu().numpy())
-            self.goal.observe(SimpleNamespace(ids=self.scene_builder.ids, instance=instance))
+            self.goal.observe(self.scene_builder.ids, row_runs(instance))
         return data
 
     def _get_obs_extra(self, info: dict):

@@ -60,7 +60,7 @@ from statistics import NormalDist
 
 import numpy as np
 
-from openin_bench.perception.pixel_stats import boxes_and_middle_depths, pixel_counts, relabel
+from openin_bench.perception.pixel_stats import boxes_and_middle_depths, pixel_counts, relabel, row_runs
 from openin_bench.types import CameraConfig, Frame, Vec3
 
 # Hues an observer confuses at range (the colour noise below).
@@ -206,20 +206,32 @@ def caption(label: str, color: str | None, material: str | None) -> str:
 
 
 def detect(
-    frame: Frame, front: FrontEnd, rng: np.random.Generator, noise: DetectorNoise = DetectorNoise()
+    frame: Frame,
+    front: FrontEnd,
+    rng: np.random.Generator,
+    noise: DetectorNoise = DetectorNoise(),
+    runs: np.ndarray | None = None,
 ) -> Detections:
-    """Detect and caption the instances visible in ``frame`` under ``noise``; jitter from ``rng``."""
-    return detect_with_sources(frame, front, rng, noise)[0]
+    """Detect and caption the instances visible in ``frame`` under ``noise``; jitter from ``rng``.
+    ``runs``: the frame's ``pixel_stats.row_runs`` if the caller has them (read here otherwise)."""
+    return detect_with_sources(frame, front, rng, noise, runs)[0]
 
 
 def detect_with_sources(
-    frame: Frame, front: FrontEnd, rng: np.random.Generator, noise: DetectorNoise = DetectorNoise()
+    frame: Frame,
+    front: FrontEnd,
+    rng: np.random.Generator,
+    noise: DetectorNoise = DetectorNoise(),
+    runs: np.ndarray | None = None,
 ) -> tuple[Detections, tuple[str | None, ...]]:
     """``detect`` plus, per item, the scene id it shows (None for a phantom): for evaluation only."""
     camera_xy = (frame.pose.x, frame.pose.y)
-    counts = pixel_counts(frame.instance, len(frame.ids))  # [0]: background; a fresh array
+    runs = row_runs(frame.instance) if runs is None else runs
+    counts = pixel_counts(runs, len(frame.ids))  # [0]: background; a fresh array
     instance, counts, phantom_of = _with_phantoms(frame, front, noise, camera_xy, counts)
-    stats = _instance_stats(instance, frame.depth, noise.min_area_px, counts)
+    if instance is not frame.instance:  # phantoms drawn on a copy
+        runs = row_runs(instance)
+    stats = _instance_stats(runs, frame.depth, noise.min_area_px, counts)
     jitter = rng.normal(0.0, noise.frame_sigma, len(stats["index"]))
 
     found: list[tuple[Detection, int, str | None]] = []  # (detection, index in the map, scene id)
@@ -245,7 +257,7 @@ def detect_with_sources(
     for k, j in enumerate(order):
         lut[found[j][1]] = k
     items = tuple(found[j][0] for j in order)
-    return Detections(relabel(instance, lut), items), tuple(found[j][2] for j in order)
+    return Detections(relabel(runs, lut, *instance.shape), items), tuple(found[j][2] for j in order)
 
 
 # ---------------------------------------------------------------- the noise model
@@ -394,11 +406,9 @@ def _ramp(dist: float, near: float, far: float, noise: DetectorNoise) -> float:
     return near + (far - near) * t
 
 
-def _instance_stats(
-    instance: np.ndarray, depth: np.ndarray, min_area: int, counts: np.ndarray
-) -> dict[str, np.ndarray]:
+def _instance_stats(runs: np.ndarray, depth: np.ndarray, min_area: int, counts: np.ndarray) -> dict[str, np.ndarray]:
     """Per visible instance (>= min_area pixels; ``counts`` per index + 1): index, pixel count,
-    median depth, box; one compiled pass over the map (``pixel_stats``)."""
+    median depth, box; one compiled pass over the map's runs (``pixel_stats``)."""
     index = np.flatnonzero(counts[1:] >= min_area)
-    box, low, high = boxes_and_middle_depths(instance, depth, counts, index)
-    return {"index": index.astype(instance.dtype), "area": counts[1:][index], "depth": 0.5 * (low + high), "box": box}
+    box, low, high = boxes_and_middle_depths(runs, depth, counts, index)
+    return {"index": index.astype(runs.dtype), "area": counts[1:][index], "depth": 0.5 * (low + high), "box": box}

@@ -344,3 +344,43 @@ def test_instance_stats_match_a_per_instance_reference():
         assert stats["area"][j] == len(d)
         assert stats["depth"][j] == np.float32(0.5) * (d[(len(d) - 1) // 2] + d[len(d) // 2])
         assert stats["box"][j].tolist() == [xs.min(), ys.min(), xs.max() + 1, ys.max() + 1]
+
+
+def _numpy_raster(tris: np.ndarray, px: int) -> np.ndarray:
+    """Every pixel centre against every triangle's three edge functions (row 0 at the bottom)."""
+    gx, gy = np.meshgrid(np.arange(px) + 0.5, np.arange(px) + 0.5)
+    qx, qy = gx.ravel()[:, None], gy.ravel()[:, None]
+    a, b, c = tris[None, :, 0], tris[None, :, 1], tris[None, :, 2]
+    d = [
+        (v[..., 0] - u[..., 0]) * (qy - u[..., 1]) - (v[..., 1] - u[..., 1]) * (qx - u[..., 0])
+        for u, v in ((a, b), (b, c), (c, a))
+    ]
+    negative = (d[0] < 0) | (d[1] < 0) | (d[2] < 0)
+    positive = (d[0] > 0) | (d[1] > 0) | (d[2] > 0)
+    return (~(negative & positive)).any(axis=1).reshape(px, px)
+
+
+def test_silhouette_raster_equals_every_pixel_against_every_triangle():
+    """The compiled raster tests each triangle's box only: the same pixels as testing them all, on
+    random triangles (slivers, off-raster corners, shared vertices) and on the phantoms of a home."""
+    from openin_bench.env import front_end
+    from openin_bench.env.episodes import scene_by_id
+
+    rng = np.random.default_rng(5)
+    for size in (1, 7, 60):
+        tris = rng.uniform(-4, 36, (size, 3, 2))
+        tris[: size // 2, 2] = tris[: size // 2, 0] + 1e-7 * (tris[: size // 2, 1] - tris[: size // 2, 0])  # slivers
+        tris[-1, 1] = tris[0, 1]
+        assert np.array_equal(front_end.raster_triangles(tris, 32), _numpy_raster(tris, 32))
+    seen = []
+    original = front_end.raster_triangles
+    front_end._phantom.cache_clear()
+    try:
+        front_end.raster_triangles = lambda tris, px: seen.append((tris, px)) or original(tris, px)
+        front_end.phantoms(scene_by_id("scene_1"))
+    finally:
+        front_end.raster_triangles = original
+        front_end._phantom.cache_clear()
+    assert len(seen) >= 16
+    for tris, px in seen:
+        assert np.array_equal(original(tris, px), _numpy_raster(tris, px))

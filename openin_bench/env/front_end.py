@@ -10,11 +10,13 @@ positives) are side silhouettes of the categories present in the home at their r
 
 from __future__ import annotations
 
+import math
 import zlib
 from functools import lru_cache
 
 import numpy as np
 
+from ..jit import compiled
 from ..perception.colornames import name_linear_rgb
 from ..perception.detector import FrontEnd, ObjectFacts, Phantom, PhantomView
 from ..scenes.assets import furniture_parts, small_object_parts
@@ -145,23 +147,38 @@ def silhouette_view(parts, elevation_deg: float, azimuth_deg: float, px: int = S
 
 def _raster(tris: np.ndarray, px: int) -> np.ndarray:
     """(px, px) bool: pixel centres inside any of the (M, 3, 2) triangles, row 0 at the top."""
-    gx, gz = np.meshgrid(np.arange(px) + 0.5, np.arange(px) + 0.5)
-    points = np.stack([gx.ravel(), gz.ravel()], 1)
-    inside = np.zeros(len(points), bool)
-    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
-    for start in range(0, len(tris), 256):
-        sa, sb, sc = a[start : start + 256], b[start : start + 256], c[start : start + 256]
-        d1 = _edge(points, sa, sb)
-        d2 = _edge(points, sb, sc)
-        d3 = _edge(points, sc, sa)
-        neg = (d1 < 0) | (d2 < 0) | (d3 < 0)
-        pos = (d1 > 0) | (d2 > 0) | (d3 > 0)
-        inside |= (~(neg & pos)).any(axis=1)
-    return inside.reshape(px, px)[::-1]  # row 0 at the top
+    return raster_triangles(np.ascontiguousarray(tris, np.float64), px)[::-1]
 
 
-def _edge(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Signed area of (a, b, p) for every point (rows) and triangle edge (columns)."""
-    return (b[None, :, 0] - a[None, :, 0]) * (p[:, None, 1] - a[None, :, 1]) - (b[None, :, 1] - a[None, :, 1]) * (
-        p[:, None, 0] - a[None, :, 0]
-    )
+@compiled
+def raster_triangles(tris: np.ndarray, px: int) -> np.ndarray:
+    """(px, px) bool, row 0 at the bottom: the pixel centres (x + 0.5, y + 0.5) inside or on an edge
+    of any of the (M, 3, 2) triangles (its three edge functions not of both signs). Each triangle
+    tests the pixels of its bounding box grown by a pixel only: outside it every point has edge
+    functions of both signs, far beyond rounding."""
+    inside = np.zeros((px, px), np.bool_)
+    for t in range(tris.shape[0]):
+        ax, ay, bx, by, cx, cy = (
+            tris[t, 0, 0],
+            tris[t, 0, 1],
+            tris[t, 1, 0],
+            tris[t, 1, 1],
+            tris[t, 2, 0],
+            tris[t, 2, 1],
+        )
+        x0, x1 = max(int(math.floor(min(ax, bx, cx))) - 1, 0), min(int(math.ceil(max(ax, bx, cx))) + 1, px)
+        y0, y1 = max(int(math.floor(min(ay, by, cy))) - 1, 0), min(int(math.ceil(max(ay, by, cy))) + 1, px)
+        for gy in range(y0, y1):
+            qy = gy + 0.5
+            for gx in range(x0, x1):
+                if inside[gy, gx]:
+                    continue
+                qx = gx + 0.5
+                d1 = (bx - ax) * (qy - ay) - (by - ay) * (qx - ax)
+                d2 = (cx - bx) * (qy - by) - (cy - by) * (qx - bx)
+                d3 = (ax - cx) * (qy - cy) - (ay - cy) * (qx - cx)
+                negative = d1 < 0 or d2 < 0 or d3 < 0
+                positive = d1 > 0 or d2 > 0 or d3 > 0
+                if not (negative and positive):
+                    inside[gy, gx] = True
+    return inside

@@ -3,6 +3,7 @@ damaged rows replaced, bad paths one line; an encoder reading it gives the model
 
 from __future__ import annotations
 
+import os
 import sqlite3
 import subprocess
 import sys
@@ -120,3 +121,24 @@ def test_an_encoder_whose_disk_fails_warns_once_and_goes_on_in_memory(tmp_path, 
         v = encoder.encode(["a kettle after the disk failed"])
     assert encoder.disk is None and encoder.encoded == 1
     assert v[0].tobytes() == get_encoder()._encode_alone("a kettle after the disk failed").tobytes()
+
+
+ENCODE_CACHED = """
+import sys
+from openin_bench.perception.sbert import TextEncoder
+encoder = TextEncoder()
+encoder.encode([sys.argv[1]])
+print(encoder.encoded, "sentence_transformers" in sys.modules)
+"""
+
+
+def test_a_process_whose_texts_are_on_disk_never_loads_the_model(tmp_path):
+    """The first process encodes (imports sentence-transformers, ~10 s); the next one finds the text
+    on disk and never imports it."""
+    env = {**os.environ, "OPENIN_SBERT_CACHE": str(tmp_path / "v.sqlite")}
+    run = lambda: subprocess.run(  # noqa: E731
+        [sys.executable, "-c", ENCODE_CACHED, "a teal kettle in another process"],
+        env=env, capture_output=True, text=True, check=True,
+    ).stdout.split()  # fmt: skip
+    assert run() == ["1", "True"]
+    assert run() == ["0", "False"]

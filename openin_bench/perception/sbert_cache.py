@@ -47,10 +47,13 @@ def cpu_model() -> str:
 def stack_tag(weights: Path, procedure: int) -> str:
     """What a vector's bits depend on besides the text: the encoder's procedure version, weights,
     library versions, CPU kernels."""
-    import sentence_transformers
+    from importlib.metadata import version
+
     import torch
 
-    parts = (f"procedure {procedure}", file_digest(weights), torch.__version__, sentence_transformers.__version__)
+    # the installed distribution's version, read without importing the package (~10 s): the encoder
+    # imports it only when a text is missing from the cache
+    parts = (f"procedure {procedure}", file_digest(weights), torch.__version__, version("sentence-transformers"))
     return "|".join((*parts, torch.backends.cpu.get_cpu_capability(), cpu_model()))
 
 

@@ -337,6 +337,26 @@ def test_offline_ranks_carriers_by_housekeep_commonsense(offline):
     assert repeated[0] == repeated[1] and len(repeated) == 3
 
 
+def test_housekeep_answers_are_kept_by_their_strings(offline, monkeypatch):
+    """A repeated match or plausibility is the first answer, without asking the encoder again, and
+    equal to a fresh table's; the shared arrays are read only."""
+    from openin_bench.llm.housekeep import Housekeep
+
+    housekeep = offline.housekeep
+    pairs = [("mug", "counter", "kitchen"), ("mug", "counter", None), ("book", "shelf", "bedroom")]
+    first = [housekeep.plausibility(*p) for p in pairs]
+    asked = []
+    monkeypatch.setattr(housekeep.encoder, "encode", lambda texts: asked.append(texts))
+    assert [housekeep.plausibility(*p) for p in pairs] == first and asked == []
+    monkeypatch.undo()
+    fresh = Housekeep(offline.encoder)
+    assert [fresh.plausibility(*p) for p in pairs] == first
+    match = housekeep.match("mug", "objects")
+    assert match is housekeep.match("mug", "objects") and not match.weight.flags.writeable
+    with pytest.raises(ValueError):
+        match.index[0] = 0
+
+
 def test_offline_same_room_principle(offline):
     rooms = {"side table": "living room", "counter": "kitchen"}
     seen_in_kitchen = offline.rank_carriers("mug", ["side table", "counter"], {**rooms, "mug": "kitchen"})

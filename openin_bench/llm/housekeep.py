@@ -62,14 +62,25 @@ class Housekeep:
         # How readily people put anything on a receptacle, 0..1 (1 for the most used one).
         capacity = np.nanmean(self.votes, axis=(0, 1))
         self.capacity = capacity / capacity.max()
+        # answers by their arguments: both are functions of the strings alone (fixed table and encoder)
+        self._matches: dict[tuple[str, str], Match] = {}
+        self._plausibility: dict[tuple[str, str, str | None], tuple[float, float]] = {}
 
     def match(self, label: str, kind: str) -> Match:
-        """``label``'s nearest names of ``kind`` ("objects", "rooms" or "receptacles")."""
+        """``label``'s nearest names of ``kind`` ("objects", "rooms" or "receptacles"); its arrays are shared, read only."""
+        if (label, kind) not in self._matches:
+            self._matches[(label, kind)] = self._match(label, kind)
+        return self._matches[(label, kind)]
+
+    def _match(self, label: str, kind: str) -> Match:
         sims = self._emb[kind] @ self.encoder.encode([label])[0]
         top = np.argsort(-sims)[:TOP_K]
         weight = np.exp((sims[top] - sims[top[0]]) / SOFTMAX_T)
         confidence = float(np.clip((sims[top[0]] - MATCH_LO) / (MATCH_HI - MATCH_LO), 0.0, 1.0))
-        return Match(top, weight / weight.sum(), float(sims[top[0]]), confidence)
+        weight /= weight.sum()
+        top.setflags(write=False)
+        weight.setflags(write=False)
+        return Match(top, weight, float(sims[top[0]]), confidence)
 
     def plausibility(self, target: str, carrier: str, room: str | None) -> tuple[float, float]:
         """(vote score, confidence) that ``target`` belongs on ``carrier`` (in ``room`` if given).
@@ -77,6 +88,11 @@ class Housekeep:
         Averages over the matched rooms; where Housekeep has no such pair in those rooms (a bed
         in a kitchen), over every room. Confidence 0 when no matched pair has votes.
         """
+        if (target, carrier, room) not in self._plausibility:
+            self._plausibility[(target, carrier, room)] = self._plausible(target, carrier, room)
+        return self._plausibility[(target, carrier, room)]
+
+    def _plausible(self, target: str, carrier: str, room: str | None) -> tuple[float, float]:
         obj, rec = self.match(target, "objects"), self.match(carrier, "receptacles")
         room_sets = [None] if room is None else [self.match(room, "rooms"), None]
         for rooms in room_sets:

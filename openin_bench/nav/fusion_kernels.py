@@ -127,7 +127,8 @@ def frame_obstacles(obstacle, depth, stride, max_range, geometry, band_lo, band_
     h, w = obstacle.shape
     memo_depth = np.zeros(depth.shape[1], np.float32)
     memo_y, memo_x = np.zeros(depth.shape[1], np.int64), np.zeros(depth.shape[1], np.int64)
-    new_y, new_x = np.empty(depth.size, np.int64), np.empty(depth.size, np.int64)
+    size = ((depth.shape[0] + stride - 1) // stride) * ((depth.shape[1] + stride - 1) // stride)  # pixels read
+    new_y, new_x = np.empty(size, np.int64), np.empty(size, np.int64)
     n = 0
     for v in range(0, depth.shape[0], stride):
         for u in range(0, depth.shape[1], stride):

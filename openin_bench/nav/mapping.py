@@ -15,6 +15,7 @@ Layout as in ``NavGrid``: arrays ``[iy, ix]``, cell ``(iy, ix)`` centred at
 from __future__ import annotations
 
 import math
+
 import numpy as np
 from scipy import ndimage
 

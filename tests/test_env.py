@@ -13,7 +13,7 @@ from gymnasium.utils.env_checker import check_env
 import openin_bench  # noqa: F401  (registers OpenINNav-v0)
 from openin_bench.vocab import MOVE_FORWARD, STOP, TURN_LEFT
 from openin_bench.agents.reference import OracleAgent, RandomAgent
-from openin_bench.env.goal_state import footprint
+from openin_bench.env.goal_state import footprint, goal_regions
 from openin_bench.env.goal_view import render_goal_image
 from openin_bench.env.rollout import run_episode
 from openin_bench.env.survey import load_survey, survey_for
@@ -53,6 +53,25 @@ def test_oracle_scores_sr_1_and_spl_095_on_smoke(env):
     records = [run_episode(env, OracleAgent(), ep, seed=0) for ep in env.unwrapped.episodes.values()]
     assert success_rate(records) == 1.0
     assert mean_spl(records) >= 0.95  # DESIGN.md section 4, against the any-angle l
+
+
+def test_goal_regions_are_solved_once_per_goal_and_shared_by_agent_runs(env):
+    """A second run on an episode starts each goal from the regions the first one solved, with
+    its own start; they equal a fresh solve, and the records do not depend on which run solved them."""
+    base = env.unwrapped
+    episode = next(iter(base.episodes.values()))
+    env.reset(seed=0, options={"episode": episode})
+    base.w.goal_regions.clear()
+    first = run_episode(env, OracleAgent(), episode, seed=0)
+    stored = dict(base.w.goal_regions)
+    assert sorted(stored) == [(episode.id, k) for k in range(len(episode.goals))]
+    env.reset(seed=0, options={"episode": episode})
+    assert base.goal.region is stored[(episode.id, 0)].region and base.goal.field is stored[(episode.id, 0)].field
+    fresh = goal_regions(episode.goals[0], episode.objects, base.w.grid, base.suite.success_distance)
+    assert np.array_equal(fresh.field, base.goal.field) and np.array_equal(fresh.region, base.goal.region)
+    assert run_episode(env, OracleAgent(), episode, seed=0) == first
+    base.w.goal_regions.clear()
+    assert run_episode(env, OracleAgent(), episode, seed=0) == first
 
 
 def test_random_agent_is_near_zero(env):

@@ -86,10 +86,19 @@ class GoalState:
         )
 
 
-def start_goal(
-    spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, pose: Pose2D, success_distance: float
-) -> GoalState:
-    """Regions, the Dijkstra field (distance_to_goal) and the any-angle shortest length (SPL) of a goal."""
+@dataclass(frozen=True, eq=False)
+class GoalRegions:
+    """What a goal's bookkeeping needs that does not depend on where it starts: the same for every
+    agent run on an episode (``World.goal_regions`` keeps them); shared, so never written (the
+    compiled planners take them as writable arrays, so they are not flagged read-only)."""
+
+    region: np.ndarray  # the goal region (DESIGN.md section 4)
+    field: np.ndarray  # 8-connected Dijkstra metres to the region (distance_to_goal)
+    distractor_region: np.ndarray  # the same around same-category non-targets
+
+
+def goal_regions(spec: Goal, objects: tuple[SmallObject, ...], grid: NavGrid, success_distance: float) -> GoalRegions:
+    """The regions and the Dijkstra field (distance_to_goal) of a goal."""
     targets = [o for o in objects if o.id in spec.target_ids]
     categories = {o.category for o in targets}
     distractors = [o for o in objects if o.category in categories and o.id not in spec.target_ids]
@@ -97,18 +106,25 @@ def start_goal(
     # distance_to_goal keeps the Dijkstra field: one solve answers every step in O(1), where the
     # any-angle value costs a path search per query. SPL's l is the any-angle geodesic (DESIGN.md 4).
     field_ = grid.distance_field(region)
-    if not math.isfinite(grid.geodesic_distance(pose.x, pose.y, field_)):
+    distractor = (
+        grid.goal_region([footprint(o) for o in distractors], success_distance)
+        if distractors
+        else np.zeros_like(region)
+    )
+    return GoalRegions(region, field_, distractor)
+
+
+def start_goal(spec: Goal, regions: GoalRegions, grid: NavGrid, pose: Pose2D) -> GoalState:
+    """A goal begun at ``pose``: its ``regions`` and the any-angle shortest length from there (SPL's l)."""
+    if not math.isfinite(grid.geodesic_distance(pose.x, pose.y, regions.field)):
         raise RuntimeError(f"goal {spec.index} ({spec.instruction!r}) is unreachable from the start pose")
-    shortest = grid.any_angle_distance(pose.x, pose.y, region, field_)
     return GoalState(
         spec=spec,
         grid=grid,
-        region=region,
-        field=field_,
-        distractor_region=grid.goal_region([footprint(o) for o in distractors], success_distance)
-        if distractors
-        else np.zeros_like(region),
+        region=regions.region,
+        field=regions.field,
+        distractor_region=regions.distractor_region,
         start=pose,
-        shortest_length=shortest,
+        shortest_length=grid.any_angle_distance(pose.x, pose.y, regions.region, regions.field),
         trajectory=[(round(pose.x, 3), round(pose.y, 3))],
     )

@@ -31,7 +31,7 @@ from ..perception.detector import Detections, DetectorNoise, FrontEnd, detect
 from ..perception.pixel_stats import row_runs
 from ..types import Episode, EpisodeRecord, Frame, Pose2D
 from .episodes import load_episodes, scene_by_id
-from .goal_state import GoalState, start_goal
+from .goal_state import GoalState, goal_regions, start_goal
 from .front_end import front_end
 from .goal_view import render_goal_image
 from .reward import ObjectNavReward
@@ -210,9 +210,12 @@ class OpenINNavEnv(gym.Env):
 
     def _begin_goal(self, index: int) -> None:
         spec = self.episode.goals[index]
-        self.goal: GoalState = start_goal(
-            spec, self.episode.objects, self.w.grid, self.pose, self.suite.success_distance
-        )
+        key = (self.episode.id, index)
+        if key not in self.w.goal_regions:  # once per goal and worker, not per agent run
+            self.w.goal_regions[key] = goal_regions(
+                spec, self.episode.objects, self.w.grid, self.suite.success_distance
+            )
+        self.goal: GoalState = start_goal(spec, self.w.goal_regions[key], self.w.grid, self.pose)
         self.goal.observe(self._frame.ids, self._runs)
         self._distance = self.goal.distance(self.pose)
         self._goal_image: tuple[Frame, Detections] | None = None

@@ -13,6 +13,7 @@ from ..perception.detector import Detections
 from ..sim import SceneRenderer
 from ..sim.studio import ObjectStudio
 from ..types import CameraConfig, Frame, Scene
+from .goal_state import GoalRegions
 
 
 @dataclass
@@ -23,6 +24,8 @@ class World:
     # image goals per (episode id, target id): the studio frame and its detections, the same for
     # every agent run on an episode (the detections depend on the env's noise, fixed per env)
     goal_images: dict[tuple[str, str], tuple[Frame, Detections]] = field(default_factory=dict)
+    # goal regions and Dijkstra fields per (episode id, goal index): the same for every agent run on it
+    goal_regions: dict[tuple[str, int], GoalRegions] = field(default_factory=dict)
     _studio: ObjectStudio | None = None
 
     @classmethod

@@ -6,7 +6,7 @@ benchmark's camera on its base instead (``CameraConfig`` of the suite: 0.88 m, H
 intrinsics, and the harness's minimal shader pack without the BRDF lookup table, ``sim.shaders``,
 so the pixels match ``sim.renderer`` and the first frame skips minutes of lavapipe work). Scoring is the harness's: goal regions,
 distance to goal, the any-angle shortest length and the ``GoalRecord`` of each goal come from
-``env.goal_state`` (``start_goal``, ``GoalState.finish``) on the benchmark's NavGrid, so
+``env.goal_state`` (``goal_regions``, ``start_goal``, ``GoalState.finish``) on the benchmark's NavGrid, so
 ``metrics.summarize([env.episode_record()])`` gives the same SR and SPL definitions.
 
 Action: the controller's action (default ``pd_joint_delta_pos``: arm 7, gripper 1, body 3, base 2 =
@@ -42,7 +42,7 @@ from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils.registration import register_env
 
 from ..env.episodes import load_episodes, scene_by_id
-from ..env.goal_state import GoalState, start_goal
+from ..env.goal_state import GoalState, goal_regions, start_goal
 from ..env.nav_env import MAX_GOALS
 from ..env.suite import SuiteConfig, load_suite
 from ..nav.navgrid import NavGrid
@@ -235,9 +235,9 @@ class OpenINNavMSEnv(BaseEnv):
     # ---------------------------------------------------------------- harness side
 
     def _begin_goal(self, index: int) -> None:
-        self.goal: GoalState = start_goal(
-            self.episode.goals[index], self.episode.objects, self.grid, self.pose, self.suite.success_distance
-        )
+        spec = self.episode.goals[index]
+        regions = goal_regions(spec, self.episode.objects, self.grid, self.suite.success_distance)
+        self.goal: GoalState = start_goal(spec, regions, self.grid, self.pose)
 
     @property
     def done(self) -> bool:

@@ -14,6 +14,7 @@ from scipy.spatial import cKDTree
 from openin_bench.maps.adaptation import AdaptParams, LiveCRSG
 from openin_bench.maps.crsg import CRSG
 from openin_bench.maps.instances import Instance, Observation, cell_means, overlap_fraction
+from openin_bench.perception.sbert import cosines
 from synthetic_frames import box_instance
 
 
@@ -67,7 +68,7 @@ def _match_carrier_loop(graph: LiveCRSG, obs: Observation, sub, features) -> int
             continue
         if extent > max(cmax[0] - cmin[0], cmax[1] - cmin[1]) + p.carrier_size_slack_m:
             continue
-        sim = float(inst.text_feature @ features[obs.caption])
+        sim = float(cosines(inst.text_feature, features[obs.caption]))
         if sim < p.carrier_min_sim:
             continue
         share = float(np.mean(graph._trees[c].query(np.asarray(obs.points, np.float64))[0] < p.overlap_m))

@@ -19,7 +19,7 @@ from importlib import resources
 
 import numpy as np
 
-from openin_bench.perception.sbert import TextEncoder
+from openin_bench.perception.sbert import TextEncoder, cosines
 
 TOP_K = 3
 SOFTMAX_T = 0.05
@@ -73,8 +73,8 @@ class Housekeep:
         return self._matches[(label, kind)]
 
     def _match(self, label: str, kind: str) -> Match:
-        sims = self._emb[kind] @ self.encoder.encode([label])[0]
-        top = np.argsort(-sims)[:TOP_K]
+        sims = cosines(self._emb[kind], self.encoder.encode([label])[0])
+        top = np.argsort(-sims, kind="stable")[:TOP_K]
         weight = np.exp((sims[top] - sims[top[0]]) / SOFTMAX_T)
         confidence = float(np.clip((sims[top[0]] - MATCH_LO) / (MATCH_HI - MATCH_LO), 0.0, 1.0))
         weight /= weight.sum()

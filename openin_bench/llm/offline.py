@@ -17,7 +17,7 @@ from openin_bench.llm.appearance import color_words, combine_same_object, domina
 from openin_bench.llm.housekeep import housekeep_for
 from openin_bench.llm.protocol import ParsedInstruction
 from openin_bench.llm.wording import bare_label, content_words, named_categories, normalize, split_carrier
-from openin_bench.perception.sbert import TextEncoder, get_encoder
+from openin_bench.perception.sbert import TextEncoder, cosines, get_encoder
 from openin_bench.vocab import OBJECT_LABELS
 
 CARRIER_ANCHOR = "furniture for holding objects"  # the paper's carrier-layer text
@@ -79,7 +79,7 @@ class OfflineModel:
         for carrier, bare, vector in zip(carriers, bare_carriers, vectors[1:]):
             room = room_of.get(carrier)
             votes, confidence = self.housekeep.plausibility(bare_target, bare, room)
-            fallback = max(0.0, float(vectors[0] @ vector))
+            fallback = max(0.0, float(cosines(vectors[0], vector)))
             score = confidence * votes + (1.0 - confidence) * fallback
             if target_room is not None and room is not None and room != target_room:
                 score *= OTHER_ROOM_WEIGHT
@@ -121,13 +121,13 @@ class OfflineModel:
         words = content_words(text)
         if not words:
             return ()
-        sims = self.encoder.encode(words) @ self.encoder.encode(list(vocabulary)).T
+        sims = cosines(self.encoder.encode(words), self.encoder.encode(list(vocabulary)))
         best = np.unravel_index(np.argmax(sims), sims.shape)
         return (vocabulary[best[1]],) if sims[best] >= CATEGORY_SIMILARITY else ()
 
     def _serving_categories(self, demand: str, vocabulary: tuple[str, ...]) -> tuple[str, ...]:
         uses = [USES.get(c, f"a {c}") for c in vocabulary]
-        sims = self.encoder.encode(uses) @ self.encoder.encode([demand])[0]
+        sims = cosines(self.encoder.encode(uses), self.encoder.encode([demand])[0])
         order = np.argsort(-sims, kind="stable")
         keep = max(DEMAND_RATIO * float(sims[order[0]]), DEMAND_FLOOR)
         chosen = [vocabulary[i] for i in order[:DEMAND_TOP] if sims[i] >= keep]

@@ -38,6 +38,7 @@ from openin_bench.maps.crsg import CRSG, CRSGParams, carry_evidence, room_index
 from openin_bench.maps.inputs import FloorPlanRoomLike, FrameLike
 from openin_bench.maps.instances import Instance, Observation, nearest_distances, overlap_fraction
 from openin_bench.perception.histogram import rgb_histogram
+from openin_bench.perception.sbert import cosines
 from openin_bench.types import CameraConfig, Pose2D
 
 
@@ -340,7 +341,7 @@ class LiveCRSG:
         for c, rejected in zip(sub, (outside | too_big).tolist()):
             if rejected:
                 continue
-            sim = float(self.carriers[c].text_feature @ features[obs.caption])
+            sim = float(cosines(self.carriers[c].text_feature, features[obs.caption]))
             if sim < p.carrier_min_sim:
                 continue
             share = overlap_fraction(obs.points, self._trees[c], p.overlap_m)
@@ -424,7 +425,7 @@ class LiveCRSG:
         for r in recorded:
             gap = float(np.linalg.norm(np.array(r.center) - centre))
             r_extent = max(max(r.size[0], r.size[1]), floor)
-            sim = float(r.text_feature @ features[obs.caption])
+            sim = float(cosines(r.text_feature, features[obs.caption]))
             if (
                 gap > p.object_match_m
                 or sim < p.object_min_sim

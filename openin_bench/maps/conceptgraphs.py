@@ -34,7 +34,7 @@ import numpy as np
 from openin_bench.llm.protocol import LanguageModel
 from openin_bench.maps.instances import Instance
 from openin_bench.maps.query import Query, QueryAnswer, query_text
-from openin_bench.perception.sbert import TextEncoder, get_encoder
+from openin_bench.perception.sbert import TextEncoder, cosines, get_encoder
 
 
 class ConceptGraphsLike:
@@ -54,7 +54,7 @@ class ConceptGraphsLike:
 
     def similarities(self, text: str) -> np.ndarray:
         """Cosine of every instance's feature with the SBERT embedding of ``text`` (both normalised)."""
-        return self.features @ self.encoder.encode([text])[0]
+        return cosines(self.features, self.encoder.encode([text])[0])
 
     def query(self, q: Query) -> QueryAnswer:
         text = query_text(q, self.llm)

@@ -35,7 +35,7 @@ from scipy.spatial import cKDTree
 from openin_bench.llm.protocol import LanguageModel
 from openin_bench.maps.inputs import FloorPlanRoomLike, SurveyLike, survey_name
 from openin_bench.maps.instances import FusionParams, Instance, as_cloud, fuse_survey, nearest_distances
-from openin_bench.perception.sbert import TextEncoder, get_encoder
+from openin_bench.perception.sbert import TextEncoder, cosines, get_encoder
 from openin_bench.types import Rect
 
 CRSG_FORMAT = 1
@@ -216,9 +216,9 @@ def carrier_similarity(instances: Sequence[Instance], encoder: TextEncoder, text
     anchor = encoder.encode([text])[0]
     if not instances:
         return np.zeros(0, np.float32)
-    feats = np.stack([inst.text_feature for inst in instances]).astype(np.float32)
-    norms = np.linalg.norm(feats, axis=1)
-    return (feats @ anchor) / np.where(norms > 0, norms, 1.0)
+    feats = np.stack([inst.text_feature for inst in instances]).astype(np.float64)
+    norms = np.sqrt((feats * feats).sum(axis=1))
+    return cosines(feats / np.where(norms > 0, norms, 1.0)[:, None], anchor)
 
 
 def o_tilde(instances: Sequence[Instance], encoder: TextEncoder, params: CRSGParams = CRSGParams()) -> tuple[int, ...]:

@@ -46,7 +46,7 @@ from scipy.spatial import cKDTree
 from openin_bench.maps.inputs import FrameLike, SurveyLike
 from openin_bench.nav.pointcloud import backproject
 from openin_bench.perception.histogram import rgb_histogram
-from openin_bench.perception.sbert import TextEncoder, get_encoder
+from openin_bench.perception.sbert import TextEncoder, cosines, get_encoder
 from openin_bench.types import CameraConfig
 
 o3d.utility.set_verbosity_level(o3d.utility.VerbosityLevel.Error)
@@ -461,7 +461,7 @@ def _associate(
             near = np.flatnonzero(_boxes_near(lo, hi, los, his, params.overlap_distance_m))
             best, best_sim = None, -np.inf
             if len(near):
-                visual = feats[near] @ features[obs.caption]
+                visual = cosines(feats[near], features[obs.caption])
                 for n, vis in zip(near.tolist(), visual.tolist()):
                     spatial = overlap_fraction(obs.points, tracks[n].cloud, params.overlap_distance_m)
                     if spatial <= 0.0:
@@ -498,7 +498,7 @@ def _merge_pass(tracks: list[_Track], params: FusionParams) -> tuple[list[_Track
         for j in np.flatnonzero(_boxes_near(los[i], his[i], los, his, params.overlap_distance_m)).tolist():
             if i == j:
                 continue
-            text = float(feats[i] @ feats[j])
+            text = float(cosines(feats[i], feats[j]))
             if text > params.merge_text_sim:
                 ratio = overlap_fraction(tracks[i].points, tracks[j].cloud, params.overlap_distance_m)
                 if ratio > params.merge_overlap:  # i is (mostly) contained in j

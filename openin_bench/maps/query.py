@@ -46,7 +46,7 @@ from openin_bench.llm.protocol import LanguageModel, ParsedInstruction
 from openin_bench.maps.crsg import CRSG, CRSGParams, build_crsg
 from openin_bench.maps.inputs import SurveyLike, survey_name
 from openin_bench.maps.instances import FusionParams, Instance, fuse_survey
-from openin_bench.perception.sbert import TextEncoder, get_encoder
+from openin_bench.perception.sbert import TextEncoder, cosines, get_encoder
 
 Vec3 = tuple[float, float, float]
 
@@ -133,7 +133,7 @@ def match_scores(
     colour agreement (``objects[i].captions``) if a colour is named."""
     if len(objects) == 0:
         return np.zeros(0, np.float32)
-    sims = (features @ encoder.encode(target_phrases(parsed)).T).max(axis=1)
+    sims = cosines(features, encoder.encode(target_phrases(parsed))).max(axis=1)
     if parsed.color:
         sims = sims + color_weight * np.array([color_agreement(o, parsed.color) for o in objects])
     return sims
@@ -233,7 +233,7 @@ class CRSGMap:
         j = self.crsg.carrier_of(object_id)
         if j is None:
             return -1.0
-        return float(self.crsg.instance(j).text_feature @ self.encoder.encode([carrier])[0])
+        return float(cosines(self.crsg.instance(j).text_feature, self.encoder.encode([carrier])[0]))
 
     def o_target(self, parsed: ParsedInstruction) -> int:
         """The target instance: best score; with a named carrier, among the candidates within

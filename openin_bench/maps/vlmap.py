@@ -46,7 +46,7 @@ from openin_bench.llm.protocol import LanguageModel
 from openin_bench.maps.inputs import FrameLike, SurveyLike
 from openin_bench.maps.query import Query, QueryAnswer, query_text
 from openin_bench.nav.pointcloud import backproject
-from openin_bench.perception.sbert import TextEncoder, get_encoder
+from openin_bench.perception.sbert import TextEncoder, cosines, get_encoder
 from openin_bench.types import CameraConfig
 
 OTHER = "other"  # VLMaps' add_other label: everything the vocabulary does not name
@@ -196,7 +196,7 @@ class VLMapLike:
     def _segment(self) -> np.ndarray:
         """Per cell, the arg-max over the vocabulary (with "other") of its feature's scores
         (VLMaps ``init_categories`` / ``index_map``); -1 where nothing was observed."""
-        scores = self.features @ self.features.T  # (label of the cell, vocabulary entry)
+        scores = cosines(self.features, self.features)  # (label of the cell, vocabulary entry)
         best = np.argmax(scores, axis=1)
         return np.where(self.label_grid >= 0, best[np.clip(self.label_grid, 0, None)], -1)
 
@@ -218,7 +218,7 @@ class VLMapLike:
         names = [v for v in self.vocabulary if v != OTHER]
         if not names:
             return []
-        sims = self.features[: len(names)] @ self.encoder.encode([category])[0]
+        sims = cosines(self.features[: len(names)], self.encoder.encode([category])[0])
         order = sorted(range(len(names)), key=lambda k: (names[k] != category, -float(sims[k]), k))
         return [names[k] for k in order]
 

@@ -10,6 +10,13 @@ Determinism: a text's vector must not depend on what else a process encoded, or 
 core count, because the cache keeps the first vector it got. Batched texts are padded to the longest
 neighbour and torch splits its sums by thread count; both move the last bits (about 1e-7). So every
 text is encoded alone, on one torch thread (which is also the faster setting per text on 2 cores).
+
+Across machines the vectors themselves still differ in the last bits (torch and BLAS pick kernels by
+instruction set: AVX-512, AVX2 or generic), and a float32 matrix product of two equal rows can differ
+by 6e-8 with their position. Every comparison of SBERT vectors therefore goes through ``cosines``:
+summed in float64, rounded to ``SIMILARITY_DECIMALS``, so equal texts score equal on every machine
+and their tie breaks by position, and a kernel's noise (~1e-7) moves a decision only where two
+different texts agree to about 1e-6 or one lies that close to a threshold.
 """
 
 from __future__ import annotations
@@ -28,6 +35,9 @@ from openin_bench.perception.sbert_cache import VectorCache, stack_tag
 
 DIM = 384
 CACHE_ENV = "OPENIN_SBERT_CACHE"
+SIMILARITY_DECIMALS = 6
+"""Similarities are rounded to this many decimals: coarser than a machine's last-bit noise (~1e-7),
+finer than any threshold or margin of the project (0.01 and up)."""
 ENCODING_VERSION = 1  # bump on any change of how ``_encode_alone`` makes a vector: the disk cache keys on it
 
 
@@ -134,7 +144,14 @@ class TextEncoder:
     def similarity(self, a: str, b: str) -> float:
         """Cosine similarity of two texts (the paper's sim(., .) on SBERT features)."""
         va, vb = self.encode([a, b])
-        return float(np.dot(va, vb))
+        return float(cosines(va, vb))
+
+
+def cosines(rows: np.ndarray, vectors: np.ndarray) -> np.ndarray:
+    """``rows @ vectors.T`` of L2-normalised SBERT vectors, the same on every machine (module
+    docstring): each float32 product is exact in float64, so a kernel's summation order moves only
+    the 16th digit, which rounding to ``SIMILARITY_DECIMALS`` removes. Shapes as for ``@``."""
+    return np.round(np.asarray(rows, np.float64) @ np.asarray(vectors, np.float64).T, SIMILARITY_DECIMALS)
 
 
 @functools.lru_cache(maxsize=1)

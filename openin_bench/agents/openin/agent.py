@@ -42,7 +42,7 @@ from ...nav.mapping import OccupancyMap
 from ...nav.pathdist import DistanceField
 from ...nav.pointcloud import as_pose
 from ...perception.histogram import rgb_histogram
-from ...perception.sbert import get_encoder
+from ...perception.sbert import cosines, get_encoder
 from ...vocab import STOP, TURN_LEFT, TURN_RIGHT, TURN_STEP_RAD
 from ..base import EpisodeStart
 from . import policy
@@ -201,7 +201,7 @@ class OpenINAgent:
         the target (on smoke-v0 a laptop fused as a book was otherwise never checked)."""
         o = self.graph.objects[object_id]
         latest = self.encoder.encode([o.last_caption])[0]
-        return float(max((self._target_feats @ o.text_feature).max(), (self._target_feats @ latest).max()))
+        return float(max(cosines(self._target_feats, o.text_feature).max(), cosines(self._target_feats, latest).max()))
 
     def _candidate(self, object_id: int) -> policy.Candidate:
         o = self.graph.objects[object_id]

@@ -28,7 +28,7 @@ from ...llm.appearance import color_words
 from ...llm.protocol import LanguageModel
 from ...maps.query import target_phrase
 from ...perception.histogram import histogram_similarity
-from ...perception.sbert import TextEncoder
+from ...perception.sbert import TextEncoder, cosines
 
 COMPONENTS = ("text", "vlm", "rgb")
 
@@ -93,7 +93,7 @@ class Determiner:
 
     def sim_sbert(self, target: Target, phrase: str, carrier_label: str | None) -> float:
         feats = self.encoder.encode([phrase, *target.texts])
-        sim = float((feats[1:] @ feats[0]).max())
+        sim = float(cosines(feats[1:], feats[0]).max())
         if target.carrier:
             sim = min(sim, self.encoder.similarity(target.carrier, carrier_label or ""))
         return sim

@@ -51,7 +51,7 @@ def test_equal_rows_score_equal_at_any_position_and_the_first_wins():
     assert len({float(sims[i]) for i in (1, 2, 7, 16, 33, 40)}) == 1
     assert int(np.argmax(sims)) == 1
     assert np.array_equal(sims, np.round(sims, SIMILARITY_DECIMALS))
-    assert np.allclose(sims, rows.astype(np.float64) @ query, atol=10.0 ** -SIMILARITY_DECIMALS)
+    assert np.allclose(sims, rows.astype(np.float64) @ query, atol=10.0**-SIMILARITY_DECIMALS)
     assert float(cosines(rows[1], query)) == float(sims[1])  # a single pair: the same number
 
 

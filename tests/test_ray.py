@@ -18,3 +18,26 @@ def test_ray_executor_matches_local(tmp_path, monkeypatch):
         ray.shutdown()
     assert (summary.total, summary.ran, summary.failed) == (8, 8, 0)
     assert finished_records(tmp_path / "ray") == finished_records(reference_run()[0])
+
+
+def test_the_ray_pool_keeps_the_runs_signal_handlers(monkeypatch):
+    """``ray.init`` installs a SIGTERM handler that exits with 15; the run's own (one line, exit 143) must stay."""
+    import signal
+
+    from openin_bench.runner.ray_pool import RayPool
+
+    monkeypatch.setenv("RAY_AUTH_MODE", "disabled")
+
+    def ours(signum, frame):  # pragma: no cover - never called
+        raise AssertionError
+
+    before = {s: signal.signal(s, ours) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        pool = RayPool(1, "smoke-v0", None)
+        try:
+            assert signal.getsignal(signal.SIGTERM) is ours and signal.getsignal(signal.SIGINT) is ours
+        finally:
+            pool.close()
+    finally:
+        for s, handler in before.items():
+            signal.signal(s, handler)

@@ -3,9 +3,15 @@
 Ray is an optional extra (``pip install openin-bench[ray]``), imported only here. A lost actor
 has its job recorded as an error and is replaced (no silent re-execution); each job is one task
 and the store keeps one final line per job id, so nothing is counted twice.
+
+``ray.init`` installs its own SIGTERM handler (``sys.exit(15)``), which would replace the run's
+(``runner.stop``: one line, exit 143, Ray's processes shut down); the pool puts the run's handlers
+back, and a start-up cut short shuts down what it had started.
 """
 
 from __future__ import annotations
+
+import signal
 
 from .jobs import Job
 from .store import ResultsError
@@ -39,12 +45,20 @@ class RayPool:
         ray = self.ray = import_ray()
         self.owns_ray = not ray.is_initialized()
         if self.owns_ray:
-            ray.init(
-                address=address,
-                num_cpus=size if address is None else None,
-                include_dashboard=False,
-                log_to_driver=False,
-            )
+            handlers = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+            try:
+                ray.init(
+                    address=address,
+                    num_cpus=size if address is None else None,
+                    include_dashboard=False,
+                    log_to_driver=False,
+                )
+            except BaseException:
+                ray.shutdown()
+                raise
+            finally:
+                for signum, handler in handlers.items():
+                    signal.signal(signum, handler)
         self.size = size or max(1, int(ray.cluster_resources().get("CPU", 1)))
         self.suite_ref = suite_ref
         self.actor_cls = ray.remote(num_cpus=1)(RayWorker)

@@ -52,7 +52,8 @@ def test_equal_rows_score_equal_at_any_position_and_the_first_wins():
     assert int(np.argmax(sims)) == 1
     assert np.array_equal(sims, np.round(sims, SIMILARITY_DECIMALS))
     assert np.allclose(sims, rows.astype(np.float64) @ query, atol=10.0**-SIMILARITY_DECIMALS)
-    assert float(cosines(rows[1], query)) == float(sims[1])  # a single pair: the same number
+    pairs = [cosines(rows[i], query) for i in range(len(rows))]  # the scalar path rounds as the array one
+    assert all(isinstance(p, np.float64) for p in pairs) and np.array_equal(np.array(pairs), sims)
 
 
 def test_products_are_bit_equal_under_other_blas_kernels():

@@ -215,7 +215,7 @@ def carrier_similarity(instances: Sequence[Instance], encoder: TextEncoder, text
     """sim(T_F_i, T~) per instance (Eq. sbert_sim); T_F and T~ are L2-normalised."""
     anchor = encoder.encode([text])[0]
     if not instances:
-        return np.zeros(0, np.float32)
+        return np.zeros(0)
     feats = np.stack([inst.text_feature for inst in instances]).astype(np.float64)
     norms = np.sqrt((feats * feats).sum(axis=1))
     return cosines(feats / np.where(norms > 0, norms, 1.0)[:, None], anchor)

@@ -132,7 +132,7 @@ def match_scores(
     sim(T_F_i, T("a <colour> <category>")) (a demand's best category), plus ``color_weight`` x
     colour agreement (``objects[i].captions``) if a colour is named."""
     if len(objects) == 0:
-        return np.zeros(0, np.float32)
+        return np.zeros(0)
     sims = cosines(features, encoder.encode(target_phrases(parsed))).max(axis=1)
     if parsed.color:
         sims = sims + color_weight * np.array([color_agreement(o, parsed.color) for o in objects])

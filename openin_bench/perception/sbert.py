@@ -150,8 +150,16 @@ class TextEncoder:
 def cosines(rows: np.ndarray, vectors: np.ndarray) -> np.ndarray:
     """``rows @ vectors.T`` of L2-normalised SBERT vectors, the same on every machine (module
     docstring): each float32 product is exact in float64, so a kernel's summation order moves only
-    the 16th digit, which rounding to ``SIMILARITY_DECIMALS`` removes. Shapes as for ``@``."""
-    return np.round(np.asarray(rows, np.float64) @ np.asarray(vectors, np.float64).T, SIMILARITY_DECIMALS)
+    the 16th digit, which rounding to ``SIMILARITY_DECIMALS`` removes. Shapes as for ``@``; two vectors
+    give a float64 scalar, rounded by ``np.round``'s own arithmetic (scale, round half to even, unscale)
+    without its ~5 us scalar overhead: the adaptation loops ask one pair at a time."""
+    products = np.asarray(rows, np.float64) @ np.asarray(vectors, np.float64).T
+    if products.ndim:
+        return np.round(products, SIMILARITY_DECIMALS)
+    return np.float64(round(float(products) * _SCALE) / _SCALE)
+
+
+_SCALE = 10.0**SIMILARITY_DECIMALS
 
 
 @functools.lru_cache(maxsize=1)

@@ -5,15 +5,14 @@ has its job recorded as an error and is replaced (no silent re-execution); each 
 and the store keeps one final line per job id, so nothing is counted twice.
 
 ``ray.init`` installs its own SIGTERM handler (``sys.exit(15)``), which would replace the run's
-(``runner.stop``: one line, exit 143, Ray's processes shut down); the pool puts the run's handlers
-back, and a start-up cut short shuts down what it had started.
+(``runner.stop``: one line, exit 143, Ray's processes shut down); the pool starts Ray inside
+``handlers_kept``. A signal that lands while ``ray.init`` runs still meets Ray's handler.
 """
 
 from __future__ import annotations
 
-import signal
-
 from .jobs import Job
+from .stop import handlers_kept
 from .store import ResultsError
 from .worker import Worker, error_result, limit_threads
 
@@ -45,20 +44,13 @@ class RayPool:
         ray = self.ray = import_ray()
         self.owns_ray = not ray.is_initialized()
         if self.owns_ray:
-            handlers = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
-            try:
+            with handlers_kept():
                 ray.init(
                     address=address,
                     num_cpus=size if address is None else None,
                     include_dashboard=False,
                     log_to_driver=False,
                 )
-            except BaseException:
-                ray.shutdown()
-                raise
-            finally:
-                for signum, handler in handlers.items():
-                    signal.signal(signum, handler)
         self.size = size or max(1, int(ray.cluster_resources().get("CPU", 1)))
         self.suite_ref = suite_ref
         self.actor_cls = ray.remote(num_cpus=1)(RayWorker)

@@ -59,5 +59,17 @@ class Stoppable:
             _raise(signum)
 
 
+@contextmanager
+def handlers_kept() -> Iterator[None]:
+    """SIGINT and SIGTERM handle as before once the block ends, whatever it installed (``ray.init``
+    installs a SIGTERM handler that exits with 15, which would bypass ``Stoppable``); main thread only."""
+    before = {signum: signal.getsignal(signum) for signum in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for signum, handler in before.items():
+            signal.signal(signum, handler)
+
+
 def _raise(signum: int) -> None:
     raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt

@@ -1,5 +1,6 @@
 """The vectorised numpy planner ``lattice.plan_moves`` ran before its compiled kernel (main at
-0ec14b3, verbatim but for its name and signature): the reference the kernel must match plan for plan."""
+0ec14b3, verbatim but for its name and signature, and for the corner rule ``squeezes`` added since):
+the reference the kernel must match plan for plan."""
 
 from __future__ import annotations
 
@@ -10,8 +11,11 @@ import numpy as np
 from openin_bench.nav.lattice import EDGE_EPS, HEADINGS
 
 
-def plan_moves_reference(navigable, resolution, start, goal, step=0.25, max_moves=400) -> list[int] | None:
-    """Heading indices (k * 30 deg) of the fewest-move path from ``start`` into ``goal``, or None."""
+def plan_moves_reference(
+    navigable, resolution, start, goal, step=0.25, max_moves=400, corner_rule=True
+) -> list[int] | None:
+    """Heading indices (k * 30 deg) of the fewest-move path from ``start`` into ``goal``, or None
+    (``corner_rule=False``: as it was, squeezing through corners)."""
     h, w = navigable.shape
     angles = np.arange(HEADINGS) * (2 * math.pi / HEADINGS)
     moves = step * np.stack([np.cos(angles), np.sin(angles)], axis=1)  # (12, 2)
@@ -47,6 +51,9 @@ def plan_moves_reference(navigable, resolution, start, goal, step=0.25, max_move
         path_pts = frontier[parent][:, None, :] + moves[heading][:, None, :] * t[None, :, None]
         py, px, inside = cells(path_pts)
         free = (inside & navigable[py, px]).all(axis=1)
+        if corner_rule:
+            sy, sx, _ = cells(frontier[parent])
+            free &= ~squeezes(np.column_stack([sy, py]), np.column_stack([sx, px]), navigable).any(axis=1)
         parent, heading = parent[free], heading[free]
         ends = frontier[parent] + moves[heading]
         ey, ex, _ = cells(ends)
@@ -57,6 +64,20 @@ def plan_moves_reference(navigable, resolution, start, goal, step=0.25, max_move
         layers.append((parent, heading))
         frontier = ends
     return None
+
+
+def squeezes(iy: np.ndarray, ix: np.ndarray, passable: np.ndarray) -> np.ndarray:
+    """Per step between consecutive cells of each row of (iy, ix): whether it is diagonal and both
+    of its side cells are outside the grid or not ``passable`` (a squeeze through a corner)."""
+    h, w = passable.shape
+
+    def free(y, x):
+        inside = (y >= 0) & (y < h) & (x >= 0) & (x < w)
+        return inside & passable[np.clip(y, 0, h - 1), np.clip(x, 0, w - 1)]
+
+    ay, ax, by, bx = iy[:, :-1], ix[:, :-1], iy[:, 1:], ix[:, 1:]
+    diagonal = (np.abs(by - ay) == 1) & (np.abs(bx - ax) == 1)
+    return diagonal & ~free(ay, bx) & ~free(by, ax)
 
 
 def _backtrack(layers: list[tuple[np.ndarray, np.ndarray]], index: int) -> list[int]:

@@ -26,6 +26,7 @@ from openin_bench.nav.frontiers import (
 from openin_bench.nav.mapping import OccupancyMap
 from openin_bench.nav.pointcloud import backproject, pixel_offsets
 from openin_bench.types import CameraConfig, Pose2D
+from lattice_reference import squeezes
 
 CAM = CameraConfig(width=16, height=12)
 
@@ -403,7 +404,8 @@ def _full_mask_before(follower: PathFollower, robot: tuple[float, float]) -> np.
 
 
 def _still_clear_before(follower: PathFollower, full: np.ndarray) -> bool:
-    """The follower's check of its remaining plan as it was, vectorised over ``full`` (main at 0ec14b3)."""
+    """The follower's check of its remaining plan as it was, vectorised over ``full`` (main at 0ec14b3),
+    with the corner rule added since."""
     occ = follower.map
     angles = np.array(follower.plan) * (2 * math.pi / 12)
     ends = np.array(follower._at) + np.cumsum(0.25 * np.stack([np.cos(angles), np.sin(angles)], 1), axis=0)
@@ -412,7 +414,11 @@ def _still_clear_before(follower: PathFollower, full: np.ndarray) -> bool:
     t = np.arange(1, n + 1)[None, :, None] / n
     pts = starts[:, None, :] + (ends - starts)[:, None, :] * t
     iy, ix = occ.world_to_cell(pts[..., 0], pts[..., 1])
-    return bool(occ.inside(iy, ix).all() and full[iy, ix].all())
+    if not (occ.inside(iy, ix).all() and full[iy, ix].all()):
+        return False
+    sy, sx = occ.world_to_cell(*follower._at)
+    path_y, path_x = np.concatenate([[sy], iy.ravel()]), np.concatenate([[sx], ix.ravel()])
+    return not squeezes(path_y[None], path_x[None], full).any()
 
 
 def test_follower_window_mask_and_plan_check_agree_with_the_whole_map_mask():

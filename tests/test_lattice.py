@@ -10,6 +10,7 @@ from lattice_reference import plan_moves_reference
 from scipy import ndimage
 
 from openin_bench.nav.lattice import plan_moves
+from openin_bench.nav.lattice_kernel import plan_is_clear
 from openin_bench.nav.navgrid import NavGrid
 from openin_bench.scenes.io import load_scene
 from openin_bench.types import Pose2D
@@ -54,6 +55,40 @@ def test_plan_goes_through_a_door_without_colliding_and_none_when_sealed():
     assert plan_moves(sealed.navigable, RES, (start.x, start.y), goal) is None
 
 
+def test_no_plan_squeezes_between_two_blocks_meeting_at_a_corner():
+    free = np.ones((20, 20), dtype=bool)
+    free[:10, 10:] = False
+    free[10:, :10] = False  # free squares bottom-left and top-right touch only at a corner
+    start, goal = (0.15, 0.15), np.zeros((20, 20), dtype=bool)
+    goal[12:, 12:] = True
+    assert plan_moves(free, RES, start, goal) is None
+    assert plan_moves_reference(free, RES, start, goal, corner_rule=False)  # the old rule squeezed through
+    free[9, 10] = True  # one side cell open: the corner passes
+    grid = NavGrid.from_masks(free, RES, 0.01)
+    plan = plan_moves(grid.navigable, RES, start, goal)
+    end, hit = follow(grid, Pose2D(*start, 0.0), plan)
+    assert not hit and goal[grid.world_to_cell(end.x, end.y)]
+
+
+def test_plan_check_fails_a_move_that_squeezes_between_two_blocks_meeting_at_a_corner():
+    navigable = np.ones((20, 20), dtype=bool)
+    navigable[:10, 10:] = False
+    navigable[10:, :10] = False
+    obstacle = ~navigable
+    diagonal = 0.25 * np.array([[math.cos(math.pi / 4), math.sin(math.pi / 4)]])
+    t = np.arange(1, 11) / 10
+
+    def clear(robot_cell=(-99, -99)) -> bool:
+        return plan_is_clear(0.4, 0.4, np.array([0]), diagonal, t, 0.0, 0.0, RES, navigable, obstacle, *robot_cell)
+
+    assert not clear()
+    obstacle[9, 10] = False
+    assert not clear()  # an unknown side cell is no way through ...
+    assert clear(robot_cell=(8, 9))  # ... unless it lies within 2 cells of the robot's
+    navigable[9, 10] = True
+    assert clear()
+
+
 # ---- the compiled kernel against the numpy planner it replaced ------------------------------
 
 
@@ -73,13 +108,15 @@ def _random_case(rng: np.random.Generator, trial: int):
 
 def test_kernel_matches_the_numpy_planner_on_random_grids():
     rng = np.random.default_rng(7)
-    outcomes = set()
+    outcomes, cornered = set(), 0
     for trial in range(150):
         navigable, res, start, goal, step, max_moves = _random_case(rng, trial)
         expected = plan_moves_reference(navigable, res, start, goal, step, max_moves)
         assert plan_moves(navigable, res, start, goal, step, max_moves) == expected, trial
         outcomes.add("none" if expected is None else "here" if not expected else "path")
+        cornered += expected != plan_moves_reference(navigable, res, start, goal, step, max_moves, corner_rule=False)
     assert outcomes == {"none", "here", "path"}  # every kind of answer was compared
+    assert cornered  # and grids where the corner rule changes the plan
 
 
 def test_kernel_matches_the_numpy_planner_on_a_home_and_on_an_agents_maps():

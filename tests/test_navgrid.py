@@ -196,6 +196,18 @@ def test_move_exact_in_free_space_and_stops_before_wall():
     assert hit and again.x == pytest.approx(pose.x)
 
 
+def test_move_does_not_squeeze_between_two_blocks_meeting_at_a_corner():
+    free = np.ones((20, 20), dtype=bool)
+    free[:10, 10:] = False
+    free[10:, :10] = False  # free squares bottom-left and top-right touch only at (0.5, 0.5)
+    start = Pose2D(0.4, 0.4, math.radians(45))  # heading straight through the corner point
+    pose, hit = NavGrid.from_masks(free, RES, THIN).move(start, 0.25)
+    assert hit and pose.x < 0.5 and pose.y < 0.5
+    free[9, 10] = True  # one side cell free: the robot passes the corner
+    pose, hit = NavGrid.from_masks(free, RES, THIN).move(start, 0.25)
+    assert not hit and pose.x > 0.5 and pose.y > 0.5
+
+
 def two_room_scene() -> Scene:
     """Rooms A | B joined by a 1 m door, a sealed closet C, and 0.5 m outside every room on the right."""
     walls = (

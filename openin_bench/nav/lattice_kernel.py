@@ -17,6 +17,8 @@ import numpy as np
 
 from ..jit import compiled
 
+_NO_ROBOT = -(1 << 20)  # a robot cell far off any grid: no cell is passable for being near it
+
 
 @compiled()
 def _cell(x: float, y: float, resolution: float, h: int, w: int) -> tuple[int, int, bool]:
@@ -39,15 +41,42 @@ def _in_goal(x: float, y: float, goal: np.ndarray, resolution: float, eps: float
 
 
 @compiled()
+def _passable(iy: int, ix: int, navigable: np.ndarray, obstacle: np.ndarray, robot_iy: int, robot_ix: int) -> bool:
+    """A cell of the grid a plan may cross: navigable, or not an obstacle within 2 cells of the robot's."""
+    near = (iy - robot_iy) ** 2 + (ix - robot_ix) ** 2 <= 4 and not obstacle[iy, ix]
+    return navigable[iy, ix] or near
+
+
+@compiled()
+def _squeezes(
+    ay: int, ax: int, by: int, bx: int, navigable: np.ndarray, obstacle: np.ndarray, robot_iy: int, robot_ix: int
+) -> bool:
+    """Whether the step from cell (ay, ax) to the diagonal cell (by, bx) passes between two cells that
+    are not ``_passable`` and meet at a corner: a gap of zero width, which the 8-connected field
+    forbids too. Side cells outside the grid count as blocked."""
+    if abs(by - ay) != 1 or abs(bx - ax) != 1:
+        return False
+    h, w = navigable.shape
+    side_a = 0 <= ay < h and 0 <= bx < w and _passable(ay, bx, navigable, obstacle, robot_iy, robot_ix)
+    side_b = 0 <= by < h and 0 <= ax < w and _passable(by, ax, navigable, obstacle, robot_iy, robot_ix)
+    return not (side_a or side_b)
+
+
+@compiled()
 def _move_is_free(
     x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float
 ) -> bool:
-    """Whether every sample (x, y) + (mx, my) * t lies inside the grid on a navigable cell (tested from the
-    move's end back: a blocked move is mostly blocked at its end, and the answer is the same in any order)."""
+    """Whether every sample (x, y) + (mx, my) * t lies inside the grid on a navigable cell, and no step
+    between consecutive samples (from the start on) squeezes through a corner (tested from the move's
+    end back: a blocked move is mostly blocked at its end, and the answer is the same in any order)."""
     h, w = navigable.shape
     for j in range(t.shape[0] - 1, -1, -1):
         iy, ix, inside = _cell(x + mx * t[j], y + my * t[j], resolution, h, w)
         if not (inside and navigable[iy, ix]):
+            return False
+        before = t[j - 1] if j > 0 else 0.0
+        py, px, _ = _cell(x + mx * before, y + my * before, resolution, h, w)
+        if _squeezes(py, px, iy, ix, navigable, navigable, _NO_ROBOT, _NO_ROBOT):
             return False
     return True
 
@@ -132,7 +161,8 @@ def plan_is_clear(
     robot_ix: int,
 ) -> bool:
     """Whether every sample of the moves ``plan`` (heading indices into ``moves``) from (at_x, at_y)
-    lies in the map on a navigable cell or a non-obstacle cell within 2 cells of the robot's.
+    lies in the map on a ``_passable`` cell (navigable, or a non-obstacle cell within 2 cells of the
+    robot's) and no step between samples, the first from (at_x, at_y), squeezes through a corner.
 
     The arithmetic of the vectorised check: move ends are ``at`` plus the running sum of the
     moves, samples ``start + (end - start) * t``, cells ``floor((x - origin) / resolution)``.
@@ -140,16 +170,18 @@ def plan_is_clear(
     h, w = navigable.shape
     sum_x, sum_y = 0.0, 0.0
     start_x, start_y = at_x, at_y
+    py = math.floor((at_y - origin_y) / resolution)
+    px = math.floor((at_x - origin_x) / resolution)
     for k in plan:
         sum_x, sum_y = sum_x + moves[k, 0], sum_y + moves[k, 1]
         end_x, end_y = at_x + sum_x, at_y + sum_y
         for j in range(t.shape[0]):
             ix = math.floor((start_x + (end_x - start_x) * t[j] - origin_x) / resolution)
             iy = math.floor((start_y + (end_y - start_y) * t[j] - origin_y) / resolution)
-            if not (0 <= iy < h and 0 <= ix < w):
+            if not (0 <= iy < h and 0 <= ix < w) or not _passable(iy, ix, navigable, obstacle, robot_iy, robot_ix):
                 return False
-            near = (iy - robot_iy) ** 2 + (ix - robot_ix) ** 2 <= 4 and not obstacle[iy, ix]
-            if not (navigable[iy, ix] or near):
+            if _squeezes(py, px, iy, ix, navigable, obstacle, robot_iy, robot_ix):
                 return False
+            py, px = iy, ix
         start_x, start_y = end_x, end_y
     return True

@@ -95,7 +95,9 @@ class NavGrid:
         return (ix + 0.5) * self.resolution, (iy + 0.5) * self.resolution
 
     def is_navigable(self, x: float, y: float) -> bool:
-        iy, ix = self.world_to_cell(x, y)
+        return self._cell_navigable(*self.world_to_cell(x, y))
+
+    def _cell_navigable(self, iy: int, ix: int) -> bool:
         h, w = self.shape
         return 0 <= iy < h and 0 <= ix < w and bool(self.navigable[iy, ix])
 
@@ -447,13 +449,25 @@ class NavGrid:
     def move(self, pose: Pose2D, distance: float) -> tuple[Pose2D, bool]:
         """Move along ``pose.yaw`` in steps <= res/2, stopping at the last navigable sample.
 
+        A step between samples in diagonal cells whose two side cells are both blocked squeezes
+        through the zero-width gap where two obstacles meet at a corner; it stops the move too.
         Returns the new pose and whether the robot stopped short (collided).
         """
         n = math.ceil(abs(distance) / (self.resolution / 2))
         if n == 0:
             return pose, False
         sx, sy = distance / n * math.cos(pose.yaw), distance / n * math.sin(pose.yaw)
+        before = self.world_to_cell(pose.x, pose.y)
         for k in range(1, n + 1):
-            if not self.is_navigable(pose.x + k * sx, pose.y + k * sy):
+            x, y = pose.x + k * sx, pose.y + k * sy
+            cell = self.world_to_cell(x, y)
+            if not self.is_navigable(x, y) or self._cuts_corner(before, cell):
                 return Pose2D(pose.x + (k - 1) * sx, pose.y + (k - 1) * sy, pose.yaw), True
+            before = cell
         return Pose2D(pose.x + n * sx, pose.y + n * sy, pose.yaw), False
+
+    def _cuts_corner(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
+        """Whether the step from cell ``a`` to the diagonal cell ``b`` passes between two blocked cells."""
+        if abs(b[0] - a[0]) != 1 or abs(b[1] - a[1]) != 1:
+            return False
+        return not (self._cell_navigable(a[0], b[1]) or self._cell_navigable(b[0], a[1]))

@@ -292,3 +292,21 @@ def test_a_cache_that_cannot_be_written_is_one_line(tmp_path, monkeypatch):
     lines = res.output.strip().splitlines()
     assert res.exit_code == USER_ERROR_EXIT and len(lines) == 1, res.output
     assert lines[0].startswith(f"error: {tmp_path / 'cache' / 'episodes'}: cannot hold the episode cache")
+
+
+def test_every_goal_of_a_generated_home_can_be_reached(cache):
+    """homes100-v0's homes 9061 and 9087 each hold a book on a bed whose far side is a pocket: before
+    the reachability rule their third sequence ended on it, a goal no agent (the oracle neither)
+    could start. Now every goal has a region cell in the largest component, where the start is."""
+    from openin_bench.env.goal_state import goal_regions
+    from openin_bench.nav.navgrid import NavGrid
+
+    suite = load_suite("homes100-v0")
+    suite = suite.model_copy(update={"homes": suite.homes.model_copy(update={"seeds": (9061, 9087)})})
+    made = episodes.generate_suite(suite)
+    assert len(made.episodes) == 6
+    for episode in made.episodes:
+        grid = NavGrid.from_scene(episodes.scene_by_id(episode.scene_id))
+        main = grid.largest_component()
+        for goal in episode.goals:
+            assert (goal_regions(goal, episode.objects, grid, suite.success_distance).region & main).any(), goal

@@ -23,7 +23,7 @@ generator's version and params (``env.homes.generator_digest``). Loading checks 
 scene edited after materialisation, or a copied suite reusing a committed name, is one line
 naming what differs, never a run on stale episodes (generated homes' episodes are made again
 instead: the key moves with the fingerprint). The fields a run reads instead (camera, detector,
-steps, success distance) are not in it: editing them needs no regeneration, and ``version`` is
+steps) are not in it: editing them needs no regeneration, and ``version`` is
 checked on its own. The fingerprint moves no number, so adding it (format 2) left the suites'
 versions as they were.
 """
@@ -52,6 +52,7 @@ from ..scenes.io import SceneFileError, load_scene, scene_to_json
 from ..scenes.placement import choose
 from ..scenes.relocate import relocate
 from ..types import Episode, Goal, Pose2D, Scene, SmallObject
+from .goal_state import footprint
 from .homes import HomeUnavailable, generated_home, generator_digest
 from .instructions import available_demands, demand_goal, instance_goal, semantic_goal
 from .suite import SuiteConfig, SuiteError
@@ -68,6 +69,7 @@ EPISODE_FIELDS = (
     "min_goal_separation",
     "instruction_grammar",
     "goal_sampling",
+    "success_distance",  # goals are drawn reachable within it (``_goals``)
 )  # what ``generate_episodes`` reads (``homes`` in place of ``scenes`` for generated homes)
 GOAL_DRAWS = 100  # candidates drawn per goal slot (and start pose) before taking the best
 
@@ -156,7 +158,7 @@ def _home_episodes(suite: SuiteConfig, scene: Scene, grid: NavGrid, seqs) -> lis
     for k, seq in enumerate(seqs):
         reloc_rng, start_rng, goal_rng = (np.random.default_rng(s) for s in seq.spawn(3))
         moved = relocate(scene, suite.relocation, reloc_rng)
-        goals = _goals(suite, moved.objects, moved, goal_rng)
+        goals = _goals(suite, moved.objects, moved, goal_rng, grid)
         first = [o for o in moved.objects if o.id in goals[0].target_ids]
         start = _start_pose(grid, start_rng, first, suite.min_goal_separation)
         episodes.append(
@@ -191,8 +193,14 @@ def _start_pose(
     return Pose2D(round(best[0], 3), round(best[1], 3), round(yaw, 6))
 
 
-def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, rng) -> tuple[Goal, ...]:
-    """4-5 goals; each one's targets are new and, where the home allows, far from the previous ones.
+def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, rng, grid: NavGrid) -> tuple[Goal, ...]:
+    """4-5 goals; each one's targets are new, reachable and, where the home allows, far from the
+    previous ones.
+
+    A candidate none of whose targets can be reached (its goal region has no cell in the grid's
+    largest component, where the start pose and every reachable pose lie; an object on the far
+    side of a bed in a pocket) is skipped like a drawn slot with no candidate, after its draws:
+    an episode none of whose chosen goals was unreachable is the one it was without the rule.
 
     A goal whose targets stand next to the previous goal's would start inside or beside its
     region, which measures nothing; so each slot draws up to ``GOAL_DRAWS`` candidates and keeps
@@ -211,6 +219,7 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     by_id = {o.id: o for o in objects}
     # Instance targets with a same-category distractor first: the benchmark's point.
     contested = [o for o in objects if any(p.category == o.category and p.color != o.color for p in objects)]
+    reachable = grid.largest_component()
     goals: list[Goal] = []
     used: set[str] = set()
     while len(goals) < n:
@@ -225,6 +234,8 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
             goal = _draw_goal(suite, kind, len(goals), objects, contested, used, carriers, rng)
             if goal is None or (goals and set(goal.target_ids) & set(goals[-1].target_ids)):
                 continue
+            if not _reachable(goal, by_id, grid, reachable, suite.success_distance):
+                continue
             gap = _separation(goal.target_ids, goals[-1].target_ids, by_id) if goals else math.inf
             if gap > best_gap:
                 best, best_gap = goal, gap
@@ -235,6 +246,13 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
         goals.append(best)
         used.update(best.target_ids)
     return tuple(goals)
+
+
+def _reachable(
+    goal: Goal, by_id: dict[str, SmallObject], grid: NavGrid, reachable: np.ndarray, distance: float
+) -> bool:
+    """Whether some cell of ``reachable`` lies within ``distance`` of one of the goal's targets."""
+    return bool((grid.goal_region([footprint(by_id[i]) for i in goal.target_ids], distance) & reachable).any())
 
 
 def _draw_goal(

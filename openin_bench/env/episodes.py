@@ -219,7 +219,7 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     by_id = {o.id: o for o in objects}
     # Instance targets with a same-category distractor first: the benchmark's point.
     contested = [o for o in objects if any(p.category == o.category and p.color != o.color for p in objects)]
-    reachable = grid.largest_component()
+    reachable = _reachable_ids(objects, grid, suite.success_distance)
     goals: list[Goal] = []
     used: set[str] = set()
     while len(goals) < n:
@@ -234,7 +234,7 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
             goal = _draw_goal(suite, kind, len(goals), objects, contested, used, carriers, rng)
             if goal is None or (goals and set(goal.target_ids) & set(goals[-1].target_ids)):
                 continue
-            if not _reachable(goal, by_id, grid, reachable, suite.success_distance):
+            if reachable.isdisjoint(goal.target_ids):
                 continue
             gap = _separation(goal.target_ids, goals[-1].target_ids, by_id) if goals else math.inf
             if gap > best_gap:
@@ -248,11 +248,11 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     return tuple(goals)
 
 
-def _reachable(
-    goal: Goal, by_id: dict[str, SmallObject], grid: NavGrid, reachable: np.ndarray, distance: float
-) -> bool:
-    """Whether some cell of ``reachable`` lies within ``distance`` of one of the goal's targets."""
-    return bool((grid.goal_region([footprint(by_id[i]) for i in goal.target_ids], distance) & reachable).any())
+def _reachable_ids(objects: tuple[SmallObject, ...], grid: NavGrid, distance: float) -> set[str]:
+    """The objects with a cell of the grid's largest component within ``distance`` (their goal region
+    reaches it); a goal is reachable when one of its targets is."""
+    main = grid.largest_component()
+    return {o.id for o in objects if (grid.goal_region([footprint(o)], distance) & main).any()}
 
 
 def _draw_goal(

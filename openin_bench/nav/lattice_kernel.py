@@ -63,6 +63,12 @@ def _squeezes(
 
 
 @compiled()
+def corner_squeeze(ay: int, ax: int, by: int, bx: int, navigable: np.ndarray) -> bool:
+    """``_squeezes`` on ``navigable`` alone: the one corner rule of ``NavGrid.move`` and the planner."""
+    return _squeezes(ay, ax, by, bx, navigable, navigable, _NO_ROBOT, _NO_ROBOT)
+
+
+@compiled()
 def _move_is_free(
     x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float
 ) -> bool:
@@ -70,15 +76,16 @@ def _move_is_free(
     between consecutive samples (from the start on) squeezes through a corner (tested from the move's
     end back: a blocked move is mostly blocked at its end, and the answer is the same in any order)."""
     h, w = navigable.shape
+    ly, lx = -1, -1  # the cell of the later sample, once there is one
     for j in range(t.shape[0] - 1, -1, -1):
         iy, ix, inside = _cell(x + mx * t[j], y + my * t[j], resolution, h, w)
         if not (inside and navigable[iy, ix]):
             return False
-        before = t[j - 1] if j > 0 else 0.0
-        py, px, _ = _cell(x + mx * before, y + my * before, resolution, h, w)
-        if _squeezes(py, px, iy, ix, navigable, navigable, _NO_ROBOT, _NO_ROBOT):
+        if ly >= 0 and corner_squeeze(iy, ix, ly, lx, navigable):
             return False
-    return True
+        ly, lx = iy, ix
+    sy, sx, _ = _cell(x, y, resolution, h, w)
+    return not corner_squeeze(sy, sx, ly, lx, navigable)
 
 
 @compiled()

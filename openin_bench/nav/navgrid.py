@@ -30,6 +30,8 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 
 from openin_bench.types import Pose2D, Rect, Scene
 
+from .lattice_kernel import corner_squeeze
+
 # (dy, dx, cost in cells) of the 8 moves
 _STEPS = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
 
@@ -459,15 +461,8 @@ class NavGrid:
         sx, sy = distance / n * math.cos(pose.yaw), distance / n * math.sin(pose.yaw)
         before = self.world_to_cell(pose.x, pose.y)
         for k in range(1, n + 1):
-            x, y = pose.x + k * sx, pose.y + k * sy
-            cell = self.world_to_cell(x, y)
-            if not self.is_navigable(x, y) or self._cuts_corner(before, cell):
+            cell = self.world_to_cell(pose.x + k * sx, pose.y + k * sy)
+            if not self._cell_navigable(*cell) or corner_squeeze(*before, *cell, self.navigable):
                 return Pose2D(pose.x + (k - 1) * sx, pose.y + (k - 1) * sy, pose.yaw), True
             before = cell
         return Pose2D(pose.x + n * sx, pose.y + n * sy, pose.yaw), False
-
-    def _cuts_corner(self, a: tuple[int, int], b: tuple[int, int]) -> bool:
-        """Whether the step from cell ``a`` to the diagonal cell ``b`` passes between two blocked cells."""
-        if abs(b[0] - a[0]) != 1 or abs(b[1] - a[1]) != 1:
-            return False
-        return not (self._cell_navigable(a[0], b[1]) or self._cell_navigable(b[0], a[1]))

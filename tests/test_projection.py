@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import shutil
 
 import pytest
@@ -91,3 +92,24 @@ def test_the_report_of_a_part_shows_the_projection_and_a_whole_run_does_not(tmp_
     assert (tmp_path / "part_files" / "projected_intervals.png").read_bytes()[:4] == b"\x89PNG"
     whole = write_report(reference_run()[0], tmp_path / "whole.html", max_episodes=0).read_text()
     assert "projected from this part" not in whole
+
+
+def test_a_whole_run_reports_its_measured_widths_beside_another_suites(tmp_path):
+    from openin_bench.runner.leaderboard import read_csv
+    from openin_bench.viz.report import write_report
+
+    run_dir = reference_run()[0]
+    csv = tmp_path / "lb.csv"
+    assert CliRunner().invoke(app, ["leaderboard", str(run_dir), "--out", str(csv)]).exit_code == 0
+    text = CliRunner().invoke(app, ["project", str(run_dir)]).output
+    assert "(the whole suite, measured)" in text and " -> " not in text
+    page = write_report(run_dir, tmp_path / "whole.html", max_episodes=0, against=read_csv(csv)).read_text()
+    table = page.split("<table id=widths>")[1].split("</table>")[0]
+    body = table.split("<tbody>")[1]
+    assert body.count("<tr>") == len(_ok_seconds(run_dir))  # one row per agent: the reference is this run
+    rows = [re.findall(r"<td>([^<]*)</td>", row) for row in body.split("</tr>")[:-1]]
+    ratios = [float(row[i]) for row in rows for i in (3, 6) if row[i] != "–"]  # "–": a width of 0 there
+    assert ratios and all(r == pytest.approx(1, abs=0.02) for r in ratios)  # this run against its own CSV
+    assert (tmp_path / "whole_files" / "intervals_against.png").read_bytes()[:4] == b"\x89PNG"
+    part = _half_run(tmp_path)
+    assert "(the whole suite, measured)" not in CliRunner().invoke(app, ["project", str(part)]).output

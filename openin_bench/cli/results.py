@@ -176,10 +176,14 @@ def project_cmd(
     p = project(run_dir, rows, counts)
     typer.echo(f"suite {p['suite']}: {p['episodes']} episodes per agent")
     for a in p["agents"]:
+        widths = (
+            f"SR {a['SR_width']:.3f}, SPL {a['SPL_width']:.3f} (the whole suite, measured)"
+            if a["jobs"] >= p["episodes"]
+            else f"SR {a['SR_width']:.3f} -> {a['SR_width_whole']:.3f}, SPL {a['SPL_width']:.3f} -> {a['SPL_width_whole']:.3f}"
+        )
         typer.echo(
             f"  {a['agent']}: {a['jobs']} jobs measured, {a['mean_job_s']:.1f} s per job (longest "
-            f"{a['longest_job_s']:.0f} s), whole suite {a['suite_job_h']:.2f} job-hours; 95 % interval width "
-            f"SR {a['SR_width']:.3f} -> {a['SR_width_whole']:.3f}, SPL {a['SPL_width']:.3f} -> {a['SPL_width_whole']:.3f}"
+            f"{a['longest_job_s']:.0f} s), whole suite {a['suite_job_h']:.2f} job-hours; 95 % interval width {widths}"
         )
     typer.echo("  wall time: " + ", ".join(f"{w} workers {h:.2f} h" for w, h in p["wall_h"].items()))
     if figure is not None:
@@ -242,11 +246,11 @@ def report_cmd(
     out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
     max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)"),
     against: Path = typer.Option(
-        None, help="a leaderboard CSV the projected intervals of a part run are drawn against"
+        None, help="a leaderboard CSV the intervals are drawn against (a part run's projected, a whole run's measured)"
     ),
 ):
     """One static HTML page: leaderboard, plots, per-episode maps with trajectories (and, for a part of a
-    suite, the whole suite's projection)."""
+    suite, the whole suite's projection; with --against, the intervals beside another suite's)."""
     from ..fsutil import out_file
     from ..runner.leaderboard import read_csv
     from ..viz.report import write_report

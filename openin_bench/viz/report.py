@@ -52,7 +52,8 @@ document.body.dataset.brokenImages=imgs.filter(function(i){return !i.complete||i
 def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50, against: list[dict] = ()) -> Path:
     """Write ``out`` (HTML) and its ``<stem>_files/`` images; returns ``out``. A run over a part of its
     suite also gets the whole suite's projection, its intervals drawn against the leaderboard rows
-    ``against`` (another suite's, e.g. paper-v0's) when given."""
+    ``against`` (another suite's, e.g. paper-v0's) when given; a whole run given ``against`` gets its
+    measured interval widths beside those."""
     runs = load_run(run_dir)
     assets = out.parent / f"{out.stem}_files"
     (assets / "maps").mkdir(parents=True, exist_ok=True)
@@ -72,6 +73,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50, agains
         "sequence all succeeded.</p>",
         _paired(runs),
         _projection(run_dir, rows, list(against), assets, out) if runs and runs[0].subset else "",
+        _widths_against(run_dir, rows, list(against), assets, out) if runs and not runs[0].subset and against else "",
         "<h2>By instruction type, modality and goal index</h2>",
         _table("breakdown", rows, BREAKDOWN),
         "<h2>Plots</h2><div class=plots>",
@@ -132,6 +134,30 @@ def _projection(run_dir: Path, rows: list[dict], against: list[dict], assets: Pa
         f"this part's, then the whole suite's (times sqrt(part / whole)).</p><div class=wide><table id=projection>"
         f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
         f"<div class=plots><img alt='projected intervals' src='{_rel(figure, out)}'></div>"
+    )
+
+
+def _widths_against(run_dir: Path, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
+    """A whole run's interval widths beside another suite's (``against``, e.g. paper-v0's), with their figure."""
+    p = project(run_dir, rows)
+    figure = plot_intervals(p, rows, against, assets / "intervals_against.png")
+    reference = {r["agent"]: r for r in against}
+
+    def cells(agent: str, metric: str) -> str:
+        here = {a["agent"]: a for a in p["agents"]}[agent][f"{metric}_width"]
+        there = reference[agent][f"{metric}_hi"] - reference[agent][f"{metric}_lo"]
+        ratio = f"{here / there:.2f}" if there > 0 else "–"
+        return f"<td>{there:.3f}</td><td>{here:.3f}</td><td>{ratio}</td>"
+
+    shared = [a["agent"] for a in p["agents"] if a["agent"] in reference]
+    body = "".join(f"<tr><td>{html.escape(a)}</td>{cells(a, 'SR')}{cells(a, 'SPL')}</tr>" for a in shared)
+    suite_ref = html.escape(against[0]["suite"])
+    head = "".join(f"<th>{m} width {w}</th>" for m in ("SR", "SPL") for w in (suite_ref, "here", "ratio"))
+    return (
+        f"<h2>Intervals against {suite_ref}</h2><p class=meta>Widths of the 95 % bootstrap intervals over "
+        f"sequences: {suite_ref}'s, this run's, and their ratio.</p><div class=wide><table id=widths>"
+        f"<thead><tr><th>agent</th>{head}</tr></thead><tbody>{body}</tbody></table></div>"
+        f"<div class=plots><img alt='intervals against {suite_ref}' src='{_rel(figure, out)}'></div>"
     )
 
 

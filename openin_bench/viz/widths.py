@@ -1,6 +1,8 @@
 """The interval figure of ``project --figure``: per agent, SR and SPL with their 95 % intervals on a
 reference suite (e.g. paper-v0's leaderboard), on the measured part, and projected for the whole
-suite (the part's mean with the projected width), so one sees how much tighter the large suite ranks."""
+suite (the part's mean with the projected width), so one sees how much tighter the large suite ranks.
+A run of the whole suite has nothing to project: the figure shows the reference and the measured
+intervals only."""
 
 from __future__ import annotations
 
@@ -32,9 +34,11 @@ def plot_intervals(projection: dict, part_rows: list[dict], reference_rows: list
     )
     suite_ref = reference_rows[0]["suite"] if reference_rows else ""
     measured = max(a["jobs"] for a in projection["agents"])
+    whole = measured >= projection["episodes"]
+    series = SERIES[:2] if whole else SERIES
     labels = {
         "reference": suite_ref,
-        "part": f"{projection['suite']}, the part run ({measured} sequences)",
+        "part": f"{projection['suite']}, {'measured' if whole else 'the part run'} ({measured} sequences)",
         "projected": f"whole suite (projected, {projection['episodes']} sequences)",
     }
     with plt.rc_context(STYLE):
@@ -48,13 +52,13 @@ def plot_intervals(projection: dict, part_rows: list[dict], reference_rows: list
                     "part": _interval(part[agent], metric),
                     "projected": (mean, mean - half, mean + half),
                 }
-                for j, (series, color) in enumerate(SERIES):
-                    value, lo, hi = rows[series]
+                for j, (name, color) in enumerate(series):
+                    value, lo, hi = rows[name]
                     if math.isnan(value):
                         continue
-                    y = k + (j - 1) * 0.25
+                    y = k + (j - (len(series) - 1) / 2) * 0.25
                     ax.errorbar(value, y, xerr=[[value - lo], [hi - value]], fmt="o", color=color, capsize=3, ms=4,
-                                label=labels[series] if k == 0 else None)  # fmt: skip
+                                label=labels[name] if k == 0 else None)  # fmt: skip
             ax.set_title(f"{metric} with 95 % intervals")
             ax.set_xlim(-0.02, 1.02)
             ax.set_yticks(range(len(agents)), agents)

@@ -307,15 +307,15 @@ class GatedRun:
     worker more costs its start-up, ~10 s on a loaded machine): the first job finishes, the next waits
     for ``gate/open``, so the run is surely mid-job."""
 
-    def __init__(self, tmp_path: Path, suite: Path):
+    def __init__(self, tmp_path: Path, suite: Path, executor: str = "local"):
         self.gate, self.out, baselines = tmp_path / "gate", tmp_path / "run", tmp_path / "baselines"
         self.gate.mkdir()
         baselines.mkdir()
         (baselines / "gated.yaml").write_text(f"agent: gated\nparams: {{gate: '{self.gate}'}}\n")
         site = write_plugin(tmp_path / "site", "gated_plugin", GATED_MODULE, "gated:GatedAgent")
-        self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(ROOT)])}
+        self.env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(site), str(ROOT)]), "RAY_AUTH_MODE": "disabled"}
         self.command = CLI + ["--baselines-dir", str(baselines), "run", "suite", str(suite), "--agents", "gated"]
-        self.command += ["--workers", "1", "--out", str(self.out)]
+        self.command += ["--executor", executor, "--workers", "1", "--out", str(self.out)]
         self.procs: list[subprocess.Popen] = []
 
     def start_and_wait_mid_job(self) -> tuple[subprocess.Popen, list[int]]:
@@ -414,6 +414,27 @@ def test_ctrl_c_mid_job_stops_in_one_line_and_a_rerun_resumes(gated):
     assert f"{TINY_JOBS} jobs, 1 already finished, {TINY_JOBS - 1} ran, 0 failed" in res.stdout
     lines = ResultStore(run.out).lines()
     assert len(lines) == TINY_JOBS and len({x["job_id"] for x in lines}) == TINY_JOBS
+
+
+@pytest.mark.parametrize(
+    "send, code, word",
+    [
+        (lambda p: os.killpg(p.pid, signal.SIGINT), INTERRUPTED_EXIT, "interrupted"),  # Ctrl-C
+        (
+            lambda p: p.send_signal(signal.SIGTERM),
+            TERMINATED_EXIT,
+            "terminated",
+        ),  # ray.init's own handler would exit 15
+    ],
+    ids=["ctrl-c", "sigterm"],
+)
+def test_a_ray_run_stops_in_one_line(tmp_path, tiny_suite, send, code, word):
+    """The Ray executor stops as the local one does, its actor (the worker) gone too."""
+    run = GatedRun(tmp_path, tiny_suite, executor="ray")
+    try:
+        _stopped_in_one_line(run, send, code, word)
+    finally:
+        run.kill_leftovers()
 
 
 def test_sigterm_mid_job_stops_like_ctrl_c_with_exit_143(gated):

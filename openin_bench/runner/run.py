@@ -152,9 +152,10 @@ def run_suite(
         if todo:
             meta = {"suite": suite.name, "suite_version": suite.version, "seed": seed, **provenance()}
             pool = None
+            stop = Stoppable()
             try:
                 with (
-                    Stoppable() as stop,
+                    stop,
                     RunProgress(f"{suite.name} -> {out}", len(jobs), len(jobs) - len(todo), console) as bar,
                 ):
                     pool = _pool(executor, workers, suite_ref, address, len(todo))
@@ -183,7 +184,7 @@ def run_suite(
                     pool.abort()
                 raise RunInterrupted(
                     f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume",
-                    signal.SIGTERM if isinstance(e, Terminated) else signal.SIGINT,
+                    stop.received or (signal.SIGTERM if isinstance(e, Terminated) else signal.SIGINT),
                 ) from None
             finally:
                 if pool is not None:

@@ -20,12 +20,15 @@ class Terminated(KeyboardInterrupt):
 
 
 class Stoppable:
-    """Installs the handlers while it is entered (main thread only; elsewhere signals stay as they are)."""
+    """Installs the handlers while it is entered (main thread only; elsewhere signals stay as they are).
+    ``received`` is the last signal handled: the exception may not say which (Ray's ``wait`` turns any
+    ``KeyboardInterrupt`` raised inside it into a new plain one)."""
 
     def __init__(self):
         self._held = False
         self._pending: int | None = None
         self._previous: dict[int, object] = {}
+        self.received: int | None = None
 
     def __enter__(self) -> Stoppable:
         if threading.current_thread() is threading.main_thread():
@@ -53,6 +56,7 @@ class Stoppable:
                 _raise(signum)
 
     def _handle(self, signum, frame) -> None:
+        self.received = signum
         if self._held:
             self._pending = signum
         else:

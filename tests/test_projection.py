@@ -113,3 +113,12 @@ def test_a_whole_run_reports_its_measured_widths_beside_another_suites(tmp_path)
     assert (tmp_path / "whole_files" / "intervals_against.png").read_bytes()[:4] == b"\x89PNG"
     part = _half_run(tmp_path)
     assert "(the whole suite, measured)" not in CliRunner().invoke(app, ["project", str(part)]).output
+
+
+def test_against_a_per_scene_leaderboard_is_one_line_and_writes_no_figure(tmp_path):
+    run_dir = str(reference_run()[0])
+    csv, png = tmp_path / "by_scene.csv", tmp_path / "widths.png"
+    assert CliRunner().invoke(app, ["leaderboard", run_dir, "--by", "scene", "--out", str(csv)]).exit_code == 0
+    res = CliRunner().invoke(app, ["project", run_dir, "--against", str(csv), "--figure", str(png)])
+    assert res.exit_code == 2 and f"{csv}: per-scene rows only" in res.output
+    assert len(res.output.strip().splitlines()) == 1 and not png.exists()

@@ -151,13 +151,16 @@ def paired_cmd(
 def project_cmd(
     run_dir: Path = typer.Argument(..., help="run directory (a part of a suite: --shard / --limit)"),
     workers: str = typer.Option("1,8,64", help="comma list of worker counts"),
-    against: Path = typer.Option(None, help="a leaderboard CSV (e.g. paper-v0's) to draw the intervals against"),
+    against: Path = typer.Option(
+        None, help="a leaderboard CSV or run directory (e.g. paper-v0's) to draw the intervals against"
+    ),
     figure: Path = typer.Option(None, help="PNG of the intervals: --against's, the part's, the projected ones"),
 ):
     """The whole suite's wall time on each worker count and its interval widths, from a part's measured jobs."""
     from ..fsutil import out_file
     from ..results import load
-    from ..runner.leaderboard import leaderboard_rows, read_csv
+    from ..runner.compare import load_rows
+    from ..runner.leaderboard import leaderboard_rows
     from ..runner.projection import project
     from ..runner.store import ResultsError
 
@@ -169,7 +172,7 @@ def project_cmd(
         raise ResultsError(f"--workers {workers}: need a comma list of positive whole numbers")
     if (against is None) != (figure is None):
         raise ResultsError("--against and --figure go together: the figure draws the run against the CSV")
-    reference = read_csv(against) if against is not None else []
+    reference = load_rows(against) if against is not None else []
     if figure is not None:
         out_file(figure)
     rows = leaderboard_rows(load(run_dir))
@@ -246,14 +249,15 @@ def report_cmd(
     out: Path = typer.Option(RESULTS / "report.html", help="HTML page to write"),
     max_episodes: int = typer.Option(50, min=0, help="episodes with maps (first by id)"),
     against: Path = typer.Option(
-        None, help="a leaderboard CSV the intervals are drawn against (a part run's projected, a whole run's measured)"
+        None,
+        help="a leaderboard CSV or run directory the intervals are drawn against (a part run's projected, a whole run's measured)",
     ),
 ):
     """One static HTML page: leaderboard, plots, per-episode maps with trajectories (and, for a part of a
     suite, the whole suite's projection; with --against, the intervals beside another suite's)."""
     from ..fsutil import out_file
-    from ..runner.leaderboard import read_csv
+    from ..runner.compare import load_rows
     from ..viz.report import write_report
 
-    reference = read_csv(against) if against is not None else []
+    reference = load_rows(against) if against is not None else []
     typer.echo(str(write_report(run_dir, out_file(out), max_episodes, reference)))

@@ -56,7 +56,7 @@ def load_rows(path: Path) -> list[dict]:
         raise ResultsError(f"{path}: neither a run directory nor a leaderboard CSV")
     rows = [r for r in read_csv(path) if r["scene"] == ALL_SCENES]
     if not rows:
-        raise ResultsError(f"{path}: per-scene rows only; compare against a leaderboard written without --by scene")
+        raise ResultsError(f"{path}: per-scene rows only; need a leaderboard written without --by scene")
     return rows
 
 

@@ -26,7 +26,7 @@ from .store import ResultsError, ResultStore
 def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (1, 8, 64)) -> dict:
     """Per agent: jobs measured, mean and longest job seconds, the whole suite's job hours and the
     projected SR / SPL interval widths (from the run's ``leaderboard`` rows); overall: projected
-    wall hours per worker count."""
+    wall hours per worker count, and ``whole``: nothing left to project (every job measured)."""
     store = ResultStore(run_dir)
     config = store.read_config()
     if config is None:
@@ -61,6 +61,7 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
     return {
         "suite": suite.name,
         "episodes": whole,
+        "whole": min(a["jobs"] for a in agents) >= whole,  # every agent measured on every episode
         "agents": agents,
         "wall_h": {w: max(total_h / w, longest_h) for w in workers},
     }

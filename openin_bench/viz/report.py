@@ -51,9 +51,9 @@ document.body.dataset.brokenImages=imgs.filter(function(i){return !i.complete||i
 
 def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50, against: list[dict] = ()) -> Path:
     """Write ``out`` (HTML) and its ``<stem>_files/`` images; returns ``out``. A run over a part of its
-    suite also gets the whole suite's projection, its intervals drawn against the leaderboard rows
-    ``against`` (another suite's, e.g. paper-v0's) when given; a whole run given ``against`` gets its
-    measured interval widths beside those."""
+    suite (or an unfinished run of it, given ``against``) also gets the whole suite's projection, its
+    intervals drawn against the leaderboard rows ``against`` (another suite's, e.g. paper-v0's) when
+    given; a finished whole run given ``against`` gets its measured interval widths beside those."""
     runs = load_run(run_dir)
     assets = out.parent / f"{out.stem}_files"
     (assets / "maps").mkdir(parents=True, exist_ok=True)
@@ -72,8 +72,7 @@ def write_report(run_dir: Path, out: Path, max_episodes: int | None = 50, agains
         "<p class=meta>Values with their 95 % bootstrap interval over sequences. Tasks_SR(i): goals 1..i of a "
         "sequence all succeeded.</p>",
         _paired(runs),
-        _projection(run_dir, rows, list(against), assets, out) if runs and runs[0].subset else "",
-        _widths_against(run_dir, rows, list(against), assets, out) if runs and not runs[0].subset and against else "",
+        _suite_scale(run_dir, rows, list(against), assets, out) if runs and (runs[0].subset or against) else "",
         "<h2>By instruction type, modality and goal index</h2>",
         _table("breakdown", rows, BREAKDOWN),
         "<h2>Plots</h2><div class=plots>",
@@ -116,9 +115,16 @@ def _paired(runs: list[AgentRun]) -> str:
     )
 
 
-def _projection(run_dir: Path, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
-    """The whole suite projected from this part (``runner.projection``): wall hours, widths, their figure."""
+def _suite_scale(run_dir: Path, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
+    """A part's projection of the whole suite; a whole run's widths beside ``against``'s (if given)."""
     p = project(run_dir, rows)
+    if not p["whole"]:
+        return _projection(p, rows, against, assets, out)
+    return _widths_against(p, rows, against, assets, out) if against else ""
+
+
+def _projection(p: dict, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
+    """The whole suite projected from this part (``runner.projection``): wall hours, widths, their figure."""
     figure = plot_intervals(p, rows, against, assets / "projected_intervals.png")
     wall = ", ".join(f"{w} workers: {h:.2f} h" for w, h in p["wall_h"].items())
     body = "".join(
@@ -137,9 +143,8 @@ def _projection(run_dir: Path, rows: list[dict], against: list[dict], assets: Pa
     )
 
 
-def _widths_against(run_dir: Path, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
+def _widths_against(p: dict, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
     """A whole run's interval widths beside another suite's (``against``, e.g. paper-v0's), with their figure."""
-    p = project(run_dir, rows)
     figure = plot_intervals(p, rows, against, assets / "intervals_against.png")
     reference = {r["agent"]: r for r in against}
 

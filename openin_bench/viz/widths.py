@@ -34,7 +34,7 @@ def plot_intervals(projection: dict, part_rows: list[dict], reference_rows: list
     )
     suite_ref = reference_rows[0]["suite"] if reference_rows else ""
     measured = max(a["jobs"] for a in projection["agents"])
-    whole = measured >= projection["episodes"]
+    whole = projection["whole"]
     series = SERIES[:2] if whole else SERIES
     labels = {
         "reference": suite_ref,

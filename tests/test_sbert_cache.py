@@ -30,6 +30,25 @@ def test_stack_tag_names_the_procedure_and_the_weights(tmp_path):
     assert stack_tag(weights, 1) != tag
 
 
+def test_stack_tag_names_torchs_kernel_override_without_importing_torch(tmp_path):
+    """Another forced kernel level computes other bits; reading the tag must not cost torch's import."""
+    weights = tmp_path / "w.bin"
+    weights.write_bytes(b"a")
+    code = (
+        "import sys; from pathlib import Path; from openin_bench.perception.sbert_cache import stack_tag; "
+        f"print(stack_tag(Path({str(weights)!r}), 1)); print('torch' in sys.modules)"
+    )
+
+    def tag(**env) -> list[str]:
+        out = subprocess.run([sys.executable, "-c", code], env={**os.environ, **env}, capture_output=True, text=True)
+        assert out.returncode == 0, out.stderr
+        return out.stdout.split("\n")[:2]
+
+    here, default = tag(ATEN_CPU_CAPABILITY=""), tag(ATEN_CPU_CAPABILITY="default")
+    assert here[1] == default[1] == "False"  # torch not imported
+    assert here[0] != default[0] and here[0] == tag(ATEN_CPU_CAPABILITY="")[0]
+
+
 def test_vectors_round_trip_bit_for_bit_per_stack_tag(tmp_path):
     store, other = VectorCache(tmp_path / "v.sqlite", "stack-a", DIM), VectorCache(tmp_path / "v.sqlite", "b", DIM)
     vectors = _vectors(20, 1)

@@ -2,9 +2,10 @@
 
 Exact: ``sbert.TextEncoder`` encodes every text alone on one torch thread, so a text's vector
 is a function of the text and the stack that computed it; the stack tag (``stack_tag``) names
-the encoder's procedure version (``sbert.ENCODING_VERSION``), the weights (sha256 of the file), the torch and sentence-transformers versions, torch's CPU
-kernel level and the CPU model, so a vector is only ever read where it would be computed
-bit-for-bit the same. Vectors are the float32 bytes themselves. Several worker processes read
+the encoder's procedure version (``sbert.ENCODING_VERSION``), the weights (sha256 of the file),
+the torch and sentence-transformers versions, what torch's CPU kernel choice depends on (its
+``ATEN_CPU_CAPABILITY`` override and the CPU's feature flags) and the CPU model, so a vector is
+only ever read where it would be computed bit-for-bit the same. Vectors are the float32 bytes themselves. Several worker processes read
 and write one file (WAL journal, busy timeout); every write is one transaction, first writer
 wins (any writer's vector is the same). A stored row of the wrong size is ignored and replaced.
 """
@@ -12,6 +13,7 @@ wins (any writer's vector is the same). A stored row of the wrong size is ignore
 from __future__ import annotations
 
 import hashlib
+import os
 import sqlite3
 from pathlib import Path
 
@@ -33,15 +35,28 @@ def file_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
-def cpu_model() -> str:
-    """The CPU's model name (Linux ``/proc/cpuinfo``), "" where it cannot be read."""
+def _cpuinfo(field: str) -> str:
+    """The first ``field`` of Linux ``/proc/cpuinfo``, "" where it cannot be read."""
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
+            if line.startswith(field):
                 return line.split(":", 1)[1].strip()
     except OSError:
         pass
     return ""
+
+
+def cpu_model() -> str:
+    """The CPU's model name (Linux ``/proc/cpuinfo``), "" where it cannot be read."""
+    return _cpuinfo("model name")
+
+
+def cpu_kernels() -> str:
+    """What torch's choice of CPU kernels depends on, read without importing torch (~2 s a process):
+    the ``ATEN_CPU_CAPABILITY`` override and the CPU's feature flags (a digest). Equal flags give
+    torch's dispatcher the same choice; other flags with the same choice only cost a re-encode."""
+    flags = hashlib.sha256(" ".join(sorted(_cpuinfo("flags").split())).encode()).hexdigest()[:16]
+    return f"ATEN_CPU_CAPABILITY={os.environ.get('ATEN_CPU_CAPABILITY', '')} flags {flags}"
 
 
 def stack_tag(weights: Path, procedure: int) -> str:
@@ -49,12 +64,10 @@ def stack_tag(weights: Path, procedure: int) -> str:
     library versions, CPU kernels."""
     from importlib.metadata import version
 
-    import torch
-
-    # the installed distribution's version, read without importing the package (~10 s): the encoder
-    # imports it only when a text is missing from the cache
-    parts = (f"procedure {procedure}", file_digest(weights), torch.__version__, version("sentence-transformers"))
-    return "|".join((*parts, torch.backends.cpu.get_cpu_capability(), cpu_model()))
+    # the installed distributions' versions, read without importing the packages (torch ~2 s,
+    # sentence-transformers ~10 s): the encoder imports them only when a text is missing from the cache
+    parts = (f"procedure {procedure}", file_digest(weights), version("torch"), version("sentence-transformers"))
+    return "|".join((*parts, cpu_kernels(), cpu_model()))
 
 
 class VectorCache:

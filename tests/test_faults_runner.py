@@ -419,17 +419,15 @@ def test_ctrl_c_mid_job_stops_in_one_line_and_a_rerun_resumes(gated):
 @pytest.mark.parametrize(
     "send, code, word",
     [
-        (lambda p: os.killpg(p.pid, signal.SIGINT), INTERRUPTED_EXIT, "interrupted"),  # Ctrl-C
-        (
-            lambda p: p.send_signal(signal.SIGTERM),
-            TERMINATED_EXIT,
-            "terminated",
-        ),  # ray.init's own handler would exit 15
+        (lambda p: os.killpg(p.pid, signal.SIGINT), INTERRUPTED_EXIT, "interrupted"),
+        (lambda p: p.send_signal(signal.SIGTERM), TERMINATED_EXIT, "terminated"),
     ],
     ids=["ctrl-c", "sigterm"],
 )
 def test_a_ray_run_stops_in_one_line(tmp_path, tiny_suite, send, code, word):
-    """The Ray executor stops as the local one does, its actor (the worker) gone too."""
+    """The Ray executor stops as the local one does (Ctrl-C, and SIGTERM, for which ``ray.init``
+    installs a handler exiting 15 and Ray's ``wait`` re-raises a plain KeyboardInterrupt), its
+    actor (the worker) gone too."""
     run = GatedRun(tmp_path, tiny_suite, executor="ray")
     try:
         _stopped_in_one_line(run, send, code, word)

@@ -18,7 +18,7 @@ from .preflight import preflight
 from .progress import RunProgress
 from .provenance import provenance
 from .schedule import execute
-from .stop import Stoppable, Terminated
+from .stop import Stoppable
 from .store import ResultsError, ResultStore
 from .subset import Subset
 
@@ -179,12 +179,12 @@ def run_suite(
                         sealed_steps += result.get("sealed", {}).get("steps", 0)
                         sealed_s += result.get("sealed", {}).get("ipc_s", 0.0)
                         bar.advance(f"{job.agent.label} on {job.episode.id}", bad, _last_line(result.get("error", "")))
-            except KeyboardInterrupt as e:
+            except KeyboardInterrupt:
                 if pool is not None:
                     pool.abort()
                 raise RunInterrupted(
                     f"{out} keeps {done} of {len(jobs)} jobs finished; run the same command again to resume",
-                    stop.received or (signal.SIGTERM if isinstance(e, Terminated) else signal.SIGINT),
+                    stop.received or signal.SIGINT,  # none received: a KeyboardInterrupt raised in code
                 ) from None
             finally:
                 if pool is not None:

@@ -1,5 +1,5 @@
 """How a run is stopped from outside: Ctrl-C (SIGINT) and SIGTERM both raise ``KeyboardInterrupt`` in
-the main thread (``Terminated`` for SIGTERM), never while a result line is being written.
+the main thread, never while a result line is being written; ``Stoppable.received`` says which.
 
 SIGTERM is what ``kill``, ``timeout`` and service managers send; treating it as Ctrl-C means the
 workers are stopped and the run says how to resume, instead of the parent dying with its workers
@@ -15,18 +15,14 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 
 
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, raised where Ctrl-C raises ``KeyboardInterrupt``."""
-
-
 class Stoppable:
     """Installs the handlers while it is entered (main thread only; elsewhere signals stay as they are).
-    ``received`` is the last signal handled: the exception may not say which (Ray's ``wait`` turns any
-    ``KeyboardInterrupt`` raised inside it into a new plain one)."""
+    ``received`` is the last signal handled, the one place that says which: an exception type could
+    not (Ray's ``wait`` turns any ``KeyboardInterrupt`` raised inside it into a new plain one)."""
 
     def __init__(self):
         self._held = False
-        self._pending: int | None = None
+        self._pending = False  # a signal arrived while held
         self._previous: dict[int, object] = {}
         self.received: int | None = None
 
@@ -51,16 +47,16 @@ class Stoppable:
             yield
         finally:
             self._held = False
-            if self._pending is not None:
-                signum, self._pending = self._pending, None
-                _raise(signum)
+            if self._pending:
+                self._pending = False
+                raise KeyboardInterrupt
 
     def _handle(self, signum, frame) -> None:
         self.received = signum
         if self._held:
-            self._pending = signum
+            self._pending = True
         else:
-            _raise(signum)
+            raise KeyboardInterrupt
 
 
 @contextmanager
@@ -73,7 +69,3 @@ def handlers_kept() -> Iterator[None]:
     finally:
         for signum, handler in before.items():
             signal.signal(signum, handler)
-
-
-def _raise(signum: int) -> None:
-    raise Terminated if signum == signal.SIGTERM else KeyboardInterrupt

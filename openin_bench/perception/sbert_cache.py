@@ -5,9 +5,10 @@ is a function of the text and the stack that computed it; the stack tag (``stack
 the encoder's procedure version (``sbert.ENCODING_VERSION``), the weights (sha256 of the file),
 the torch and sentence-transformers versions, what torch's CPU kernel choice depends on (its
 ``ATEN_CPU_CAPABILITY`` override and the CPU's feature flags) and the CPU model, so a vector is
-only ever read where it would be computed bit-for-bit the same. Vectors are the float32 bytes themselves. Several worker processes read
-and write one file (WAL journal, busy timeout); every write is one transaction, first writer
-wins (any writer's vector is the same). A stored row of the wrong size is ignored and replaced.
+only ever read where it would be computed bit-for-bit the same. Vectors are the float32 bytes
+themselves. Several worker processes read and write one file (WAL journal, busy timeout); every
+write is one transaction, first writer wins (any writer's vector is the same). A stored row of
+the wrong size is ignored and replaced.
 """
 
 from __future__ import annotations

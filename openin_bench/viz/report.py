@@ -147,14 +147,15 @@ def _widths_against(p: dict, rows: list[dict], against: list[dict], assets: Path
     """A whole run's interval widths beside another suite's (``against``, e.g. paper-v0's), with their figure."""
     figure = plot_intervals(p, rows, against, assets / "intervals_against.png")
     reference = {r["agent"]: r for r in against}
+    measured = {a["agent"]: a for a in p["agents"]}
 
     def cells(agent: str, metric: str) -> str:
-        here = {a["agent"]: a for a in p["agents"]}[agent][f"{metric}_width"]
+        here = measured[agent][f"{metric}_width"]
         there = reference[agent][f"{metric}_hi"] - reference[agent][f"{metric}_lo"]
         ratio = f"{here / there:.2f}" if there > 0 else "–"
         return f"<td>{there:.3f}</td><td>{here:.3f}</td><td>{ratio}</td>"
 
-    shared = [a["agent"] for a in p["agents"] if a["agent"] in reference]
+    shared = [agent for agent in measured if agent in reference]
     body = "".join(f"<tr><td>{html.escape(a)}</td>{cells(a, 'SR')}{cells(a, 'SPL')}</tr>" for a in shared)
     suite_ref = html.escape(against[0]["suite"])
     head = "".join(f"<th>{m} width {w}</th>" for m in ("SR", "SPL") for w in (suite_ref, "here", "ratio"))

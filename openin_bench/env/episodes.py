@@ -37,8 +37,9 @@ import math
 import sys
 import time
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache, lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -219,7 +220,7 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     by_id = {o.id: o for o in objects}
     # Instance targets with a same-category distractor first: the benchmark's point.
     contested = [o for o in objects if any(p.category == o.category and p.color != o.color for p in objects)]
-    reachable = _reachable_ids(objects, grid, suite.success_distance)
+    reachable = _reachability(objects, grid, suite.success_distance)
     goals: list[Goal] = []
     used: set[str] = set()
     while len(goals) < n:
@@ -234,7 +235,7 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
             goal = _draw_goal(suite, kind, len(goals), objects, contested, used, carriers, rng)
             if goal is None or (goals and set(goal.target_ids) & set(goals[-1].target_ids)):
                 continue
-            if reachable.isdisjoint(goal.target_ids):
+            if not any(map(reachable, goal.target_ids)):
                 continue
             gap = _separation(goal.target_ids, goals[-1].target_ids, by_id) if goals else math.inf
             if gap > best_gap:
@@ -248,11 +249,17 @@ def _goals(suite: SuiteConfig, objects: tuple[SmallObject, ...], scene: Scene, r
     return tuple(goals)
 
 
-def _reachable_ids(objects: tuple[SmallObject, ...], grid: NavGrid, distance: float) -> set[str]:
-    """The objects with a cell of the grid's largest component within ``distance`` (their goal region
-    reaches it); a goal is reachable when one of its targets is."""
-    main = grid.largest_component()
-    return {o.id for o in objects if (grid.goal_region([footprint(o)], distance) & main).any()}
+def _reachability(objects: tuple[SmallObject, ...], grid: NavGrid, distance: float) -> Callable[[str], bool]:
+    """Whether an object has a cell of the grid's largest component within ``distance`` (its goal
+    region reaches it), decided once per object and only for those asked (about 0.6 ms each, most
+    of it the region's wall test); a goal is reachable when one of its targets is."""
+    main, by_id = grid.largest_component(), {o.id: o for o in objects}
+
+    @cache
+    def reachable(object_id: str) -> bool:
+        return bool((grid.goal_region([footprint(by_id[object_id])], distance) & main).any())
+
+    return reachable
 
 
 def _draw_goal(

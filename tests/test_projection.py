@@ -73,8 +73,23 @@ def test_the_figure_draws_the_part_against_a_leaderboard(tmp_path):
     assert res.exit_code == 0, res.output
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
     alone = CliRunner().invoke(app, ["project", run_dir, "--figure", str(tmp_path / "x.png")])
-    assert alone.exit_code == 2 and "--against and --figure go together" in alone.output
+    assert alone.exit_code == 2 and "--figure needs --against" in alone.output
     assert not (tmp_path / "x.png").exists()
+
+
+def test_against_its_own_leaderboard_a_run_needs_nine_times_its_sequences_for_a_third_of_the_width(tmp_path):
+    run_dir = str(reference_run()[0])
+    csv = tmp_path / "lb.csv"
+    assert CliRunner().invoke(app, ["leaderboard", run_dir, "--out", str(csv)]).exit_code == 0
+    res = CliRunner().invoke(app, ["project", run_dir, "--against", str(csv)])
+    assert res.exit_code == 0, res.output
+    lines = res.output.split("sequences for a third of the width there):\n")[1].strip().splitlines()
+    assert len(lines) == len(_ok_seconds(run_dir))  # one per agent
+    cells = [c for line in lines for c in line.split(": ", 1)[1].split("; ") if "width of 0" not in c]
+    found = [re.search(r" = ([\d.]+), (\d+) sequences$", c) for c in cells]
+    assert cells and all(found), cells
+    for ratio, needed in (m.groups() for m in found):  # widths from the CSV's rounded bounds: near 1, near 36
+        assert float(ratio) == pytest.approx(1, abs=0.02) and int(needed) == pytest.approx(36, abs=2)  # 4 x 3 ** 2
 
 
 def test_the_report_of_a_part_shows_the_projection_and_a_whole_run_does_not(tmp_path):
@@ -108,8 +123,10 @@ def test_a_whole_run_reports_its_measured_widths_beside_another_suites(tmp_path)
     body = table.split("<tbody>")[1]
     assert body.count("<tr>") == len(_ok_seconds(run_dir))  # one row per agent: the reference is this run
     rows = [re.findall(r"<td>([^<]*)</td>", row) for row in body.split("</tr>")[:-1]]
-    ratios = [float(row[i]) for row in rows for i in (3, 6) if row[i] != "–"]  # "–": a width of 0 there
+    ratios = [float(row[i]) for row in rows for i in (3, 7) if row[i] != "–"]  # "–": a width of 0 there
     assert ratios and all(r == pytest.approx(1, abs=0.02) for r in ratios)  # this run against its own CSV
+    needed = [int(row[i]) for row in rows for i in (4, 8) if row[i] != "–"]  # a third of the width: 4 x 3 ** 2
+    assert needed and all(n == pytest.approx(36, abs=2) for n in needed)
     assert (tmp_path / "whole_files" / "intervals_against.png").read_bytes()[:4] == b"\x89PNG"
     part = _half_run(tmp_path)
     assert "(the whole suite, measured)" not in CliRunner().invoke(app, ["project", str(part)]).output

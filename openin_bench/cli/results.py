@@ -152,7 +152,9 @@ def project_cmd(
     run_dir: Path = typer.Argument(..., help="run directory (a part of a suite: --shard / --limit)"),
     workers: str = typer.Option("1,8,64", help="comma list of worker counts"),
     against: Path = typer.Option(
-        None, help="a leaderboard CSV or run directory (e.g. paper-v0's) to draw the intervals against"
+        None,
+        help="a leaderboard CSV or run directory (e.g. paper-v0's): the widths against its, and the sequences "
+        "a third of its widths would take",
     ),
     figure: Path = typer.Option(None, help="PNG of the intervals: --against's, the part's, the projected ones"),
 ):
@@ -161,7 +163,7 @@ def project_cmd(
     from ..results import load
     from ..runner.compare import load_rows
     from ..runner.leaderboard import leaderboard_rows
-    from ..runner.projection import project
+    from ..runner.projection import METRICS, project, widths_against
     from ..runner.store import ResultsError
 
     try:
@@ -170,8 +172,8 @@ def project_cmd(
         counts = ()
     if not counts or min(counts) < 1:
         raise ResultsError(f"--workers {workers}: need a comma list of positive whole numbers")
-    if (against is None) != (figure is None):
-        raise ResultsError("--against and --figure go together: the figure draws the run against the CSV")
+    if figure is not None and against is None:
+        raise ResultsError("--figure needs --against: the figure draws the run's intervals against its rows")
     reference = load_rows(against) if against is not None else []
     if figure is not None:
         out_file(figure)
@@ -189,10 +191,21 @@ def project_cmd(
             f"{a['longest_job_s']:.0f} s), whole suite {a['suite_job_h']:.2f} job-hours; 95 % interval width {widths}"
         )
     typer.echo("  wall time: " + ", ".join(f"{w} workers {h:.2f} h" for w, h in p["wall_h"].items()))
+    if reference:
+        typer.echo(f"against {reference[0]['suite']} (widths here / there; sequences for a third of the width there):")
+        for r in widths_against(p, reference):
+            typer.echo("  " + r["agent"] + ": " + "; ".join(_against_cell(r, m) for m in METRICS))
     if figure is not None:
         from ..viz.widths import plot_intervals
 
         typer.echo(str(plot_intervals(p, rows, reference, figure)))
+
+
+def _against_cell(row: dict, metric: str) -> str:
+    ratio, needed = row[f"{metric}_ratio"], row[f"{metric}_sequences"]
+    if math.isnan(ratio):
+        return f"{metric} - (a width of 0)"
+    return f"{metric} {row[f'{metric}_here']:.3f} / {row[f'{metric}_there']:.3f} = {ratio:.2f}, {math.ceil(needed)} sequences"
 
 
 @app.command("plot")

@@ -10,7 +10,10 @@ are inside the measured jobs at the part's rate of repeats; with many more worke
 per worker the set-up repeats more often, so the 64-worker figure is a lower bound.
 
 The intervals: the leaderboard's are a bootstrap over sequences, whose width shrinks as
-1/sqrt(sequences); the projected width is the part's width times sqrt(part / whole).
+1/sqrt(sequences); the projected width is the part's width times sqrt(part / whole). Against
+another suite's leaderboard (``widths_against``), the same law says how many sequences each
+agent would need for its widths to come down to a fraction of that suite's (issue 10 asks a
+large suite for a third of paper-v0's).
 """
 
 from __future__ import annotations
@@ -21,6 +24,9 @@ from pathlib import Path
 from ..env.episodes import load_episodes
 from ..env.suite import load_suite
 from .store import ResultsError, ResultStore
+
+METRICS = ("SR", "SPL")
+TARGET_FRACTION = 1 / 3  # of the other suite's widths: issue 10's target for a large suite against paper-v0
 
 
 def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (1, 8, 64)) -> dict:
@@ -44,7 +50,7 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
     for agent, seconds in sorted(timings.items()):
         shrink = math.sqrt(len(seconds) / whole)  # jobs are sequences: one per episode and agent
         row = rows.get(agent, {})
-        widths = {m: row.get(f"{m}_hi", math.nan) - row.get(f"{m}_lo", math.nan) for m in ("SR", "SPL")}
+        widths = {m: _width(row, m) for m in METRICS}
         agents.append(
             {
                 "agent": agent,
@@ -65,3 +71,31 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
         "agents": agents,
         "wall_h": {w: max(total_h / w, longest_h) for w in workers},
     }
+
+
+def widths_against(p: dict, reference: list[dict], fraction: float = TARGET_FRACTION) -> list[dict]:
+    """Per agent of ``project``'s result ``p`` that ``reference`` (another suite's leaderboard rows)
+    also ranks: per metric its width there, the width here (the whole suite's, projected for a part),
+    their ratio and the sequences this suite would need for ``fraction`` of the width there (nan
+    where a width is 0 or missing)."""
+    there = {r["agent"]: r for r in reference}
+    out = []
+    for a in p["agents"]:
+        if a["agent"] not in there:
+            continue
+        row = {"agent": a["agent"]}
+        for m in METRICS:
+            ref, here = _width(there[a["agent"]], m), a[f"{m}_width_whole"]
+            ok = ref > 0 and here > 0
+            row |= {
+                f"{m}_there": ref,
+                f"{m}_here": here,
+                f"{m}_ratio": here / ref if ok else math.nan,
+                f"{m}_sequences": p["episodes"] * (here / (fraction * ref)) ** 2 if ok else math.nan,
+            }
+        out.append(row)
+    return out
+
+
+def _width(row: dict, metric: str) -> float:
+    return row.get(f"{metric}_hi", math.nan) - row.get(f"{metric}_lo", math.nan)

@@ -16,7 +16,7 @@ from ..runner.leaderboard import GROUPS, INDICES, leaderboard_rows
 from ..runner.paired import METRICS as PAIRED
 from ..runner.paired import paired_rows
 from ..runner.pictures import PICTURES, saved_pictures
-from ..runner.projection import project
+from ..runner.projection import METRICS, project, widths_against
 from ..runner.results import AgentRun, goal_frame, load_run
 from .paper import CSS as PAPER_CSS
 from .paper import section_html, write_paper_outputs
@@ -144,24 +144,28 @@ def _projection(p: dict, rows: list[dict], against: list[dict], assets: Path, ou
 
 
 def _widths_against(p: dict, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
-    """A whole run's interval widths beside another suite's (``against``, e.g. paper-v0's), with their figure."""
+    """A whole run's interval widths beside another suite's (``against``, e.g. paper-v0's), their ratio and
+    the sequences a third of that width would take (``runner.projection.widths_against``), with their figure."""
     figure = plot_intervals(p, rows, against, assets / "intervals_against.png")
-    reference = {r["agent"]: r for r in against}
-    measured = {a["agent"]: a for a in p["agents"]}
 
-    def cells(agent: str, metric: str) -> str:
-        here = measured[agent][f"{metric}_width"]
-        there = reference[agent][f"{metric}_hi"] - reference[agent][f"{metric}_lo"]
-        ratio = f"{here / there:.2f}" if there > 0 else "–"
-        return f"<td>{there:.3f}</td><td>{here:.3f}</td><td>{ratio}</td>"
+    def cells(row: dict, metric: str) -> str:
+        ratio, needed = row[f"{metric}_ratio"], row[f"{metric}_sequences"]
+        return (
+            f"<td>{row[f'{metric}_there']:.3f}</td><td>{row[f'{metric}_here']:.3f}</td>"
+            f"<td>{'–' if math.isnan(ratio) else f'{ratio:.2f}'}</td>"
+            f"<td>{'–' if math.isnan(needed) else math.ceil(needed)}</td>"
+        )
 
-    shared = [agent for agent in measured if agent in reference]
-    body = "".join(f"<tr><td>{html.escape(a)}</td>{cells(a, 'SR')}{cells(a, 'SPL')}</tr>" for a in shared)
+    compared = widths_against(p, against)
+    body = "".join(f"<tr><td>{html.escape(r['agent'])}</td>{cells(r, 'SR')}{cells(r, 'SPL')}</tr>" for r in compared)
     suite_ref = html.escape(against[0]["suite"])
-    head = "".join(f"<th>{m} width {w}</th>" for m in ("SR", "SPL") for w in (suite_ref, "here", "ratio"))
+    columns = (suite_ref, "here", "ratio", "sequences for 1/3")
+    head = "".join(f"<th>{m} {'width ' if c in (suite_ref, 'here') else ''}{c}</th>" for m in METRICS for c in columns)
     return (
         f"<h2>Intervals against {suite_ref}</h2><p class=meta>Widths of the 95 % bootstrap intervals over "
-        f"sequences: {suite_ref}'s, this run's, and their ratio.</p><div class=wide><table id=widths>"
+        f"sequences: {suite_ref}'s, this run's ({p['episodes']} sequences per agent), their ratio, and the "
+        f"sequences this suite would need for a third of {suite_ref}'s width (widths shrink as "
+        f"1/sqrt(sequences)).</p><div class=wide><table id=widths>"
         f"<thead><tr><th>agent</th>{head}</tr></thead><tbody>{body}</tbody></table></div>"
         f"<div class=plots><img alt='intervals against {suite_ref}' src='{_rel(figure, out)}'></div>"
     )

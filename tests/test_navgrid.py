@@ -208,6 +208,37 @@ def test_move_does_not_squeeze_between_two_blocks_meeting_at_a_corner():
     assert not hit and pose.x > 0.5 and pose.y > 0.5
 
 
+def _move_sample_by_sample(grid: NavGrid, pose: Pose2D, distance: float) -> tuple[Pose2D, bool]:
+    """The move rule spelled out in Python: samples every half cell, each on a navigable cell, no
+    step between consecutive samples' cells diagonal with both side cells blocked."""
+    n = math.ceil(abs(distance) / (grid.resolution / 2))
+    sx, sy = distance / n * math.cos(pose.yaw), distance / n * math.sin(pose.yaw)
+    nav, (h, w) = grid.navigable, grid.shape
+    free = lambda iy, ix: 0 <= iy < h and 0 <= ix < w and nav[iy, ix]  # noqa: E731
+    before = grid.world_to_cell(pose.x, pose.y)
+    for k in range(1, n + 1):
+        cell = grid.world_to_cell(pose.x + k * sx, pose.y + k * sy)
+        diagonal = abs(cell[0] - before[0]) == 1 and abs(cell[1] - before[1]) == 1
+        if not free(*cell) or (diagonal and not (free(before[0], cell[1]) or free(cell[0], before[1]))):
+            return Pose2D(pose.x + (k - 1) * sx, pose.y + (k - 1) * sy, pose.yaw), True
+        before = cell
+    return Pose2D(pose.x + n * sx, pose.y + n * sy, pose.yaw), False
+
+
+def test_move_on_random_grids_stops_where_the_rule_says_to_the_bit():
+    rng = np.random.default_rng(3)
+    stopped = 0
+    for _ in range(20):
+        grid = NavGrid.from_masks(rng.random((30, 30)) > 0.08, RES, THIN)
+        for _ in range(50):
+            start = Pose2D(*rng.uniform(-0.1, 1.6, 2), rng.uniform(0, 2 * math.pi))
+            distance = float(rng.choice([0.25, 0.4, -0.3]))
+            got, want = grid.move(start, distance), _move_sample_by_sample(grid, start, distance)
+            assert got == want, (start, distance)
+            stopped += want[1]
+    assert 200 < stopped < 900  # both outcomes well represented
+
+
 def two_room_scene() -> Scene:
     """Rooms A | B joined by a 1 m door, a sealed closet C, and 0.5 m outside every room on the right."""
     walls = (

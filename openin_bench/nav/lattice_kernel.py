@@ -68,6 +68,21 @@ def corner_squeeze(ay: int, ax: int, by: int, bx: int, navigable: np.ndarray) ->
     return _squeezes(ay, ax, by, bx, navigable, navigable, _NO_ROBOT, _NO_ROBOT)
 
 
+@compiled("int64(float64, float64, float64, float64, int64, boolean[:, ::1], float64)")
+def free_steps(x: float, y: float, sx: float, sy: float, n: int, navigable: np.ndarray, resolution: float) -> int:
+    """How many of the samples (x, y) + k (sx, sy), k = 1..n, ``NavGrid.move`` passes: each inside the
+    grid on a navigable cell and the step to it from the previous one (from (x, y) for the first) not
+    squeezing through a corner; cells ``floor(coordinate / resolution)``, as ``NavGrid.world_to_cell``."""
+    h, w = navigable.shape
+    by, bx = math.floor(y / resolution), math.floor(x / resolution)
+    for k in range(1, n + 1):
+        cy, cx = math.floor((y + k * sy) / resolution), math.floor((x + k * sx) / resolution)
+        if not (0 <= cy < h and 0 <= cx < w and navigable[cy, cx]) or corner_squeeze(by, bx, cy, cx, navigable):
+            return k - 1
+        by, bx = cy, cx
+    return n
+
+
 @compiled()
 def _move_is_free(
     x: float, y: float, mx: float, my: float, t: np.ndarray, navigable: np.ndarray, resolution: float

@@ -30,7 +30,7 @@ from scipy.sparse.csgraph import connected_components, dijkstra
 
 from openin_bench.types import Pose2D, Rect, Scene
 
-from .lattice_kernel import corner_squeeze
+from .lattice_kernel import free_steps
 
 # (dy, dx, cost in cells) of the 8 moves
 _STEPS = tuple((dy, dx, math.hypot(dy, dx)) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if dy or dx)
@@ -57,7 +57,7 @@ class NavGrid:
         self.robot_radius = float(robot_radius)
         # distance (cell centres) from each free cell to the nearest blocked cell; the grid border counts as blocked
         clearance = ndimage.distance_transform_edt(np.pad(self.free, 1))[1:-1, 1:-1]
-        self.navigable = self.free & (clearance * self.resolution > self.robot_radius)
+        self.navigable = np.ascontiguousarray(self.free & (clearance * self.resolution > self.robot_radius))
         self._graph = self._build_graph()
 
     @classmethod
@@ -459,10 +459,5 @@ class NavGrid:
         if n == 0:
             return pose, False
         sx, sy = distance / n * math.cos(pose.yaw), distance / n * math.sin(pose.yaw)
-        before = self.world_to_cell(pose.x, pose.y)
-        for k in range(1, n + 1):
-            cell = self.world_to_cell(pose.x + k * sx, pose.y + k * sy)
-            if not self._cell_navigable(*cell) or corner_squeeze(*before, *cell, self.navigable):
-                return Pose2D(pose.x + (k - 1) * sx, pose.y + (k - 1) * sy, pose.yaw), True
-            before = cell
-        return Pose2D(pose.x + n * sx, pose.y + n * sy, pose.yaw), False
+        k = free_steps(float(pose.x), float(pose.y), sx, sy, n, self.navigable, self.resolution)
+        return Pose2D(pose.x + k * sx, pose.y + k * sy, pose.yaw), k < n

@@ -7,6 +7,7 @@ import sys
 from collections import Counter
 from pathlib import Path
 
+import pytest
 from test_runner_fixtures import BROKEN, finished_records, reference_run
 
 from openin_bench.agents.registry import resolve_agents
@@ -48,6 +49,15 @@ def test_the_run_prints_its_ratio_to_the_render_floor_over_every_frame_it_render
     bare_ms, floor_s, wall_s, ratio = (float(floor[i]) for i in (2, 4, 5, 6))
     assert 0 < bare_ms < 1000 and abs(floor_s - frames * bare_ms / 1000) <= 0.05 + 0.01 * floor_s
     assert abs(ratio - wall_s / floor_s) < 0.02 * ratio
+    spent = next(x for x in output.splitlines() if x.startswith("the workers' time"))
+    shares = dict((name, float(v)) for name, v in re.findall(r"(?:: |, )([^,:]+?) ([\d.]+) %", spent))
+    assert set(shares) == {"rendering", "detection", "bookkeeping", "act()", "the rest of the jobs", "outside jobs"}
+    assert sum(shares.values()) == pytest.approx(100, abs=0.5) and shares["rendering"] > 10, spent
+    for line in (x for x in ResultStore(out).lines() if x["status"] == "ok"):  # parts nested inside the wall time
+        timing = line["timing"]
+        parts = timing["parts"]
+        assert 0 < parts["render_s"] < parts["step_s"] and 0 < parts["act_s"]
+        assert parts["step_s"] + parts["act_s"] <= timing["wall_s"]
     assert not any("bare_frame_s" in x for x in ResultStore(out).lines())  # measured, never written
 
 
@@ -64,10 +74,14 @@ def test_a_rerun_retries_failed_jobs_only(tmp_path):
 def test_the_render_floor_prices_each_job_at_the_bare_frame_time_measured_after_it():
     tally = FloorTally()
     assert tally.floor(10.0) is None
-    tally.add(100, 0.010, "host:1")  # a cheap home
-    tally.add(300, 0.030, "host:2")  # a dear one, or a minute when the machine was loaded
-    tally.add(100, 0.020, "host:1")
+    job = {"wall_s": 5.0, "parts": {"render_s": 2.0, "detect_s": 0.5, "step_s": 3.0, "act_s": 1.0}}
+    tally.add(100, 0.010, "host:1", job)  # a cheap home
+    tally.add(300, 0.030, "host:2", job)  # a dear one, or a minute when the machine was loaded
+    tally.add(100, 0.020, "host:1", job)
     floor = tally.floor(20.0)
     assert floor.frames == 500 and floor.workers == 2
     assert abs(floor.bare_frame_s - (1.0 + 9.0 + 2.0) / 500) < 1e-12  # frame-weighted, not 0.02 per job
     assert abs(floor.floor_s - 6.0) < 1e-9 and abs(floor.ratio - 20.0 / 6.0) < 1e-9
+    shares = floor.shares()  # of 2 workers x 20 s: three jobs of 5 s, each 2 + 0.5 + 0.5 in steps, 1 in act
+    expected = {"rendering": 6, "detection": 1.5, "bookkeeping": 1.5, "act()": 3, "the rest of the jobs": 3}
+    assert shares == pytest.approx({**{k: v / 40 for k, v in expected.items()}, "outside jobs": 25 / 40})

@@ -109,5 +109,10 @@ def run_suite_cmd(
             f"render floor: {f.frames} frames x {1000 * f.bare_frame_s:.1f} ms / {f.workers} workers = {f.floor_s:.1f} s;"
             f" wall {f.wall_s:.1f} s = {f.ratio:.2f}x the floor"
         )
+        typer.echo(
+            f"the workers' time ({f.workers} x {f.wall_s:.1f} s): "
+            + ", ".join(f"{name} {100 * share:.1f} %" for name, share in f.shares().items())
+            + f"; the floor is {100 / f.ratio:.1f} % of it"
+        )
     if s.failed:
         raise typer.Exit(1)

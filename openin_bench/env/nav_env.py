@@ -46,12 +46,15 @@ CHARSET = string.ascii_letters + string.digits + string.punctuation + " "
 @dataclass
 class StepTimes:
     """Seconds spent inside ``step`` since the env was made: in total, rendering and simulated
-    detection (the rest is the env's bookkeeping). ``perf_counter`` accumulators, read by ``bench agent``."""
+    detection (the rest is the env's bookkeeping); and in the agent's ``act`` between steps, which
+    ``rollout.run_episode`` adds. ``perf_counter`` accumulators, read by ``bench agent`` and by the
+    workers of ``run suite`` (each job's share, ``runner.worker``)."""
 
     steps: int = 0
     total_s: float = 0.0
     render_s: float = 0.0
     detect_s: float = 0.0
+    act_s: float = 0.0
 
 
 class OpenINNavEnv(gym.Env):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import time
+
 import gymnasium as gym
 import numpy as np
 
@@ -23,7 +25,7 @@ def run_episode(env: gym.Env, agent: Agent, episode: Episode | str, seed: int, o
     """Reset env and agent, step until the last goal ends, return the env's record.
 
     ``on_step(env, observation, info)`` is called with the unwrapped env after reset and after
-    every step (videos).
+    every step (videos). The time in ``agent.act`` adds to the env's ``times.act_s``.
     """
     base = env.unwrapped
     episode = base.episode_by(episode)
@@ -45,8 +47,12 @@ def run_episode(env: gym.Env, agent: Agent, episode: Episode | str, seed: int, o
     if on_step:
         on_step(base, obs, info)
     terminated = False
+    times = base.times
     while not terminated:
-        obs, _, terminated, _, info = env.step(agent.act(obs))
+        t_act = time.perf_counter()
+        action = agent.act(obs)
+        times.act_s += time.perf_counter() - t_act
+        obs, _, terminated, _, info = env.step(action)
         if on_step:
             on_step(base, obs, info)
     return base.episode_record()

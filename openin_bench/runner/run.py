@@ -5,7 +5,7 @@ from __future__ import annotations
 import signal
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from rich.console import Console
@@ -34,18 +34,24 @@ class RunInterrupted(Exception):
         self.signum = signum
 
 
+PARTS = ("render_s", "detect_s", "step_s", "act_s")  # a job's ``timing.parts`` (``runner.worker``)
+
+
 @dataclass(frozen=True)
 class RenderFloor:
     """The run's render floor: ``frames`` (one per reset and per step of the episodes run) x the
     bare frame time / the number of worker processes; ``ratio`` = wall / floor. The bare frame time
     (``env.bench.bare_frame_s``) is measured after every job, in its home and worker process while
     the others work, and weighted by the job's frames: load that comes and goes during a run slows
-    the floor as it slows the jobs, and each home's frames are priced at that home's cost."""
+    the floor as it slows the jobs, and each home's frames are priced at that home's cost.
+    ``job_s``: the jobs' wall seconds and their ``PARTS``, summed (``shares`` spends the workers'
+    time on them)."""
 
     frames: int
     bare_frame_s: float
     workers: int
     wall_s: float
+    job_s: dict[str, float] = field(default_factory=dict)
 
     @property
     def floor_s(self) -> float:
@@ -55,22 +61,46 @@ class RenderFloor:
     def ratio(self) -> float:
         return self.wall_s / self.floor_s
 
+    def shares(self) -> dict[str, float]:
+        """Fractions of the workers' time (workers x wall) in the steps' rendering, detection and
+        bookkeeping, in ``act``, in the rest of the finished jobs (resets, goal set-up, pictures) and
+        outside them (the pool's start, failed jobs, the floor's own frames, a worker idle at the
+        end); they sum to 1."""
+        j, total = self.job_s, self.workers * self.wall_s
+        seconds = {
+            "rendering": j["render_s"],
+            "detection": j["detect_s"],
+            "bookkeeping": j["step_s"] - j["render_s"] - j["detect_s"],
+            "act()": j["act_s"],
+            "the rest of the jobs": j["wall_s"] - j["step_s"] - j["act_s"],
+            "outside jobs": total - j["wall_s"],
+        }
+        return {name: s / total for name, s in seconds.items()}
+
 
 class FloorTally:
-    """The render floor's sums over the jobs of a run: frames, their bare seconds, the worker processes."""
+    """The render floor's sums over the jobs of a run: frames, their bare seconds, the worker
+    processes, the jobs' seconds."""
 
     def __init__(self) -> None:
         self.frames, self.bare_s, self.processes = 0, 0.0, set()
+        self.job_s = dict.fromkeys(("wall_s", *PARTS), 0.0)
 
-    def add(self, frames: int, bare_frame_s: float, worker: str) -> None:
-        """A finished job: its ``frames``, the bare frame time measured after it, the process that ran it."""
+    def add(self, frames: int, bare_frame_s: float, worker: str, timing: dict) -> None:
+        """A finished job: its ``frames``, the bare frame time measured after it, the process that
+        ran it, its ``timing`` (wall seconds and their ``parts``)."""
         self.frames += frames
         self.bare_s += frames * bare_frame_s
         self.processes.add(worker)
+        self.job_s["wall_s"] += timing["wall_s"]
+        for part in PARTS:
+            self.job_s[part] += timing["parts"][part]
 
     def floor(self, wall_s: float) -> RenderFloor | None:
         """The ``RenderFloor`` of the jobs added (None if none was)."""
-        return RenderFloor(self.frames, self.bare_s / self.frames, len(self.processes), wall_s) if self.frames else None
+        if not self.frames:
+            return None
+        return RenderFloor(self.frames, self.bare_s / self.frames, len(self.processes), wall_s, dict(self.job_s))
 
 
 @dataclass(frozen=True)
@@ -164,7 +194,7 @@ def run_suite(
                         bare_frame_s = result.pop("bare_frame_s", None)
                         if result["status"] == "ok" and bare_frame_s is not None:
                             job_frames = 1 + sum(g["steps"] for g in result["record"]["goals"])
-                            tally.add(job_frames, bare_frame_s, result["worker"])
+                            tally.add(job_frames, bare_frame_s, result["worker"], result["timing"])
                         if pngs:  # before the line: a job whose line is written has its pictures
                             save_pictures(out, job.agent.label, job.episode.id, pngs)
                         if picture_error:

@@ -9,6 +9,7 @@ import os
 import socket
 import time
 import traceback
+from dataclasses import replace
 
 from ..codec import encode
 from .jobs import Job
@@ -50,7 +51,9 @@ class Worker:
     def run(self, job: Job) -> dict:
         started, t0 = time.time(), time.perf_counter()
         out: dict = {"job_id": job.id, "privileged": None}
+        before = None
         try:
+            before = replace(self.env.unwrapped.times)
             from ..env.rollout import run_episode
 
             agent = self._sealed_agent(job) if job.sealed and not job.agent.privileged else job.agent.build()
@@ -72,6 +75,8 @@ class Worker:
             out["status"] = "error"
             out["error"] = traceback.format_exc()
         out["timing"] = {"started": started, "wall_s": round(time.perf_counter() - t0, 4)}
+        if before is not None:  # where the job's time went (``run.FloorTally``)
+            out["timing"]["parts"] = _parts(before, self.env.unwrapped.times)
         if out["status"] == "ok":  # the render floor's frame time in this job's home (run.py)
             from ..env.bench import bare_frame_s
 
@@ -93,6 +98,13 @@ class Worker:
         if self._env is not None:
             self._env.close()
             self._env = None
+
+
+def _parts(before, after) -> dict[str, float]:
+    """Seconds of a job's steps (``step_s``), their rendering and detection, and its ``act`` calls:
+    the env's ``StepTimes`` after the job less before it."""
+    names = {"step_s": "total_s", "render_s": "render_s", "detect_s": "detect_s", "act_s": "act_s"}
+    return {key: round(getattr(after, name) - getattr(before, name), 4) for key, name in names.items()}
 
 
 def _worker_name() -> str:

@@ -139,3 +139,25 @@ def test_against_a_per_scene_leaderboard_is_one_line_and_writes_no_figure(tmp_pa
     res = CliRunner().invoke(app, ["project", run_dir, "--against", str(csv), "--figure", str(png)])
     assert res.exit_code == 2 and f"{csv}: per-scene rows only" in res.output
     assert len(res.output.strip().splitlines()) == 1 and not png.exists()
+
+
+def test_each_agent_gets_its_ms_per_step_from_the_jobs_parts_and_none_from_lines_without_them(tmp_path):
+    run_dir = reference_run()[0]
+    p = project(run_dir, leaderboard_rows(load(run_dir)))
+    lines = [x for x in ResultStore(run_dir).view().values() if x["status"] == "ok"]
+    for a in p["agents"]:
+        mine = [x for x in lines if x["agent_label"] == a["agent"]]
+        steps = sum(g["steps"] for x in mine for g in x["record"]["goals"])
+        act_s = sum(x["timing"]["parts"]["act_s"] for x in mine)
+        ms = a["ms_per_step"]
+        assert ms["render"] > 0 and ms["detection"] > 0 and ms["bookkeeping"] > 0
+        assert ms["act"] == pytest.approx(1000 * act_s / steps)
+    assert "    ms per step: render " in CliRunner().invoke(app, ["project", str(run_dir)]).output
+    old = tmp_path / "old"
+    shutil.copytree(run_dir, old)
+    stripped = [
+        {**x, "timing": {k: v for k, v in x["timing"].items() if k != "parts"}} for x in ResultStore(old).lines()
+    ]
+    (old / "episodes.jsonl").write_text("".join(json.dumps(x) + "\n" for x in stripped))
+    assert all(a["ms_per_step"] is None for a in project(old, leaderboard_rows(load(old)))["agents"])
+    assert "ms per step" not in CliRunner().invoke(app, ["project", str(old)]).output

@@ -190,6 +190,8 @@ def project_cmd(
             f"  {a['agent']}: {a['jobs']} jobs measured, {a['mean_job_s']:.1f} s per job (longest "
             f"{a['longest_job_s']:.0f} s), whole suite {a['suite_job_h']:.2f} job-hours; 95 % interval width {widths}"
         )
+        if a["ms_per_step"]:
+            typer.echo("    ms per step: " + ", ".join(f"{k} {v:.2f}" for k, v in a["ms_per_step"].items()))
     typer.echo("  wall time: " + ", ".join(f"{w} workers {h:.2f} h" for w, h in p["wall_h"].items()))
     if reference:
         typer.echo(f"against {reference[0]['suite']} (widths here / there; sequences for a third of the width there):")

@@ -30,9 +30,10 @@ TARGET_FRACTION = 1 / 3  # of the other suite's widths: issue 10's target for a 
 
 
 def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (1, 8, 64)) -> dict:
-    """Per agent: jobs measured, mean and longest job seconds, the whole suite's job hours and the
-    projected SR / SPL interval widths (from the run's ``leaderboard`` rows); overall: projected
-    wall hours per worker count, and ``whole``: nothing left to project (every job measured)."""
+    """Per agent: jobs measured, mean and longest job seconds, the whole suite's job hours, the
+    projected SR / SPL interval widths (from the run's ``leaderboard`` rows) and ``ms_per_step``
+    (``_ms_per_step``); overall: projected wall hours per worker count, and ``whole``: nothing left
+    to project (every job measured)."""
     store = ResultStore(run_dir)
     config = store.read_config()
     if config is None:
@@ -40,9 +41,13 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
     suite = load_suite(config["suite"]["name"])
     whole = len(load_episodes(suite))
     timings: dict[str, list[float]] = {}
+    steps: dict[str, list[tuple[int, dict]]] = {}  # per agent: (steps, timing.parts) of the jobs that have parts
     for line in store.view().values():
         if line["status"] == "ok":
             timings.setdefault(line["agent_label"], []).append(float(line["timing"]["wall_s"]))
+            if "parts" in line["timing"]:
+                n = sum(g["steps"] for g in line["record"]["goals"])
+                steps.setdefault(line["agent_label"], []).append((n, line["timing"]["parts"]))
     if not timings:
         raise ResultsError(f"{run_dir}: no finished job to measure")
     rows = {r["agent"]: r for r in leaderboard}
@@ -60,6 +65,7 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
                 "suite_job_h": sum(seconds) / len(seconds) * whole / 3600,
                 **{f"{m}_width": w for m, w in widths.items()},
                 **{f"{m}_width_whole": w * shrink for m, w in widths.items()},
+                "ms_per_step": _ms_per_step(steps.get(agent, [])),
             }
         )
     total_h = sum(a["suite_job_h"] for a in agents)
@@ -70,6 +76,21 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
         "whole": min(a["jobs"] for a in agents) >= whole,  # every agent measured on every episode
         "agents": agents,
         "wall_h": {w: max(total_h / w, longest_h) for w in workers},
+    }
+
+
+def _ms_per_step(jobs: list[tuple[int, dict]]) -> dict[str, float] | None:
+    """Milliseconds per step in rendering, detection, the env's bookkeeping and ``act`` over jobs'
+    (steps, ``timing.parts``); None without any (lines written before jobs kept their parts)."""
+    n = sum(steps for steps, _ in jobs)
+    if not n:
+        return None
+    total = {part: sum(parts[part] for _, parts in jobs) for part in ("render_s", "detect_s", "step_s", "act_s")}
+    return {
+        "render": 1000 * total["render_s"] / n,
+        "detection": 1000 * total["detect_s"] / n,
+        "bookkeeping": 1000 * (total["step_s"] - total["render_s"] - total["detect_s"]) / n,
+        "act": 1000 * total["act_s"] / n,
     }
 
 

@@ -85,3 +85,16 @@ def test_the_render_floor_prices_each_job_at_the_bare_frame_time_measured_after_
     shares = floor.shares()  # of 2 workers x 20 s: three jobs of 5 s, each 2 + 0.5 + 0.5 in steps, 1 in act
     expected = {"rendering": 6, "detection": 1.5, "bookkeeping": 1.5, "act()": 3, "the rest of the jobs": 3}
     assert shares == pytest.approx({**{k: v / 40 for k, v in expected.items()}, "outside jobs": 25 / 40})
+
+
+def test_run_episode_reproduces_the_suite_runs_record_of_that_agent_and_episode():
+    from typer.testing import CliRunner
+
+    from openin_bench.cli import app
+
+    out, _, _ = reference_run()  # smoke-v0, run seed 0
+    line = next(x for x in ResultStore(out).view().values() if x["agent_label"] == "random")
+    res = CliRunner().invoke(app, ["run", "episode", "smoke-v0", line["episode_id"], "--agent", "random"])
+    assert res.exit_code == 0, res.output
+    steps = [int(s) for s in re.findall(r", steps (\d+), ", res.output)]
+    assert steps == [g["steps"] for g in line["record"]["goals"]]  # random's moves come from the episode seed

@@ -18,14 +18,18 @@ def run_episode_cmd(
     suite: str,
     episode_id: str,
     agent: str = typer.Option("oracle", help="agent or baseline"),
-    seed: int = 0,
+    seed: int = typer.Option(
+        0, min=0, help="run seed, as run suite's: the episode's seed derives from it and the job, as there"
+    ),
     video: Path = typer.Option(None, help="write an MP4 of the episode"),
 ):
-    """Run one episode with one agent and print per-goal results."""
+    """Run one episode with one agent and print per-goal results: the record run suite makes of this
+    agent and episode with the same run seed."""
     from ..agents.registry import AgentError, resolve_agents
     from ..env.rollout import make_env, run_episode
     from ..env.suite import load_suite
     from ..metrics import spl
+    from ..runner.jobs import job_for
     from ..runner.preflight import preflight
 
     config = load_suite(suite)
@@ -44,7 +48,8 @@ def run_episode_cmd(
 
         out_file(video)
         recorder = EpisodeVideo(video, agent=built)
-    record = run_episode(env, built, episode, seed, on_step=recorder)
+    job = job_for(config.name, config.version, agent_config, episode, seed)
+    record = run_episode(env, built, episode, job.seed, on_step=recorder)
     if recorder is not None:
         recorder.close()
         typer.echo(f"video: {video}")

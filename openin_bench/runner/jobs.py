@@ -57,17 +57,19 @@ def make_jobs(
 
     ordered = sorted(episodes, key=lambda e: (e.scene_id, e.id))
     pictured = pictured_episodes(ordered, pictures_per_scene)
-    return [
-        Job(
-            job_id(suite, suite_version, a.hash, e.id, run_seed),
-            suite,
-            suite_version,
-            a,
-            e,
-            run_seed,
-            sealed,
-            e.id in pictured,
-        )
-        for e in ordered
-        for a in agents
-    ]
+    return [job_for(suite, suite_version, a, e, run_seed, sealed, e.id in pictured) for e in ordered for a in agents]
+
+
+def job_for(
+    suite: str,
+    suite_version: int,
+    agent: AgentConfig,
+    episode: Episode,
+    run_seed: int,
+    sealed: bool = False,
+    pictures: bool = False,
+) -> Job:
+    """The job of one agent on one episode of a suite run with ``run_seed`` (``run episode`` makes the
+    same one, so its record is the suite run's)."""
+    jid = job_id(suite, suite_version, agent.hash, episode.id, run_seed)
+    return Job(jid, suite, suite_version, agent, episode, run_seed, sealed, pictures)

@@ -150,9 +150,9 @@ def test_each_agent_gets_its_ms_per_step_from_the_jobs_parts_and_none_from_lines
         steps = sum(g["steps"] for x in mine for g in x["record"]["goals"])
         act_s = sum(x["timing"]["parts"]["act_s"] for x in mine)
         ms = a["ms_per_step"]
-        assert ms["render"] > 0 and ms["detection"] > 0 and ms["bookkeeping"] > 0
-        assert ms["act"] == pytest.approx(1000 * act_s / steps)
-    assert "    ms per step: render " in CliRunner().invoke(app, ["project", str(run_dir)]).output
+        assert ms["rendering"] > 0 and ms["detection"] > 0 and ms["bookkeeping"] > 0
+        assert ms["act()"] == pytest.approx(1000 * act_s / steps)
+    assert "    ms per step: rendering " in CliRunner().invoke(app, ["project", str(run_dir)]).output
     old = tmp_path / "old"
     shutil.copytree(run_dir, old)
     stripped = [

@@ -24,6 +24,7 @@ from pathlib import Path
 from ..env.episodes import load_episodes
 from ..env.suite import load_suite
 from .store import ResultsError, ResultStore
+from .worker import PARTS, split_seconds
 
 METRICS = ("SR", "SPL")
 TARGET_FRACTION = 1 / 3  # of the other suite's widths: issue 10's target for a large suite against paper-v0
@@ -80,18 +81,13 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
 
 
 def _ms_per_step(jobs: list[tuple[int, dict]]) -> dict[str, float] | None:
-    """Milliseconds per step in rendering, detection, the env's bookkeeping and ``act`` over jobs'
-    (steps, ``timing.parts``); None without any (lines written before jobs kept their parts)."""
+    """Milliseconds per step in ``worker.split_seconds``'s parts over jobs' (steps, ``timing.parts``);
+    None without any (lines written before jobs kept their parts)."""
     n = sum(steps for steps, _ in jobs)
     if not n:
         return None
-    total = {part: sum(parts[part] for _, parts in jobs) for part in ("render_s", "detect_s", "step_s", "act_s")}
-    return {
-        "render": 1000 * total["render_s"] / n,
-        "detection": 1000 * total["detect_s"] / n,
-        "bookkeeping": 1000 * (total["step_s"] - total["render_s"] - total["detect_s"]) / n,
-        "act": 1000 * total["act_s"] / n,
-    }
+    total = {part: sum(parts[part] for _, parts in jobs) for part in PARTS}
+    return {name: 1000 * s / n for name, s in split_seconds(total).items()}
 
 
 def widths_against(p: dict, reference: list[dict], fraction: float = TARGET_FRACTION) -> list[dict]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import signal
 import time
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from rich.console import Console
@@ -21,6 +21,7 @@ from .schedule import execute
 from .stop import Stoppable
 from .store import ResultsError, ResultStore
 from .subset import Subset
+from .worker import PARTS, split_seconds
 
 EXECUTORS = ("local", "ray")
 
@@ -34,9 +35,6 @@ class RunInterrupted(Exception):
         self.signum = signum
 
 
-PARTS = ("render_s", "detect_s", "step_s", "act_s")  # a job's ``timing.parts`` (``runner.worker``)
-
-
 @dataclass(frozen=True)
 class RenderFloor:
     """The run's render floor: ``frames`` (one per reset and per step of the episodes run) x the
@@ -44,14 +42,14 @@ class RenderFloor:
     (``env.bench.bare_frame_s``) is measured after every job, in its home and worker process while
     the others work, and weighted by the job's frames: load that comes and goes during a run slows
     the floor as it slows the jobs, and each home's frames are priced at that home's cost.
-    ``job_s``: the jobs' wall seconds and their ``PARTS``, summed (``shares`` spends the workers'
-    time on them)."""
+    ``job_s``: the jobs' wall seconds and their ``worker.PARTS``, summed (``shares`` spends the
+    workers' time on them)."""
 
     frames: int
     bare_frame_s: float
     workers: int
     wall_s: float
-    job_s: dict[str, float] = field(default_factory=dict)
+    job_s: dict[str, float]
 
     @property
     def floor_s(self) -> float:
@@ -68,10 +66,7 @@ class RenderFloor:
         end); they sum to 1."""
         j, total = self.job_s, self.workers * self.wall_s
         seconds = {
-            "rendering": j["render_s"],
-            "detection": j["detect_s"],
-            "bookkeeping": j["step_s"] - j["render_s"] - j["detect_s"],
-            "act()": j["act_s"],
+            **split_seconds(j),
             "the rest of the jobs": j["wall_s"] - j["step_s"] - j["act_s"],
             "outside jobs": total - j["wall_s"],
         }

@@ -100,11 +100,25 @@ class Worker:
             self._env = None
 
 
+# a job's ``timing.parts``: seconds of its steps, their rendering and detection, and its ``act`` calls,
+# each the env's ``StepTimes`` field named here
+PARTS = {"step_s": "total_s", "render_s": "render_s", "detect_s": "detect_s", "act_s": "act_s"}
+
+
 def _parts(before, after) -> dict[str, float]:
-    """Seconds of a job's steps (``step_s``), their rendering and detection, and its ``act`` calls:
-    the env's ``StepTimes`` after the job less before it."""
-    names = {"step_s": "total_s", "render_s": "render_s", "detect_s": "detect_s", "act_s": "act_s"}
-    return {key: round(getattr(after, name) - getattr(before, name), 4) for key, name in names.items()}
+    """A job's ``PARTS``: the env's ``StepTimes`` after the job less before it."""
+    return {key: round(getattr(after, name) - getattr(before, name), 4) for key, name in PARTS.items()}
+
+
+def split_seconds(parts: dict[str, float]) -> dict[str, float]:
+    """``PARTS`` seconds (one job's or summed) as rendering, detection, the env's bookkeeping (the rest
+    of the steps) and ``act()``: the split ``run suite`` and ``project`` print."""
+    return {
+        "rendering": parts["render_s"],
+        "detection": parts["detect_s"],
+        "bookkeeping": parts["step_s"] - parts["render_s"] - parts["detect_s"],
+        "act()": parts["act_s"],
+    }
 
 
 def _worker_name() -> str:

@@ -159,8 +159,8 @@ def _widths_against(p: dict, rows: list[dict], against: list[dict], assets: Path
     compared = widths_against(p, against)
     body = "".join(f"<tr><td>{html.escape(r['agent'])}</td>{cells(r, 'SR')}{cells(r, 'SPL')}</tr>" for r in compared)
     suite_ref = html.escape(against[0]["suite"])
-    columns = (suite_ref, "here", "ratio", "sequences for 1/3")
-    head = "".join(f"<th>{m} {'width ' if c in (suite_ref, 'here') else ''}{c}</th>" for m in METRICS for c in columns)
+    columns = (f"width {suite_ref}", "width here", "ratio", "sequences for 1/3")
+    head = "".join(f"<th>{m} {c}</th>" for m in METRICS for c in columns)
     return (
         f"<h2>Intervals against {suite_ref}</h2><p class=meta>Widths of the 95 % bootstrap intervals over "
         f"sequences: {suite_ref}'s, this run's ({p['episodes']} sequences per agent), their ratio, and the "

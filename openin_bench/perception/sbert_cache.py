@@ -16,6 +16,7 @@ from __future__ import annotations
 import hashlib
 import os
 import sqlite3
+from functools import cache
 from pathlib import Path
 
 import numpy as np
@@ -36,15 +37,18 @@ def file_digest(path: Path) -> str:
     return digest.hexdigest()
 
 
-def _cpuinfo(field: str) -> str:
-    """The first ``field`` of Linux ``/proc/cpuinfo``, "" where it cannot be read."""
+@cache
+def _cpuinfo_lines() -> tuple[str, ...]:
+    """Linux ``/proc/cpuinfo``, read once a process (empty where it cannot be read)."""
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith(field):
-                return line.split(":", 1)[1].strip()
+        return tuple(Path("/proc/cpuinfo").read_text().splitlines())
     except OSError:
-        pass
-    return ""
+        return ()
+
+
+def _cpuinfo(field: str) -> str:
+    """The first ``field`` of ``/proc/cpuinfo``, "" where there is none."""
+    return next((line.split(":", 1)[1].strip() for line in _cpuinfo_lines() if line.startswith(field)), "")
 
 
 def cpu_model() -> str:

@@ -128,3 +128,37 @@ def test_scheduler_shares_a_single_scene_between_workers():
     episodes = [job(ORACLE, f"scene_1/{k:02d}").episode for k in range(4)]
     scheduler = SceneScheduler(make_jobs("smoke-v0", 0, episodes, [ORACLE], 0))
     assert scheduler.next_for(0) is not None and scheduler.next_for(1) is not None
+
+
+class ClockPool:
+    """A pool on a virtual clock: each job takes its agent's seconds; ``wait`` answers the slot done first."""
+
+    def __init__(self, size: int, seconds: dict[str, float]):
+        self.size, self.seconds, self.now = size, seconds, 0.0
+        self.busy: dict[int, tuple[float, str, float]] = {}  # slot -> (done at, job id, wall seconds)
+        self.free_at = [0.0] * size
+
+    def submit(self, slot, job):
+        wall = self.seconds[job.agent.label]
+        self.busy[slot] = (self.now + wall, job.id, wall)
+
+    def wait(self):
+        slot = min(self.busy, key=lambda s: (self.busy[s][0], s))
+        self.now, jid, wall = self.busy.pop(slot)
+        self.free_at[slot] = self.now
+        return slot, {"job_id": jid, "status": "ok", "timing": {"wall_s": wall}}
+
+
+def test_a_run_ends_on_its_shortest_jobs():
+    """Longest first, with times learnt from results: the last worker waits no longer than the shortest job
+    (taken in queue order, a long job last leaves the other worker idle for most of it)."""
+    from openin_bench.runner.schedule import execute
+
+    slow = AgentConfig("vlfm", "vlfm", {})
+    episodes = [job(ORACLE, f"scene_1/{k:02d}").episode for k in range(7)]
+    jobs = make_jobs("smoke-v0", 0, episodes, [ORACLE, RANDOM, slow], 0)
+    seconds = {"oracle": 1.0, "random": 4.0, "vlfm": 10.0}
+    pool = ClockPool(2, seconds)
+    done = [j.id for j, _ in execute(jobs, pool)]
+    assert sorted(done) == sorted(j.id for j in jobs)
+    assert max(pool.free_at) - min(pool.free_at) <= seconds["oracle"]

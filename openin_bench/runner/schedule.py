@@ -1,14 +1,17 @@
 """Which job goes to which worker, and the loop that keeps every worker busy.
 
 A worker keeps to one scene while it has jobs (its env has that scene built); an idle worker
-moves to the scene with the most jobs left per worker already on it. Each job is submitted
-once and answered once per slot (a retry inside Ray is still one answer), and the store keeps
-one final line per job id, so nothing is counted twice.
+moves to the scene with the most expected seconds left per worker already on it. Inside a scene
+the longest job goes first, as far as the run has seen: an agent not yet finished once is taken
+before any the run has timed, then agents by their mean wall time so far. So a run ends on its
+shortest jobs and the last worker waits for little (longest-processing-time-first, with the
+times learnt as results arrive). Order never moves a record: a job's seed is its own.
+Each job is submitted once and answered once per slot (a retry inside Ray is still one
+answer), and the store keeps one final line per job id, so nothing is counted twice.
 """
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Iterator, Sequence
 from typing import Protocol
 
@@ -35,10 +38,25 @@ class Pool(Protocol):
 
 class SceneScheduler:
     def __init__(self, jobs: Sequence[Job]):
-        self.queues: dict[str, deque[Job]] = {}
+        self.queues: dict[str, list[Job]] = {}
         for job in jobs:
-            self.queues.setdefault(job.episode.scene_id, deque()).append(job)
+            self.queues.setdefault(job.episode.scene_id, []).append(job)
         self.scene_of: dict[int, str] = {}
+        self._walls: dict[str, list[float]] = {}  # agent hash -> [seconds, jobs] finished so far
+
+    def learn(self, job: Job, wall_s: float) -> None:
+        """A finished job's wall time, for the expected times of its agent's jobs still queued."""
+        total = self._walls.setdefault(job.agent.hash, [0.0, 0])
+        total[0] += wall_s
+        total[1] += 1
+
+    def expected_s(self, job: Job) -> float:
+        """The job's expected wall seconds: its agent's mean so far; untimed agents count as the
+        longest job timed (1 s before any)."""
+        seconds, n = self._walls.get(job.agent.hash, (0.0, 0))
+        if n:
+            return seconds / n
+        return max((s / k for s, k in self._walls.values()), default=1.0)
 
     def next_for(self, slot: int) -> Job | None:
         scene = self.scene_of.get(slot)
@@ -47,11 +65,14 @@ class SceneScheduler:
             if scene is None:
                 return None
             self.scene_of[slot] = scene
-        return self.queues[scene].popleft()
+        queue = self.queues[scene]
+        untimed = next((i for i, j in enumerate(queue) if j.agent.hash not in self._walls), None)
+        pick = untimed if untimed is not None else max(range(len(queue)), key=lambda i: (self.expected_s(queue[i]), -i))
+        return queue.pop(pick)
 
     def _busiest_scene(self, slot: int) -> str | None:
         on = {s: sum(1 for w, sc in self.scene_of.items() if sc == s and w != slot) for s in self.queues}
-        left = [(len(q) / (on[s] + 1), s) for s, q in self.queues.items() if q]
+        left = [(sum(map(self.expected_s, q)) / (on[s] + 1), s) for s, q in self.queues.items() if q]
         return min(left, key=lambda t: (-t[0], t[1]))[1] if left else None
 
 
@@ -71,5 +92,7 @@ def execute(jobs: Sequence[Job], pool: Pool) -> Iterator[tuple[Job, dict]]:
     while running:
         slot, result = pool.wait()
         job = running.pop(slot)
+        if result["status"] == "ok":
+            scheduler.learn(job, result["timing"]["wall_s"])
         feed(slot)
         yield job, result

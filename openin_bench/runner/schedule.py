@@ -37,6 +37,8 @@ class Pool(Protocol):
 
 
 class SceneScheduler:
+    """Hands out a run's jobs one at a time per worker slot (the rules in the module docstring)."""
+
     def __init__(self, jobs: Sequence[Job]):
         self.queues: dict[str, list[Job]] = {}
         for job in jobs:

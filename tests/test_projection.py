@@ -42,9 +42,12 @@ def test_a_whole_run_projects_its_own_job_time_and_widths():
     seconds = _ok_seconds(run_dir)
     total_h = sum(sum(s) for s in seconds.values()) / 3600
     assert p["episodes"] == 4 and {a["agent"] for a in p["agents"]} == set(seconds)
+    longest_h = max(max(s) for s in seconds.values()) / 3600
     assert p["wall_h"][1] == pytest.approx(total_h)
-    assert p["wall_h"][2] == pytest.approx(total_h / 2)
-    assert p["wall_h"][1000] == pytest.approx(max(max(s) for s in seconds.values()) / 3600)  # the longest job
+    assert total_h / 2 <= p["wall_h"][2] <= total_h / 2 + longest_h  # greedy: within a job of the even split
+    assert p["wall_h"][1000] == pytest.approx(longest_h)  # a worker per job: the longest one
+    assert p["bound_h"] == {1: pytest.approx(total_h), 2: pytest.approx(total_h / 2), 1000: pytest.approx(longest_h)}
+    assert all(p["wall_h"][w] >= p["bound_h"][w] - 1e-12 for w in (1, 2, 1000))
     for a in p["agents"]:
         assert a["SPL_width_whole"] == pytest.approx(a["SPL_width"])  # the whole suite: nothing to shrink
 

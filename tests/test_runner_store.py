@@ -130,35 +130,27 @@ def test_scheduler_shares_a_single_scene_between_workers():
     assert scheduler.next_for(0) is not None and scheduler.next_for(1) is not None
 
 
-class ClockPool:
-    """A pool on a virtual clock: each job takes its agent's seconds; ``wait`` answers the slot done first."""
-
-    def __init__(self, size: int, seconds: dict[str, float]):
-        self.size, self.seconds, self.now = size, seconds, 0.0
-        self.busy: dict[int, tuple[float, str, float]] = {}  # slot -> (done at, job id, wall seconds)
-        self.free_at = [0.0] * size
-
-    def submit(self, slot, job):
-        wall = self.seconds[job.agent.label]
-        self.busy[slot] = (self.now + wall, job.id, wall)
-
-    def wait(self):
-        slot = min(self.busy, key=lambda s: (self.busy[s][0], s))
-        self.now, jid, wall = self.busy.pop(slot)
-        self.free_at[slot] = self.now
-        return slot, {"job_id": jid, "status": "ok", "timing": {"wall_s": wall}}
-
-
 def test_a_run_ends_on_its_shortest_jobs():
     """Longest first, with times learnt from results: the last worker waits no longer than the shortest job
     (taken in queue order, a long job last leaves the other worker idle for most of it)."""
-    from openin_bench.runner.schedule import execute
+    from openin_bench.runner.schedule import ClockPool, execute
 
     slow = AgentConfig("vlfm", "vlfm", {})
     episodes = [job(ORACLE, f"scene_1/{k:02d}").episode for k in range(7)]
     jobs = make_jobs("smoke-v0", 0, episodes, [ORACLE, RANDOM, slow], 0)
     seconds = {"oracle": 1.0, "random": 4.0, "vlfm": 10.0}
-    pool = ClockPool(2, seconds)
+    pool = ClockPool(2, lambda j: seconds[j.agent.label])
     done = [j.id for j, _ in execute(jobs, pool)]
     assert sorted(done) == sorted(j.id for j in jobs)
     assert max(pool.free_at) - min(pool.free_at) <= seconds["oracle"]
+
+
+def test_the_simulated_wall_time_is_the_schedulers_not_the_even_split():
+    """Three 1 s jobs on 2 workers end after 2 s (the even split would say 1.5 s); the wall is the
+    run's on a virtual clock, so the tail of the last jobs counts."""
+    from openin_bench.runner.schedule import simulated_wall_s
+
+    jobs = make_jobs("smoke-v0", 0, [job(ORACLE, f"scene_1/{k:02d}").episode for k in range(3)], [ORACLE], 0)
+    assert simulated_wall_s(jobs, 2, lambda j: 1.0) == 2.0
+    assert simulated_wall_s(jobs, 1, lambda j: 1.0) == 3.0
+    assert simulated_wall_s(jobs, 3, lambda j: 1.0) == 1.0

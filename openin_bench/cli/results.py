@@ -192,7 +192,10 @@ def project_cmd(
         )
         if a["ms_per_step"]:
             typer.echo("    ms per step: " + ", ".join(f"{k} {v:.2f}" for k, v in a["ms_per_step"].items()))
-    typer.echo("  wall time: " + ", ".join(f"{w} workers {h:.2f} h" for w, h in p["wall_h"].items()))
+    typer.echo(
+        "  wall time (run suite's scheduler on the measured job times; at least): "
+        + ", ".join(f"{w} workers {h:.2f} h ({p['bound_h'][w]:.2f})" for w, h in p["wall_h"].items())
+    )
     if reference:
         typer.echo(f"against {reference[0]['suite']} (widths here / there; sequences for a third of the width there):")
         for r in widths_against(p, reference):

@@ -98,3 +98,39 @@ def execute(jobs: Sequence[Job], pool: Pool) -> Iterator[tuple[Job, dict]]:
             scheduler.learn(job, result["timing"]["wall_s"])
         feed(slot)
         yield job, result
+
+
+class ClockPool:
+    """A pool on a virtual clock, no processes: a job takes ``seconds(job)``; ``wait`` answers the slot
+    that finishes first (the lower slot on a tie). ``now``: the clock; ``free_at``: when each slot ran
+    out of jobs."""
+
+    def __init__(self, size: int, seconds):
+        self.size, self.seconds, self.now = size, seconds, 0.0
+        self.free_at = [0.0] * size
+        self._busy: dict[int, tuple[float, str, float]] = {}  # slot -> (done at, job id, wall seconds)
+
+    def submit(self, slot: int, job: Job) -> None:
+        wall = float(self.seconds(job))
+        self._busy[slot] = (self.now + wall, job.id, wall)
+
+    def wait(self) -> tuple[int, dict]:
+        slot = min(self._busy, key=lambda s: (self._busy[s][0], s))
+        self.now, jid, wall = self._busy.pop(slot)
+        self.free_at[slot] = self.now
+        return slot, {"job_id": jid, "status": "ok", "timing": {"wall_s": wall}}
+
+    def abort(self) -> None:
+        self._busy.clear()
+
+    def close(self) -> None:
+        pass
+
+
+def simulated_wall_s(jobs: Sequence[Job], workers: int, seconds) -> float:
+    """The wall time of ``execute`` on ``workers`` slots if each job took ``seconds(job)``: the
+    scheduler's own choices, learnt times included; no start-up or set-up beyond the jobs'."""
+    pool = ClockPool(workers, seconds)
+    for _ in execute(jobs, pool):
+        pass
+    return pool.now

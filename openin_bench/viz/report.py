@@ -126,7 +126,7 @@ def _suite_scale(run_dir: Path, rows: list[dict], against: list[dict], assets: P
 def _projection(p: dict, rows: list[dict], against: list[dict], assets: Path, out: Path) -> str:
     """The whole suite projected from this part (``runner.projection``): wall hours, widths, their figure."""
     figure = plot_intervals(p, rows, against, assets / "projected_intervals.png")
-    wall = ", ".join(f"{w} workers: {h:.2f} h" for w, h in p["wall_h"].items())
+    wall = ", ".join(f"{w} workers: {h:.2f} h (at least {p['bound_h'][w]:.2f})" for w, h in p["wall_h"].items())
     body = "".join(
         f"<tr><td>{html.escape(a['agent'])}</td><td>{a['jobs']}</td><td>{a['mean_job_s']:.1f}</td>"
         f"<td>{a['suite_job_h']:.2f}</td><td>{a['SR_width']:.3f} → {a['SR_width_whole']:.3f}</td>"
@@ -136,7 +136,7 @@ def _projection(p: dict, rows: list[dict], against: list[dict], assets: Path, ou
     head = "".join(f"<th>{h}</th>" for h in ("agent", "jobs", "s per job", "suite job-hours", "SR width", "SPL width"))
     return (
         f"<h2>The whole suite, projected from this part</h2><p class=meta>{p['episodes']} episodes per agent; "
-        f"wall time {html.escape(wall)} (the list-scheduling bound on the measured job times). Interval widths: "
+        f"wall time {html.escape(wall)} (run suite's scheduler simulated on the measured job times). Interval widths: "
         f"this part's, then the whole suite's (times sqrt(part / whole)).</p><div class=wide><table id=projection>"
         f"<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table></div>"
         f"<div class=plots><img alt='projected intervals' src='{_rel(figure, out)}'></div>"

@@ -12,6 +12,7 @@ answer), and the store keeps one final line per job id, so nothing is counted tw
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Iterator, Sequence
 from typing import Protocol
 
@@ -41,8 +42,10 @@ class SceneScheduler:
 
     def __init__(self, jobs: Sequence[Job]):
         self.queues: dict[str, list[Job]] = {}
+        self._left: dict[str, Counter[str]] = {}  # scene -> agent hash -> its jobs queued there
         for job in jobs:
             self.queues.setdefault(job.episode.scene_id, []).append(job)
+            self._left.setdefault(job.episode.scene_id, Counter())[job.agent.hash] += 1
         self.scene_of: dict[int, str] = {}
         self._walls: dict[str, list[float]] = {}  # agent hash -> [seconds, jobs] finished so far
 
@@ -52,10 +55,10 @@ class SceneScheduler:
         total[0] += wall_s
         total[1] += 1
 
-    def expected_s(self, job: Job) -> float:
-        """The job's expected wall seconds: its agent's mean so far; untimed agents count as the
-        longest job timed (1 s before any)."""
-        seconds, n = self._walls.get(job.agent.hash, (0.0, 0))
+    def expected_s(self, agent_hash: str) -> float:
+        """The expected wall seconds of an agent's job: its mean so far; an untimed agent's count as the
+        longest agent's mean (1 s before any job is timed)."""
+        seconds, n = self._walls.get(agent_hash, (0.0, 0))
         if n:
             return seconds / n
         return max((s / k for s, k in self._walls.values()), default=1.0)
@@ -69,12 +72,19 @@ class SceneScheduler:
             self.scene_of[slot] = scene
         queue = self.queues[scene]
         untimed = next((i for i, j in enumerate(queue) if j.agent.hash not in self._walls), None)
-        pick = untimed if untimed is not None else max(range(len(queue)), key=lambda i: (self.expected_s(queue[i]), -i))
-        return queue.pop(pick)
+        if untimed is None:
+            untimed = max(range(len(queue)), key=lambda i: (self.expected_s(queue[i].agent.hash), -i))
+        job = queue.pop(untimed)
+        self._left[scene][job.agent.hash] -= 1
+        return job
 
     def _busiest_scene(self, slot: int) -> str | None:
-        on = {s: sum(1 for w, sc in self.scene_of.items() if sc == s and w != slot) for s in self.queues}
-        left = [(sum(map(self.expected_s, q)) / (on[s] + 1), s) for s, q in self.queues.items() if q]
+        on = Counter(sc for w, sc in self.scene_of.items() if w != slot)
+        left = [
+            (sum(n * self.expected_s(a) for a, n in self._left[s].items()) / (on[s] + 1), s)
+            for s, q in self.queues.items()
+            if q
+        ]
         return min(left, key=lambda t: (-t[0], t[1]))[1] if left else None
 
 

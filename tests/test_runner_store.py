@@ -142,7 +142,9 @@ def test_a_run_ends_on_its_shortest_jobs():
     pool = ClockPool(2, lambda j: seconds[j.agent.label])
     done = [j.id for j, _ in execute(jobs, pool)]
     assert sorted(done) == sorted(j.id for j in jobs)
-    assert max(pool.free_at) - min(pool.free_at) <= seconds["oracle"]
+    total = sum(seconds[j.agent.label] for j in jobs)
+    # each slot is busy from 0 until its queue runs dry, so the other one idles 2 x end - total
+    assert 2 * pool.now - total <= seconds["oracle"]
 
 
 def test_the_simulated_wall_time_is_the_schedulers_not_the_even_split():

@@ -50,20 +50,21 @@ def project(run_dir: Path, leaderboard: list[dict], workers: tuple[int, ...] = (
     suite = load_suite(config["suite"]["name"])
     episodes = load_episodes(suite)
     whole = len(episodes)
-    timings: dict[str, list[float]] = {}
     measured: dict[tuple[str, str], float] = {}  # (agent label, episode id) -> the job's wall seconds
     configs: dict[str, AgentConfig] = {}
     steps: dict[str, list[tuple[int, dict]]] = {}  # per agent: (steps, timing.parts) of the jobs that have parts
     for line in store.view().values():
         if line["status"] == "ok":
-            timings.setdefault(line["agent_label"], []).append(float(line["timing"]["wall_s"]))
             measured[line["agent_label"], line["episode_id"]] = float(line["timing"]["wall_s"])
             configs[line["agent_label"]] = AgentConfig(line["agent_label"], line["agent_name"], line["agent_params"])
             if "parts" in line["timing"]:
                 n = sum(g["steps"] for g in line["record"]["goals"])
                 steps.setdefault(line["agent_label"], []).append((n, line["timing"]["parts"]))
-    if not timings:
+    if not measured:
         raise ResultsError(f"{run_dir}: no finished job to measure")
+    timings: dict[str, list[float]] = {}  # agent label -> its jobs' wall seconds
+    for (agent, _), wall_s in measured.items():
+        timings.setdefault(agent, []).append(wall_s)
     rows = {r["agent"]: r for r in leaderboard}
     agents = []
     for agent, seconds in sorted(timings.items()):

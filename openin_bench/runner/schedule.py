@@ -56,8 +56,8 @@ class SceneScheduler:
         total[1] += 1
 
     def expected_s(self, agent_hash: str) -> float:
-        """The expected wall seconds of an agent's job: its mean so far; an untimed agent's count as the
-        longest agent's mean (1 s before any job is timed)."""
+        """The expected wall seconds of an agent's job: the agent's mean so far; for an agent not timed
+        yet, the largest mean of those timed (1 s before any job is timed)."""
         seconds, n = self._walls.get(agent_hash, (0.0, 0))
         if n:
             return seconds / n
@@ -71,10 +71,10 @@ class SceneScheduler:
                 return None
             self.scene_of[slot] = scene
         queue = self.queues[scene]
-        untimed = next((i for i, j in enumerate(queue) if j.agent.hash not in self._walls), None)
-        if untimed is None:
-            untimed = max(range(len(queue)), key=lambda i: (self.expected_s(queue[i].agent.hash), -i))
-        job = queue.pop(untimed)
+        pick = next((i for i, j in enumerate(queue) if j.agent.hash not in self._walls), None)  # untimed first
+        if pick is None:  # the longest expected, the first queued among equals
+            pick = max(range(len(queue)), key=lambda i: (self.expected_s(queue[i].agent.hash), -i))
+        job = queue.pop(pick)
         self._left[scene][job.agent.hash] -= 1
         return job
 
@@ -112,12 +112,10 @@ def execute(jobs: Sequence[Job], pool: Pool) -> Iterator[tuple[Job, dict]]:
 
 class ClockPool:
     """A pool on a virtual clock, no processes: a job takes ``seconds(job)``; ``wait`` answers the slot
-    that finishes first (the lower slot on a tie). ``now``: the clock; ``free_at``: when each slot ran
-    out of jobs."""
+    that finishes first (the lower slot on a tie). ``now``: the clock, at the end the run's wall time."""
 
     def __init__(self, size: int, seconds):
         self.size, self.seconds, self.now = size, seconds, 0.0
-        self.free_at = [0.0] * size
         self._busy: dict[int, tuple[float, str, float]] = {}  # slot -> (done at, job id, wall seconds)
 
     def submit(self, slot: int, job: Job) -> None:
@@ -127,7 +125,6 @@ class ClockPool:
     def wait(self) -> tuple[int, dict]:
         slot = min(self._busy, key=lambda s: (self._busy[s][0], s))
         self.now, jid, wall = self._busy.pop(slot)
-        self.free_at[slot] = self.now
         return slot, {"job_id": jid, "status": "ok", "timing": {"wall_s": wall}}
 
     def abort(self) -> None:
